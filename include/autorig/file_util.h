@@ -1,0 +1,24 @@
+#pragma once
+// Safe output: files appear whole or not at all.
+#include <functional>
+#include <string>
+
+namespace autorig {
+
+/// Calls writer(tmp) with a temporary path in the same folder as `path`, then
+/// renames tmp to path. When writer throws or the rename fails, tmp is removed and
+/// OutputError (or the writer's exception) propagates; `path` is left as it was.
+void write_atomically(const std::string& path, const std::function<void(const std::string& tmp_path)>& writer);
+
+/// Writes bytes to path through write_atomically.
+void write_file_atomically(const std::string& path, const std::string& bytes);
+
+/// Throws OutputError when output names the same file as input (same path after
+/// normalization, or the same existing inode).
+void check_output_not_input(const std::string& input, const std::string& output);
+
+/// Whole file as bytes; InputError naming the file when it cannot be read.
+/// max_bytes guards memory (0 = no limit).
+std::string read_file(const std::string& path, std::size_t max_bytes = 0);
+
+} // namespace autorig

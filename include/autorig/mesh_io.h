@@ -1,0 +1,27 @@
+#pragma once
+// Mesh input: one function for every supported format.
+#include "autorig/types.h"
+#include <string>
+
+namespace autorig {
+
+struct LoadOptions {
+    /// glTF buffers and images may reference files; by default only files in the
+    /// input's own folder (or below it) are read. See docs/security.md.
+    bool allow_external_uris = false;
+    /// Refuse inputs larger than this many triangles (0 = no limit); guards memory
+    /// against lying headers.
+    std::size_t max_triangles = 50'000'000;
+};
+
+/// Reads OBJ, OFF, PLY, STL (OpenMesh IO) or glTF/GLB (tinygltf: every triangle
+/// primitive of the default scene, node transforms applied, UVs/normals/materials kept).
+/// Polygons are fan-triangulated.
+/// Throws InputError naming the file and the reason for an unknown extension,
+/// unreadable content, zero faces, out-of-range indices or non-finite coordinates.
+Mesh load_mesh(const std::string& path, const LoadOptions& options = {});
+
+/// Lower-case extensions load_mesh accepts, without the dot ("obj", "glb", ...).
+const std::vector<std::string>& mesh_extensions();
+
+} // namespace autorig

@@ -1,0 +1,34 @@
+#pragma once
+// Stage 1c/1d output: packed medial spheres and the graph of overlapping ones.
+#include "autorig/medial.h"
+#include "autorig/progress.h"
+#include "autorig/types.h"
+#include <vector>
+
+namespace autorig {
+
+/// Spheres inside the mesh, in the unit box, and which of them overlap with the
+/// connecting segment inside. This is what the discrete embedding searches.
+struct SphereGraph {
+    Points centers;               ///< C  #S by 3 sphere centres (unit box), decreasing radius
+    Eigen::VectorXd radii;        ///< R  #S distance of each centre to the surface
+    std::vector<std::vector<int>> adjacency; ///< #S sorted neighbour lists
+    Eigen::MatrixXd path;         ///< D  #S by #S shortest-path lengths along edges; +inf if disconnected
+    std::vector<int> component;   ///< #S connected component of each sphere, 0 = the largest
+};
+
+class TriangleBVH;
+
+struct SphereGraphOptions {
+    int threads = 0; ///< 0 = all cores; the result does not depend on it
+};
+
+/// Stage 1d: edges between overlapping spheres (|ci - cj| < ri + rj) whose connecting
+/// segment crosses no triangle of `bvh`; all-pairs shortest paths along the edges
+/// (Euclidean edge lengths, Dijkstra from every sphere); components ranked by volume
+/// (sum of r^3), so component 0 is the main body.
+/// Precondition: spheres in the unit box of the mesh of `bvh`, e.g. from pack_spheres.
+SphereGraph build_sphere_graph(const MedialSamples& spheres, const TriangleBVH& bvh,
+                               const SphereGraphOptions& options = {}, const Progress* progress = nullptr);
+
+} // namespace autorig

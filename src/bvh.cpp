@@ -1,0 +1,245 @@
+#include "autorig/bvh.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace autorig {
+
+namespace {
+
+constexpr int kLeafSize = 4;
+
+// Closest point on triangle abc to p (Ericson, Real-Time Collision Detection, 5.1.5).
+Vec3 closest_on_triangle(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c) {
+    const Vec3 ab = b - a, ac = c - a, ap = p - a;
+    const double d1 = ab.dot(ap), d2 = ac.dot(ap);
+    if (d1 <= 0 && d2 <= 0) return a;
+    const Vec3 bp = p - b;
+    const double d3 = ab.dot(bp), d4 = ac.dot(bp);
+    if (d3 >= 0 && d4 <= d3) return b;
+    const double vc = d1 * d4 - d3 * d2;
+    if (vc <= 0 && d1 >= 0 && d3 <= 0) {
+        const double v = d1 / (d1 - d3);
+        return a + v * ab;
+    }
+    const Vec3 cp = p - c;
+    const double d5 = ab.dot(cp), d6 = ac.dot(cp);
+    if (d6 >= 0 && d5 <= d6) return c;
+    const double vb = d5 * d2 - d1 * d6;
+    if (vb <= 0 && d2 >= 0 && d6 <= 0) {
+        const double w = d2 / (d2 - d6);
+        return a + w * ac;
+    }
+    const double va = d3 * d6 - d5 * d4;
+    if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) {
+        const double w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
+        return b + w * (c - b);
+    }
+    const double denom = va + vb + vc;
+    if (!(std::abs(denom) > 0)) return a; // degenerate triangle
+    const double v = vb / denom, w = vc / denom;
+    return a + ab * v + ac * w;
+}
+
+// Ray/triangle intersection (Möller–Trumbore). Returns t or -1.
+double ray_triangle(const Vec3& o, const Vec3& d, const Vec3& a, const Vec3& b, const Vec3& c) {
+    const Vec3 e1 = b - a, e2 = c - a;
+    const Vec3 pv = d.cross(e2);
+    const double det = e1.dot(pv);
+    const double scale = e1.norm() * e2.norm() * d.norm();
+    if (std::abs(det) <= 1e-14 * scale || scale == 0) return -1.0;
+    const double inv = 1.0 / det;
+    const Vec3 tv = o - a;
+    const double u = tv.dot(pv) * inv;
+    if (u < 0.0 || u > 1.0) return -1.0;
+    const Vec3 qv = tv.cross(e1);
+    const double v = d.dot(qv) * inv;
+    if (v < 0.0 || u + v > 1.0) return -1.0;
+    return e2.dot(qv) * inv;
+}
+
+// Slab test of ray o + t d against box for t in [t0, t1].
+bool ray_box(const Vec3& o, const Vec3& inv_d, const Eigen::AlignedBox3d& box, double t0, double t1) {
+    for (int k = 0; k < 3; ++k) {
+        double ta = (box.min()[k] - o[k]) * inv_d[k];
+        double tb = (box.max()[k] - o[k]) * inv_d[k];
+        if (std::isnan(ta) || std::isnan(tb)) { // origin on the slab plane with zero direction
+            if (o[k] < box.min()[k] || o[k] > box.max()[k]) return false;
+            continue;
+        }
+        if (ta > tb) std::swap(ta, tb);
+        t0 = std::max(t0, ta);
+        t1 = std::min(t1, tb);
+        if (t0 > t1) return false;
+    }
+    return true;
+}
+
+} // namespace
+
+TriangleBVH::TriangleBVH(const Points& V, const Triangles& F) : V_(V), F_(F) {
+    const int n = static_cast<int>(F_.rows());
+    if (n == 0) return;
+    order_.resize(n);
+    tri_box_.resize(n);
+    for (int f = 0; f < n; ++f) {
+        order_[f] = f;
+        Eigen::AlignedBox3d b;
+        for (int k = 0; k < 3; ++k) b.extend(V_.row(F_(f, k)).transpose());
+        tri_box_[f] = b;
+    }
+    nodes_.reserve(2 * n / kLeafSize + 2);
+    build(0, n, 0);
+}
+
+int TriangleBVH::build(int begin, int end, int depth) {
+    const int id = static_cast<int>(nodes_.size());
+    nodes_.emplace_back();
+    Eigen::AlignedBox3d box, centroids;
+    for (int i = begin; i < end; ++i) {
+        box.extend(tri_box_[order_[i]]);
+        centroids.extend(tri_box_[order_[i]].center());
+    }
+    nodes_[id].box = box;
+    if (end - begin <= kLeafSize || depth > 60) {
+        nodes_[id].begin = begin;
+        nodes_[id].end = end;
+        return id;
+    }
+    int axis;
+    centroids.sizes().maxCoeff(&axis);
+    const int mid = (begin + end) / 2;
+    // Median split on the widest centroid axis; ties broken by index so the tree is deterministic.
+    std::nth_element(order_.begin() + begin, order_.begin() + mid, order_.begin() + end, [&](int a, int b) {
+        const double ca = tri_box_[a].center()[axis], cb = tri_box_[b].center()[axis];
+        return ca < cb || (ca == cb && a < b);
+    });
+    const int left = build(begin, mid, depth + 1);
+    const int right = build(mid, end, depth + 1);
+    nodes_[id].left = left;
+    nodes_[id].right = right;
+    return id;
+}
+
+void TriangleBVH::closest_rec(int node_id, const Vec3& p, Closest& best) const {
+    const Node& node = nodes_[node_id];
+    if (node.left < 0) {
+        for (int i = node.begin; i < node.end; ++i) {
+            const int f = order_[i];
+            const Vec3 q = closest_on_triangle(p, V_.row(F_(f, 0)).transpose(), V_.row(F_(f, 1)).transpose(),
+                                               V_.row(F_(f, 2)).transpose());
+            const double d2 = (q - p).squaredNorm();
+            if (d2 < best.distance_sq || (d2 == best.distance_sq && f < best.face)) {
+                best.distance_sq = d2;
+                best.face = f;
+                best.point = q;
+            }
+        }
+        return;
+    }
+    const double dl = nodes_[node.left].box.squaredExteriorDistance(p);
+    const double dr = nodes_[node.right].box.squaredExteriorDistance(p);
+    const int first = dl <= dr ? node.left : node.right;
+    const int second = dl <= dr ? node.right : node.left;
+    const double d_first = std::min(dl, dr), d_second = std::max(dl, dr);
+    if (d_first <= best.distance_sq) closest_rec(first, p, best);
+    if (d_second <= best.distance_sq) closest_rec(second, p, best);
+}
+
+TriangleBVH::Closest TriangleBVH::closest_point(const Vec3& p) const {
+    return closest_point(p, std::numeric_limits<double>::infinity());
+}
+
+TriangleBVH::Closest TriangleBVH::closest_point(const Vec3& p, double max_distance_sq) const {
+    Closest best;
+    best.distance_sq = max_distance_sq;
+    if (!nodes_.empty()) closest_rec(0, p, best);
+    return best;
+}
+
+bool TriangleBVH::segment_hits(const Vec3& a, const Vec3& b, double t_min, double t_max,
+                               const std::vector<int>& ignore) const {
+    if (nodes_.empty()) return false;
+    const Vec3 d = b - a;
+    const Vec3 inv_d = d.cwiseInverse();
+    int stack[128];
+    int top = 0;
+    stack[top++] = 0;
+    while (top > 0) {
+        const Node& node = nodes_[stack[--top]];
+        if (!ray_box(a, inv_d, node.box, t_min, t_max)) continue;
+        if (node.left < 0) {
+            for (int i = node.begin; i < node.end; ++i) {
+                const int f = order_[i];
+                if (!ignore.empty() && std::find(ignore.begin(), ignore.end(), f) != ignore.end()) continue;
+                const double t = ray_triangle(a, d, V_.row(F_(f, 0)).transpose(), V_.row(F_(f, 1)).transpose(),
+                                              V_.row(F_(f, 2)).transpose());
+                if (t > t_min && t < t_max) return true;
+            }
+        } else if (top + 2 <= 128) {
+            stack[top++] = node.left;
+            stack[top++] = node.right;
+        }
+    }
+    return false;
+}
+
+double TriangleBVH::ray_first_hit(const Vec3& o, const Vec3& d, double t_min, int* face_out) const {
+    double best = std::numeric_limits<double>::infinity();
+    int best_face = -1;
+    if (!nodes_.empty()) {
+        const Vec3 inv_d = d.cwiseInverse();
+        int stack[128];
+        int top = 0;
+        stack[top++] = 0;
+        while (top > 0) {
+            const Node& node = nodes_[stack[--top]];
+            if (!ray_box(o, inv_d, node.box, t_min, best)) continue;
+            if (node.left < 0) {
+                for (int i = node.begin; i < node.end; ++i) {
+                    const int f = order_[i];
+                    const double t = ray_triangle(o, d, V_.row(F_(f, 0)).transpose(), V_.row(F_(f, 1)).transpose(),
+                                                  V_.row(F_(f, 2)).transpose());
+                    if (t >= t_min && (t < best || (t == best && f < best_face))) {
+                        best = t;
+                        best_face = f;
+                    }
+                }
+            } else if (top + 2 <= 128) {
+                stack[top++] = node.left;
+                stack[top++] = node.right;
+            }
+        }
+    }
+    if (face_out) *face_out = best_face;
+    return best_face < 0 ? -1.0 : best;
+}
+
+int TriangleBVH::ray_count_hits(const Vec3& o, const Vec3& d) const {
+    if (nodes_.empty()) return 0;
+    const Vec3 inv_d = d.cwiseInverse();
+    const double inf = std::numeric_limits<double>::infinity();
+    int count = 0;
+    int stack[128];
+    int top = 0;
+    stack[top++] = 0;
+    while (top > 0) {
+        const Node& node = nodes_[stack[--top]];
+        if (!ray_box(o, inv_d, node.box, 0.0, inf)) continue;
+        if (node.left < 0) {
+            for (int i = node.begin; i < node.end; ++i) {
+                const int f = order_[i];
+                const double t = ray_triangle(o, d, V_.row(F_(f, 0)).transpose(), V_.row(F_(f, 1)).transpose(),
+                                              V_.row(F_(f, 2)).transpose());
+                if (t > 0) ++count;
+            }
+        } else if (top + 2 <= 128) {
+            stack[top++] = node.left;
+            stack[top++] = node.right;
+        }
+    }
+    return count;
+}
+
+} // namespace autorig

@@ -1,0 +1,54 @@
+#include "cli_common.h"
+
+#include <cstdio>
+#include <iostream>
+#include <unistd.h>
+
+namespace autorig::cli {
+
+void add_common_flags(CLI::App* app, CommonFlags& flags) {
+    app->add_flag("--json", flags.json, "Print one JSON object on stdout");
+    app->add_flag("-q,--quiet", flags.quiet, "Print nothing but errors");
+    app->add_option("-j,--threads", flags.threads, "Worker threads (0 = all cores)")->check(CLI::NonNegativeNumber);
+}
+
+Console::Console(const CommonFlags& flags) : flags_(flags), tty_(::isatty(STDERR_FILENO) != 0) {
+    progress_.on_progress = [this](const std::string& stage, double fraction) {
+        if (flags_.quiet || flags_.json || !tty_) return;
+        if (stage != stage_) {
+            finish_bar();
+            stage_ = stage;
+        }
+        const int width = 30;
+        const int filled = static_cast<int>(fraction * width + 0.5);
+        std::fprintf(stderr, "\r  %-16s [%s%s] %3d%%", stage.c_str(), std::string(static_cast<std::size_t>(filled), '#').c_str(),
+                     std::string(static_cast<std::size_t>(width - filled), ' ').c_str(), static_cast<int>(fraction * 100 + 0.5));
+        std::fflush(stderr);
+        bar_open_ = true;
+    };
+    progress_.on_log = [this](LogLevel level, const std::string& msg) {
+        if (level == LogLevel::Warning) warnings_.push_back(msg);
+        if (flags_.quiet || flags_.json) return;
+        if (level == LogLevel::Debug) return;
+        finish_bar();
+        std::fprintf(stderr, "%s%s\n", level == LogLevel::Warning ? "warning: " : "", msg.c_str());
+    };
+}
+
+Console::~Console() { finish_bar(); }
+
+void Console::finish_bar() {
+    if (bar_open_) {
+        std::fputc('\n', stderr);
+        bar_open_ = false;
+    }
+}
+
+void Console::info(const std::string& line) const {
+    if (flags_.quiet || flags_.json) return;
+    std::fprintf(stderr, "%s\n", line.c_str());
+}
+
+void print_json(const nlohmann::json& j) { std::cout << j.dump(2) << std::endl; }
+
+} // namespace autorig::cli

@@ -1,0 +1,55 @@
+#pragma once
+// Shared pieces of the thin CLI: each src/cli/cmd_<name>.cpp adds one subcommand.
+#include "autorig/progress.h"
+#include <CLI/CLI.hpp>
+#include <functional>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+namespace autorig::cli {
+
+/// Flags every subcommand takes.
+struct CommonFlags {
+    bool json = false;  ///< print one JSON object on stdout instead of text
+    bool quiet = false; ///< print nothing but errors
+    int threads = 0;    ///< -j, 0 = all cores
+};
+
+void add_common_flags(CLI::App* app, CommonFlags& flags);
+
+/// A subcommand: its CLI11 app and what to run once it parsed. run returns the exit code
+/// and may throw autorig::Error (mapped to its exit code by main).
+struct Command {
+    CLI::App* app = nullptr;
+    std::function<int()> run;
+};
+
+/// Progress to stderr: a bar per stage on a TTY, nothing when quiet or json.
+/// Warnings are printed (unless quiet) and collected into `warnings`.
+class Console {
+public:
+    explicit Console(const CommonFlags& flags);
+    ~Console();
+    Progress* progress() { return &progress_; }
+    const std::vector<std::string>& warnings() const { return warnings_; }
+    void info(const std::string& line) const; ///< a plain line to stderr unless quiet/json
+    void finish_bar();
+
+private:
+    CommonFlags flags_;
+    bool tty_ = false;
+    bool bar_open_ = false;
+    std::string stage_;
+    Progress progress_;
+    std::vector<std::string> warnings_;
+};
+
+/// Prints j on stdout (2-space indent).
+void print_json(const nlohmann::json& j);
+
+// One registration function per subcommand (defined in cmd_<name>.cpp).
+Command add_info_command(CLI::App& app);
+
+} // namespace autorig::cli

@@ -1,0 +1,99 @@
+// autorig info MESH: what the file holds and what repair would do.
+#include "cli_common.h"
+
+#include "autorig/mesh_io.h"
+#include "autorig/normalize.h"
+#include "autorig/repair.h"
+
+#include <cstdio>
+
+namespace autorig::cli {
+
+namespace {
+
+nlohmann::json vec_json(const Vec3& v) { return nlohmann::json::array({v.x(), v.y(), v.z()}); }
+
+} // namespace
+
+Command add_info_command(CLI::App& app) {
+    struct Opts {
+        std::string mesh;
+        std::string up = "y", forward = "z";
+        bool allow_external = false;
+        CommonFlags common;
+    };
+    auto opts = std::make_shared<Opts>();
+    CLI::App* sub = app.add_subcommand("info", "Print vertices, triangles, bounding box, topology and planned repairs");
+    sub->add_option("mesh", opts->mesh, "Mesh file (.obj .off .ply .stl .gltf .glb)")->required();
+    sub->add_option("--up", opts->up, "Up axis of the input: x|y|z|-x|-y|-z")->capture_default_str();
+    sub->add_option("--forward", opts->forward, "Facing direction of the input")->capture_default_str();
+    sub->add_flag("--allow-external-uris", opts->allow_external, "Let glTF files read buffers outside their folder");
+    add_common_flags(sub, opts->common);
+
+    Command cmd;
+    cmd.app = sub;
+    cmd.run = [opts]() -> int {
+        Console console(opts->common);
+        LoadOptions lo;
+        lo.allow_external_uris = opts->allow_external;
+        NormalizeOptions no;
+        no.up = parse_axis(opts->up);
+        no.forward = parse_axis(opts->forward);
+        const Mesh mesh = load_mesh(opts->mesh, lo);
+        const RepairedMesh rm = repair(mesh, {}, console.progress());
+        const RepairReport& r = rm.report;
+        const Frame frame = normalize(rm.V, no);
+        const Vec3 lo_c = frame.to_canonical(rm.V).colwise().minCoeff().transpose();
+        const Vec3 hi_c = frame.to_canonical(rm.V).colwise().maxCoeff().transpose();
+        const double height = hi_c.y() - lo_c.y();
+        nlohmann::json j;
+        j["version"] = AUTORIG_VERSION;
+        j["file"] = opts->mesh;
+        j["vertices"] = mesh.V.rows();
+        j["triangles"] = mesh.F.rows();
+        j["has_normals"] = mesh.N.rows() > 0;
+        j["has_uvs"] = mesh.UV.rows() > 0;
+        j["materials"] = mesh.materials.size();
+        j["bbox"] = {{"min", vec_json(mesh.V.colwise().minCoeff().transpose())},
+                     {"max", vec_json(mesh.V.colwise().maxCoeff().transpose())}};
+        j["up"] = to_string(frame.up);
+        j["forward"] = to_string(frame.forward);
+        j["height"] = height;
+        j["components"] = r.components;
+        j["boundary_edges"] = r.boundary_edges;
+        j["nonmanifold_edges"] = r.nonmanifold_edges;
+        j["closed"] = r.closed;
+        j["area"] = r.area;
+        j["volume"] = r.volume;
+        j["repair"] = {{"welded_vertices", r.welded_vertices},
+                       {"degenerate_faces", r.degenerate_faces},
+                       {"duplicate_faces", r.duplicate_faces},
+                       {"unreferenced_vertices", r.unreferenced_vertices},
+                       {"vertices_after", r.vertices},
+                       {"faces_after", r.faces}};
+        if (opts->common.json) {
+            print_json(j);
+        } else if (!opts->common.quiet) {
+            const Vec3 bmin = mesh.V.colwise().minCoeff().transpose(), bmax = mesh.V.colwise().maxCoeff().transpose();
+            std::printf("file           %s\n", opts->mesh.c_str());
+            std::printf("vertices       %lld\n", static_cast<long long>(mesh.V.rows()));
+            std::printf("triangles      %lld\n", static_cast<long long>(mesh.F.rows()));
+            std::printf("normals/uvs    %s / %s, %zu material(s)\n", mesh.N.rows() ? "yes" : "no",
+                        mesh.UV.rows() ? "yes" : "no", mesh.materials.size());
+            std::printf("bounding box   [%g %g %g] .. [%g %g %g]\n", bmin.x(), bmin.y(), bmin.z(), bmax.x(), bmax.y(),
+                        bmax.z());
+            std::printf("height         %g (up %s)\n", height, to_string(frame.up).c_str());
+            std::printf("components     %zu\n", r.components);
+            std::printf("boundary edges %zu\n", r.boundary_edges);
+            std::printf("non-manifold   %zu edges\n", r.nonmanifold_edges);
+            std::printf("closed         %s\n", r.closed ? "yes" : "no");
+            std::printf("volume         %g (approximate%s)\n", r.volume, r.closed ? "" : ", mesh is open");
+            std::printf("repairs        weld %zu vertices, drop %zu degenerate and %zu duplicate faces, %zu unused vertices\n",
+                        r.welded_vertices, r.degenerate_faces, r.duplicate_faces, r.unreferenced_vertices);
+        }
+        return 0;
+    };
+    return cmd;
+}
+
+} // namespace autorig::cli

@@ -1,0 +1,40 @@
+// autorig command-line tool: CLI11 parsing -> library calls -> files -> exit codes (docs/cli.md).
+#include "cli_common.h"
+
+#include "autorig/errors.h"
+
+#include <cstdio>
+#include <exception>
+#include <new>
+
+int main(int argc, char** argv) {
+    using namespace autorig::cli;
+    CLI::App app{"autorig: automatic rigging of 3D characters (mesh + skeleton template -> rigged glTF)"};
+    app.set_version_flag("--version", std::string("autorig ") + AUTORIG_VERSION);
+    app.require_subcommand(1);
+    std::vector<Command> commands;
+    commands.push_back(add_info_command(app));
+
+    try {
+        app.parse(argc, argv);
+    } catch (const CLI::ParseError& e) {
+        const int code = app.exit(e); // prints help/version or the usage error
+        return code == 0 ? 0 : 1;
+    }
+    for (const auto& cmd : commands) {
+        if (!cmd.app->parsed()) continue;
+        try {
+            return cmd.run();
+        } catch (const autorig::Error& e) {
+            std::fprintf(stderr, "autorig: error: %s\n", e.what());
+            return e.exit_code();
+        } catch (const std::bad_alloc&) {
+            std::fprintf(stderr, "autorig: error: out of memory\n");
+            return 3;
+        } catch (const std::exception& e) {
+            std::fprintf(stderr, "autorig: error: %s\n", e.what());
+            return 3;
+        }
+    }
+    return 1;
+}

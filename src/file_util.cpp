@@ -1,0 +1,88 @@
+#include "autorig/file_util.h"
+
+#include "autorig/errors.h"
+
+#include <atomic>
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <sstream>
+#include <sys/stat.h>
+#include <unistd.h>
+
+namespace fs = std::filesystem;
+
+namespace autorig {
+
+namespace {
+
+std::string temp_name_for(const std::string& path) {
+    // Same folder so that rename() is atomic; pid + counter keep parallel writers apart.
+    static std::atomic<unsigned> counter{0};
+    const fs::path p(path);
+    std::ostringstream name;
+    name << "." << p.filename().string() << ".tmp-" << ::getpid() << "-" << counter.fetch_add(1);
+    return (p.parent_path() / name.str()).string();
+}
+
+} // namespace
+
+void write_atomically(const std::string& path, const std::function<void(const std::string&)>& writer) {
+    const fs::path p(path);
+    const fs::path dir = p.parent_path().empty() ? fs::path(".") : p.parent_path();
+    std::error_code ec;
+    if (!fs::is_directory(dir, ec))
+        throw OutputError(path + ": cannot write: folder '" + dir.string() + "' does not exist");
+    if (fs::is_directory(p, ec)) throw OutputError(path + ": cannot write: it is a folder");
+    const std::string tmp = temp_name_for(path);
+    try {
+        writer(tmp);
+    } catch (...) {
+        std::remove(tmp.c_str());
+        throw;
+    }
+    if (!fs::exists(tmp, ec)) throw OutputError(path + ": cannot write: nothing was written");
+    if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+        const int err = errno;
+        std::remove(tmp.c_str());
+        throw OutputError(path + ": cannot write: " + std::strerror(err));
+    }
+}
+
+void write_file_atomically(const std::string& path, const std::string& bytes) {
+    write_atomically(path, [&](const std::string& tmp) {
+        std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+        if (!out) throw OutputError(path + ": cannot write: " + std::strerror(errno));
+        out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+        out.flush();
+        if (!out) throw OutputError(path + ": cannot write: write failed (disk full?)");
+    });
+}
+
+void check_output_not_input(const std::string& input, const std::string& output) {
+    std::error_code ec;
+    const bool same = fs::exists(output, ec) ? fs::equivalent(input, output, ec)
+                                             : fs::weakly_canonical(input, ec) == fs::weakly_canonical(output, ec);
+    if (same) throw OutputError(output + ": refusing to overwrite the input file");
+}
+
+std::string read_file(const std::string& path, std::size_t max_bytes) {
+    std::error_code ec;
+    if (!fs::exists(path, ec)) throw InputError(path + ": no such file");
+    if (fs::is_directory(path, ec)) throw InputError(path + ": is a folder, not a file");
+    std::ifstream in(path, std::ios::binary);
+    if (!in) throw InputError(path + ": cannot open: " + std::strerror(errno));
+    const auto size = fs::file_size(path, ec);
+    if (!ec && max_bytes && size > max_bytes)
+        throw InputError(path + ": file too large (" + std::to_string(size) + " bytes, limit " +
+                         std::to_string(max_bytes) + ")");
+    std::string data;
+    if (!ec) data.reserve(static_cast<std::size_t>(size));
+    data.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+    return data;
+}
+
+} // namespace autorig

@@ -1,0 +1,712 @@
+#include "autorig/mesh_io.h"
+
+#include "autorig/errors.h"
+#include "autorig/file_util.h"
+
+#include <OpenMesh/Core/IO/IOManager.hh>
+#include <OpenMesh/Core/IO/importer/BaseImporter.hh>
+#include <OpenMesh/Core/System/omstream.hh>
+
+#include <tiny_gltf.h>
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <mutex>
+#include <sstream>
+
+namespace fs = std::filesystem;
+
+namespace autorig {
+
+const std::vector<std::string>& mesh_extensions() {
+    static const std::vector<std::string> ext{"obj", "off", "ply", "stl", "gltf", "glb"};
+    return ext;
+}
+
+namespace {
+
+std::string lower_extension(const std::string& path) {
+    std::string e = fs::path(path).extension().string();
+    if (!e.empty() && e[0] == '.') e.erase(0, 1);
+    for (char& c : e) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    return e;
+}
+
+[[noreturn]] void fail(const std::string& path, const std::string& why) { throw InputError(path + ": " + why); }
+
+// ---------------------------------------------------------------------------------------------
+// OpenMesh readers, with an importer that records raw arrays. OpenMesh's own mesh kernel
+// would reject or duplicate non-manifold faces and reorder nothing we can map back; the
+// raw importer keeps the file's vertices and faces exactly.
+using OpenMesh::FaceHandle;
+using OpenMesh::HalfedgeHandle;
+using OpenMesh::VertexHandle;
+
+class RawImporter : public OpenMesh::IO::BaseImporter {
+public:
+    std::vector<Vec3> points;
+    std::vector<Vec3> normals;
+    std::vector<Eigen::Vector2d> texcoords;
+    std::vector<char> has_normal, has_texcoord;
+    std::vector<std::array<int, 3>> triangles;
+    std::size_t bad_faces = 0;
+    std::size_t max_triangles = 0;
+    bool too_many = false;
+
+    VertexHandle add_vertex(const OpenMesh::Vec3f& p) override { return add_vertex(OpenMesh::Vec3d(p)); }
+    VertexHandle add_vertex(const OpenMesh::Vec3d& p) override {
+        points.emplace_back(p[0], p[1], p[2]);
+        normals.emplace_back(0, 0, 0);
+        texcoords.emplace_back(0, 0);
+        has_normal.push_back(0);
+        has_texcoord.push_back(0);
+        return VertexHandle(static_cast<int>(points.size()) - 1);
+    }
+    VertexHandle add_vertex() override { return add_vertex(OpenMesh::Vec3d(0, 0, 0)); }
+    HalfedgeHandle add_edge(VertexHandle, VertexHandle) override { return HalfedgeHandle(); }
+    FaceHandle add_face(const VHandles& idx) override {
+        if (idx.size() < 3) {
+            ++bad_faces;
+            return FaceHandle();
+        }
+        for (const auto& v : idx)
+            if (!v.is_valid() || v.idx() >= static_cast<int>(points.size())) {
+                ++bad_faces;
+                return FaceHandle();
+            }
+        for (std::size_t k = 1; k + 1 < idx.size(); ++k) {
+            if (max_triangles && triangles.size() >= max_triangles) {
+                too_many = true;
+                return FaceHandle();
+            }
+            triangles.push_back({idx[0].idx(), idx[k].idx(), idx[k + 1].idx()});
+        }
+        return FaceHandle(static_cast<int>(triangles.size()) - 1);
+    }
+    FaceHandle add_face(HalfedgeHandle) override { return FaceHandle(); }
+    void add_face_texcoords(FaceHandle, VertexHandle, const std::vector<OpenMesh::Vec2f>&) override {}
+    void add_face_texcoords(FaceHandle, VertexHandle, const std::vector<OpenMesh::Vec3f>&) override {}
+    void set_face_texindex(FaceHandle, int) override {}
+    void set_point(VertexHandle v, const OpenMesh::Vec3f& p) override {
+        if (valid(v)) points[v.idx()] = Vec3(p[0], p[1], p[2]);
+    }
+    void set_halfedge(VertexHandle, HalfedgeHandle) override {}
+    void set_normal(VertexHandle v, const OpenMesh::Vec3f& n) override { set_normal(v, OpenMesh::Vec3d(n)); }
+    void set_normal(VertexHandle v, const OpenMesh::Vec3d& n) override {
+        if (!valid(v)) return;
+        normals[v.idx()] = Vec3(n[0], n[1], n[2]);
+        has_normal[v.idx()] = 1;
+    }
+    void set_color(VertexHandle, const OpenMesh::Vec3uc&) override {}
+    void set_color(VertexHandle, const OpenMesh::Vec4uc&) override {}
+    void set_color(VertexHandle, const OpenMesh::Vec3f&) override {}
+    void set_color(VertexHandle, const OpenMesh::Vec4f&) override {}
+    void set_texcoord(VertexHandle v, const OpenMesh::Vec2f& t) override {
+        if (!valid(v)) return;
+        texcoords[v.idx()] = Eigen::Vector2d(t[0], t[1]);
+        has_texcoord[v.idx()] = 1;
+    }
+    void set_status(VertexHandle, const OpenMesh::Attributes::StatusInfo&) override {}
+    void set_next(HalfedgeHandle, HalfedgeHandle) override {}
+    void set_face(HalfedgeHandle, FaceHandle) override {}
+    void request_face_texcoords2D() override {}
+    void set_texcoord(HalfedgeHandle, const OpenMesh::Vec2f&) override {}
+    void set_texcoord(VertexHandle v, const OpenMesh::Vec3f& t) override { set_texcoord(v, OpenMesh::Vec2f(t[0], t[1])); }
+    void set_texcoord(HalfedgeHandle, const OpenMesh::Vec3f&) override {}
+    void set_status(HalfedgeHandle, const OpenMesh::Attributes::StatusInfo&) override {}
+    void set_color(OpenMesh::EdgeHandle, const OpenMesh::Vec3uc&) override {}
+    void set_color(OpenMesh::EdgeHandle, const OpenMesh::Vec4uc&) override {}
+    void set_color(OpenMesh::EdgeHandle, const OpenMesh::Vec3f&) override {}
+    void set_color(OpenMesh::EdgeHandle, const OpenMesh::Vec4f&) override {}
+    void set_status(OpenMesh::EdgeHandle, const OpenMesh::Attributes::StatusInfo&) override {}
+    void set_normal(FaceHandle, const OpenMesh::Vec3f&) override {}
+    void set_normal(FaceHandle, const OpenMesh::Vec3d&) override {}
+    void set_color(FaceHandle, const OpenMesh::Vec3uc&) override {}
+    void set_color(FaceHandle, const OpenMesh::Vec4uc&) override {}
+    void set_color(FaceHandle, const OpenMesh::Vec3f&) override {}
+    void set_color(FaceHandle, const OpenMesh::Vec4f&) override {}
+    void set_status(FaceHandle, const OpenMesh::Attributes::StatusInfo&) override {}
+    void add_texture_information(int, std::string) override {}
+    void reserve(unsigned int, unsigned int, unsigned int) override {} // never trust header counts
+    size_t n_vertices() const override { return points.size(); }
+    size_t n_faces() const override { return triangles.size(); }
+    size_t n_edges() const override { return 0; }
+
+private:
+    bool valid(VertexHandle v) const { return v.is_valid() && v.idx() < static_cast<int>(points.size()); }
+};
+
+// Header sanity checks, so a lying count cannot make a reader allocate or loop for it.
+void check_counts_against_size(const std::string& path, const std::string& ext, const std::string& data) {
+    const std::size_t size = data.size();
+    if (ext == "stl") {
+        const bool ascii = size >= 5 && data.compare(0, 5, "solid") == 0 &&
+                           data.find("facet", 0) != std::string::npos;
+        if (!ascii) {
+            if (size < 84) fail(path, "truncated binary STL (" + std::to_string(size) + " bytes, header needs 84)");
+            std::uint32_t n;
+            std::memcpy(&n, data.data() + 80, 4);
+            const std::uint64_t need = 84ull + 50ull * n;
+            if (need > size)
+                fail(path, "binary STL header claims " + std::to_string(n) + " triangles but the file holds " +
+                               std::to_string((size - 84) / 50));
+        }
+    } else if (ext == "ply") {
+        if (data.compare(0, 3, "ply") != 0) fail(path, "not a PLY file (missing 'ply' magic)");
+        const auto end = data.find("end_header");
+        if (end == std::string::npos) fail(path, "PLY header has no end_header");
+        std::istringstream header(data.substr(0, end));
+        std::string line;
+        bool binary = false;
+        while (std::getline(header, line)) {
+            std::istringstream ls(line);
+            std::string w, kind;
+            ls >> w;
+            if (w == "format") {
+                ls >> kind;
+                binary = kind != "ascii";
+            } else if (w == "element") {
+                double count = -1;
+                ls >> kind >> count;
+                if (!(count >= 0)) fail(path, "PLY header has a bad element count: '" + line + "'");
+                // Every element takes at least one byte in binary and two characters in ASCII.
+                const double min_bytes = count * (binary ? 1.0 : 2.0);
+                if (min_bytes > static_cast<double>(size))
+                    fail(path, "PLY header claims " + std::to_string(static_cast<long long>(count)) + " " + kind +
+                                   " elements, more than the file can hold");
+            }
+        }
+    } else if (ext == "off") {
+        std::istringstream in(data.substr(0, std::min<std::size_t>(size, 4096)));
+        std::string magic;
+        in >> magic;
+        if (magic.find("OFF") == std::string::npos) fail(path, "not an OFF file (missing 'OFF' magic)");
+        if (magic.find("BINARY") == std::string::npos) {
+            std::string tok;
+            // skip comments
+            double nv = -1, nf = -1;
+            while (in >> tok) {
+                if (tok[0] == '#') {
+                    std::getline(in, tok);
+                    continue;
+                }
+                nv = std::atof(tok.c_str());
+                in >> nf;
+                break;
+            }
+            if (!(nv >= 0) || !(nf >= 0)) fail(path, "OFF header has no vertex/face counts");
+            if ((nv + nf) * 2.0 > static_cast<double>(size))
+                fail(path, "OFF header claims " + std::to_string(static_cast<long long>(nv)) + " vertices and " +
+                               std::to_string(static_cast<long long>(nf)) + " faces, more than the file can hold");
+        }
+    }
+}
+
+std::mutex openmesh_mutex; // OpenMesh's IO manager and log streams are global state
+
+Mesh load_with_openmesh(const std::string& path, const std::string& ext, const LoadOptions& options) {
+    const std::string data = read_file(path);
+    if (data.empty()) fail(path, "empty file");
+    check_counts_against_size(path, ext, data);
+    RawImporter importer;
+    importer.max_triangles = options.max_triangles;
+    bool ok = false;
+    {
+        std::lock_guard<std::mutex> lock(openmesh_mutex);
+        omerr().disable();
+        omlog().disable();
+        omout().disable();
+        OpenMesh::IO::Options opt;
+        opt += OpenMesh::IO::Options::VertexNormal;
+        opt += OpenMesh::IO::Options::VertexTexCoord;
+        try {
+            ok = OpenMesh::IO::IOManager().read(path, importer, opt);
+        } catch (const std::bad_alloc&) {
+            fail(path, "out of memory while reading (corrupt counts?)");
+        } catch (const std::exception& e) {
+            fail(path, std::string("unreadable: ") + e.what());
+        }
+    }
+    if (importer.too_many)
+        fail(path, "more than " + std::to_string(options.max_triangles) + " triangles (limit)");
+    if (!ok && importer.triangles.empty()) fail(path, "unreadable or corrupt " + ext + " content");
+    if (importer.bad_faces > 0 && importer.triangles.empty())
+        fail(path, std::to_string(importer.bad_faces) + " faces with vertex indices out of range, no valid face");
+    if (importer.bad_faces > 0)
+        fail(path, std::to_string(importer.bad_faces) + " face(s) with vertex indices out of range");
+    Mesh mesh;
+    mesh.source = path;
+    const auto nv = static_cast<Eigen::Index>(importer.points.size());
+    mesh.V.resize(nv, 3);
+    for (Eigen::Index i = 0; i < nv; ++i) mesh.V.row(i) = importer.points[i].transpose();
+    mesh.F.resize(static_cast<Eigen::Index>(importer.triangles.size()), 3);
+    for (std::size_t f = 0; f < importer.triangles.size(); ++f)
+        for (int k = 0; k < 3; ++k) mesh.F(static_cast<Eigen::Index>(f), k) = importer.triangles[f][k];
+    const bool all_normals =
+        nv > 0 && std::all_of(importer.has_normal.begin(), importer.has_normal.end(), [](char c) { return c; });
+    if (all_normals) {
+        mesh.N.resize(nv, 3);
+        for (Eigen::Index i = 0; i < nv; ++i) mesh.N.row(i) = importer.normals[i].transpose();
+    }
+    const bool all_uv =
+        nv > 0 && std::all_of(importer.has_texcoord.begin(), importer.has_texcoord.end(), [](char c) { return c; });
+    if (all_uv) {
+        mesh.UV.resize(nv, 2);
+        for (Eigen::Index i = 0; i < nv; ++i) mesh.UV.row(i) = importer.texcoords[i].transpose();
+    }
+    return mesh;
+}
+
+// ---------------------------------------------------------------------------------------------
+// glTF through tinygltf, with file access confined to the input's folder.
+struct FsContext {
+    fs::path base;
+    bool allow_external = false;
+    std::size_t max_bytes = 0;
+    std::string refused;
+};
+
+bool fs_exists(const std::string& abs, void* user) {
+    auto* ctx = static_cast<FsContext*>(user);
+    std::error_code ec;
+    (void)ctx;
+    return fs::exists(abs, ec);
+}
+
+std::string fs_expand(const std::string& p, void*) { return p; } // never shell-expand (wordexp)
+
+bool inside_base(const fs::path& base, const fs::path& file) {
+    std::error_code ec;
+    const fs::path b = fs::weakly_canonical(base, ec);
+    const fs::path f = fs::weakly_canonical(file, ec);
+    auto bi = b.begin(), fi = f.begin();
+    for (; bi != b.end(); ++bi, ++fi)
+        if (fi == f.end() || *bi != *fi) return false;
+    return true;
+}
+
+bool fs_read(std::vector<unsigned char>* out, std::string* err, const std::string& path, void* user) {
+    auto* ctx = static_cast<FsContext*>(user);
+    if (!ctx->allow_external && !inside_base(ctx->base, path)) {
+        ctx->refused = path;
+        if (err) *err += "refused to read '" + path + "' outside the input's folder (use --allow-external-uris)";
+        return false;
+    }
+    std::error_code ec;
+    if (!fs::is_regular_file(path, ec)) {
+        if (err) *err += "cannot read '" + path + "'";
+        return false;
+    }
+    const auto size = fs::file_size(path, ec);
+    if (ec || (ctx->max_bytes && size > ctx->max_bytes)) {
+        if (err) *err += "'" + path + "' is too large";
+        return false;
+    }
+    std::FILE* f = std::fopen(path.c_str(), "rb");
+    if (!f) return false;
+    out->resize(static_cast<std::size_t>(size));
+    const std::size_t got = size ? std::fread(out->data(), 1, out->size(), f) : 0;
+    std::fclose(f);
+    return got == out->size();
+}
+
+bool fs_write(std::string* err, const std::string&, const std::vector<unsigned char>&, void*) {
+    if (err) *err = "writing is disabled while loading";
+    return false;
+}
+
+// Keep encoded image bytes as they are; we only pass them through to the output.
+bool keep_image_bytes(tinygltf::Image* image, const int, std::string*, std::string*, int, int,
+                      const unsigned char* bytes, int size, void*) {
+    if (size > 0) image->image.assign(bytes, bytes + size);
+    image->as_is = true;
+    return true;
+}
+
+void check_glb_header(const std::string& path, const std::string& data) {
+    if (data.size() < 20) fail(path, "truncated GLB (" + std::to_string(data.size()) + " bytes)");
+    std::uint32_t magic, version, length, chunk_len, chunk_type;
+    std::memcpy(&magic, data.data(), 4);
+    std::memcpy(&version, data.data() + 4, 4);
+    std::memcpy(&length, data.data() + 8, 4);
+    std::memcpy(&chunk_len, data.data() + 12, 4);
+    std::memcpy(&chunk_type, data.data() + 16, 4);
+    if (magic != 0x46546C67u) fail(path, "not a GLB file (bad magic)");
+    if (version != 2) fail(path, "unsupported GLB version " + std::to_string(version));
+    if (length > data.size())
+        fail(path, "GLB header length " + std::to_string(length) + " is past the end of the file (" +
+                       std::to_string(data.size()) + " bytes)");
+    if (chunk_type != 0x4E4F534Au) fail(path, "GLB first chunk is not JSON");
+    if (20ull + chunk_len > length) fail(path, "GLB JSON chunk length is past the end of the file");
+    std::size_t off = 20 + ((chunk_len + 3u) & ~3u);
+    if (off + 8 <= length) {
+        std::uint32_t bin_len;
+        std::memcpy(&bin_len, data.data() + off, 4);
+        if (off + 8ull + bin_len > length) fail(path, "GLB binary chunk length is past the end of the file");
+    }
+}
+
+Eigen::Matrix4d node_local_matrix(const tinygltf::Node& n) {
+    Eigen::Matrix4d m = Eigen::Matrix4d::Identity();
+    if (n.matrix.size() == 16) {
+        for (int c = 0; c < 4; ++c)
+            for (int r = 0; r < 4; ++r) m(r, c) = n.matrix[static_cast<std::size_t>(c * 4 + r)];
+        return m;
+    }
+    Eigen::Affine3d a = Eigen::Affine3d::Identity();
+    if (n.translation.size() == 3) a.translate(Vec3(n.translation[0], n.translation[1], n.translation[2]));
+    if (n.rotation.size() == 4) {
+        Eigen::Quaterniond q(n.rotation[3], n.rotation[0], n.rotation[1], n.rotation[2]);
+        if (q.norm() > 0) a.rotate(q.normalized());
+    }
+    if (n.scale.size() == 3) a.scale(Vec3(n.scale[0], n.scale[1], n.scale[2]));
+    return a.matrix();
+}
+
+// Reads accessor `index` as doubles, n components per element, with every range checked.
+std::vector<double> read_accessor(const std::string& path, const tinygltf::Model& model, int index, int want_components,
+                                  std::size_t* count_out) {
+    if (index < 0 || index >= static_cast<int>(model.accessors.size()))
+        fail(path, "accessor " + std::to_string(index) + " does not exist");
+    const auto& acc = model.accessors[static_cast<std::size_t>(index)];
+    const int comps = tinygltf::GetNumComponentsInType(static_cast<std::uint32_t>(acc.type));
+    const int csize = tinygltf::GetComponentSizeInBytes(static_cast<std::uint32_t>(acc.componentType));
+    if (comps <= 0 || csize <= 0) fail(path, "accessor " + std::to_string(index) + " has an invalid type");
+    if (want_components > 0 && comps != want_components)
+        fail(path, "accessor " + std::to_string(index) + " has " + std::to_string(comps) + " components, expected " +
+                       std::to_string(want_components));
+    if (acc.sparse.isSparse) fail(path, "sparse accessors are not supported (accessor " + std::to_string(index) + ")");
+    const std::size_t count = acc.count;
+    std::vector<double> out;
+    *count_out = count;
+    if (acc.bufferView < 0) { // all zeros by the spec
+        out.assign(count * static_cast<std::size_t>(comps), 0.0);
+        return out;
+    }
+    if (acc.bufferView >= static_cast<int>(model.bufferViews.size()))
+        fail(path, "accessor " + std::to_string(index) + " refers to a missing bufferView");
+    const auto& view = model.bufferViews[static_cast<std::size_t>(acc.bufferView)];
+    if (view.buffer < 0 || view.buffer >= static_cast<int>(model.buffers.size()))
+        fail(path, "bufferView refers to a missing buffer");
+    const auto& buf = model.buffers[static_cast<std::size_t>(view.buffer)].data;
+    const std::size_t elem = static_cast<std::size_t>(comps) * static_cast<std::size_t>(csize);
+    const std::size_t stride = view.byteStride ? view.byteStride : elem;
+    const std::size_t start = view.byteOffset + acc.byteOffset;
+    if (count > 0) {
+        const unsigned long long last = static_cast<unsigned long long>(start) +
+                                        static_cast<unsigned long long>(stride) * (count - 1) + elem;
+        if (last > view.byteOffset + view.byteLength || last > buf.size())
+            fail(path, "accessor " + std::to_string(index) + " (count " + std::to_string(count) +
+                           ") reaches past the end of its buffer");
+    }
+    out.resize(count * static_cast<std::size_t>(comps));
+    for (std::size_t i = 0; i < count; ++i) {
+        const unsigned char* p = buf.data() + start + i * stride;
+        for (int c = 0; c < comps; ++c) {
+            const unsigned char* q = p + static_cast<std::size_t>(c) * static_cast<std::size_t>(csize);
+            double v = 0;
+            switch (acc.componentType) {
+            case TINYGLTF_COMPONENT_TYPE_FLOAT: { float f; std::memcpy(&f, q, 4); v = f; break; }
+            case TINYGLTF_COMPONENT_TYPE_DOUBLE: { std::memcpy(&v, q, 8); break; }
+            case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT: { std::uint32_t u; std::memcpy(&u, q, 4); v = u; break; }
+            case TINYGLTF_COMPONENT_TYPE_INT: { std::int32_t u; std::memcpy(&u, q, 4); v = u; break; }
+            case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: {
+                std::uint16_t u; std::memcpy(&u, q, 2); v = acc.normalized ? u / 65535.0 : u; break; }
+            case TINYGLTF_COMPONENT_TYPE_SHORT: {
+                std::int16_t u; std::memcpy(&u, q, 2); v = acc.normalized ? std::max(u / 32767.0, -1.0) : u; break; }
+            case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE: { v = acc.normalized ? *q / 255.0 : *q; break; }
+            case TINYGLTF_COMPONENT_TYPE_BYTE: {
+                auto s = static_cast<std::int8_t>(*q); v = acc.normalized ? std::max(s / 127.0, -1.0) : s; break; }
+            default: fail(path, "accessor " + std::to_string(index) + " has an unknown component type");
+            }
+            out[i * static_cast<std::size_t>(comps) + static_cast<std::size_t>(c)] = v;
+        }
+    }
+    return out;
+}
+
+Mesh load_gltf(const std::string& path, const std::string& ext, const LoadOptions& options) {
+    const std::string data = read_file(path);
+    if (data.empty()) fail(path, "empty file");
+    if (ext == "glb") check_glb_header(path, data);
+    FsContext ctx;
+    ctx.base = fs::absolute(fs::path(path)).parent_path();
+    ctx.allow_external = options.allow_external_uris;
+    ctx.max_bytes = 1ull << 31;
+    tinygltf::TinyGLTF loader;
+    tinygltf::FsCallbacks cb{&fs_exists, &fs_expand, &fs_read, &fs_write, &ctx};
+    loader.SetFsCallbacks(cb);
+    loader.SetImageLoader(&keep_image_bytes, nullptr);
+    tinygltf::Model model;
+    std::string err, warn;
+    bool ok = false;
+    const std::string base_dir = ctx.base.string();
+    try {
+        if (ext == "glb")
+            ok = loader.LoadBinaryFromMemory(&model, &err, &warn, reinterpret_cast<const unsigned char*>(data.data()),
+                                             static_cast<unsigned int>(data.size()), base_dir);
+        else
+            ok = loader.LoadASCIIFromString(&model, &err, &warn, data.data(), static_cast<unsigned int>(data.size()),
+                                            base_dir);
+    } catch (const std::bad_alloc&) {
+        fail(path, "out of memory while parsing glTF (corrupt sizes?)");
+    } catch (const std::exception& e) {
+        fail(path, std::string("invalid glTF: ") + e.what());
+    }
+    if (!ctx.refused.empty())
+        fail(path, "buffer or image URI '" + ctx.refused +
+                       "' points outside the input's folder (refused; use --allow-external-uris)");
+    if (!ok) {
+        std::string msg = err.empty() ? "invalid glTF" : err;
+        std::replace(msg.begin(), msg.end(), '\n', ' ');
+        while (!msg.empty() && msg.back() == ' ') msg.pop_back();
+        fail(path, msg);
+    }
+
+    // Materials.
+    Mesh mesh;
+    mesh.source = path;
+    for (const auto& m : model.materials) {
+        Material mat;
+        mat.name = m.name;
+        const auto& pbr = m.pbrMetallicRoughness;
+        if (pbr.baseColorFactor.size() == 4)
+            mat.base_color = Eigen::Vector4d(pbr.baseColorFactor[0], pbr.baseColorFactor[1], pbr.baseColorFactor[2],
+                                             pbr.baseColorFactor[3]);
+        mat.metallic = pbr.metallicFactor;
+        mat.roughness = pbr.roughnessFactor;
+        mat.double_sided = m.doubleSided;
+        const int tex = pbr.baseColorTexture.index;
+        if (tex >= 0 && tex < static_cast<int>(model.textures.size())) {
+            const int src = model.textures[static_cast<std::size_t>(tex)].source;
+            if (src >= 0 && src < static_cast<int>(model.images.size())) {
+                const auto& img = model.images[static_cast<std::size_t>(src)];
+                mat.base_color_image = img.image;
+                mat.base_color_mime = img.mimeType;
+                if (mat.base_color_mime.empty()) {
+                    const auto& b = img.image;
+                    if (b.size() > 4 && b[0] == 0x89 && b[1] == 'P') mat.base_color_mime = "image/png";
+                    else if (b.size() > 2 && b[0] == 0xFF && b[1] == 0xD8) mat.base_color_mime = "image/jpeg";
+                }
+                if (mat.base_color_mime.empty()) mat.base_color_image.clear();
+            }
+        }
+        mesh.materials.push_back(std::move(mat));
+    }
+
+    // Walk the default scene without recursion; a node reached twice means a cycle.
+    std::vector<int> roots;
+    if (!model.scenes.empty()) {
+        const int s = model.defaultScene >= 0 && model.defaultScene < static_cast<int>(model.scenes.size())
+                          ? model.defaultScene
+                          : 0;
+        roots = model.scenes[static_cast<std::size_t>(s)].nodes;
+    } else {
+        std::vector<char> is_child(model.nodes.size(), 0);
+        for (const auto& n : model.nodes)
+            for (int c : n.children)
+                if (c >= 0 && c < static_cast<int>(model.nodes.size())) is_child[static_cast<std::size_t>(c)] = 1;
+        for (std::size_t i = 0; i < model.nodes.size(); ++i)
+            if (!is_child[i]) roots.push_back(static_cast<int>(i));
+    }
+    const std::size_t n_nodes = model.nodes.size();
+    std::vector<Eigen::Matrix4d, Eigen::aligned_allocator<Eigen::Matrix4d>> world(n_nodes);
+    std::vector<char> seen(n_nodes, 0);
+    std::vector<int> order;
+    std::vector<std::pair<int, int>> stack; // node, parent
+    for (auto it = roots.rbegin(); it != roots.rend(); ++it) stack.emplace_back(*it, -1);
+    while (!stack.empty()) {
+        auto [n, parent] = stack.back();
+        stack.pop_back();
+        if (n < 0 || n >= static_cast<int>(n_nodes)) fail(path, "scene refers to missing node " + std::to_string(n));
+        if (seen[static_cast<std::size_t>(n)]) fail(path, "node graph has a cycle or a shared node (node " + std::to_string(n) + ")");
+        seen[static_cast<std::size_t>(n)] = 1;
+        const auto& node = model.nodes[static_cast<std::size_t>(n)];
+        const Eigen::Matrix4d local = node_local_matrix(node);
+        world[static_cast<std::size_t>(n)] = parent < 0 ? local : Eigen::Matrix4d(world[static_cast<std::size_t>(parent)] * local);
+        order.push_back(n);
+        for (auto c = node.children.rbegin(); c != node.children.rend(); ++c) stack.emplace_back(*c, n);
+    }
+
+    std::vector<Vec3> P, N;
+    std::vector<Eigen::Vector2d> T;
+    std::vector<std::array<int, 3>> tris;
+    std::vector<int> tri_mat;
+    bool any_normal = false, any_uv = false;
+    bool all_normal = true, all_uv = true;
+    for (int n : order) {
+        const auto& node = model.nodes[static_cast<std::size_t>(n)];
+        if (node.mesh < 0) continue;
+        if (node.mesh >= static_cast<int>(model.meshes.size())) fail(path, "node refers to missing mesh");
+        Eigen::Matrix4d M = world[static_cast<std::size_t>(n)];
+        // A skinned mesh is posed by its joints, not its node: use the bind pose of the first joint.
+        if (node.skin >= 0 && node.skin < static_cast<int>(model.skins.size())) {
+            const auto& skin = model.skins[static_cast<std::size_t>(node.skin)];
+            if (!skin.joints.empty() && skin.joints[0] >= 0 && skin.joints[0] < static_cast<int>(n_nodes) &&
+                seen[static_cast<std::size_t>(skin.joints[0])]) {
+                Eigen::Matrix4d ibm = Eigen::Matrix4d::Identity();
+                if (skin.inverseBindMatrices >= 0) {
+                    std::size_t cnt = 0;
+                    auto m = read_accessor(path, model, skin.inverseBindMatrices, 16, &cnt);
+                    if (cnt > 0)
+                        for (int c = 0; c < 4; ++c)
+                            for (int r = 0; r < 4; ++r) ibm(r, c) = m[static_cast<std::size_t>(c * 4 + r)];
+                }
+                M = world[static_cast<std::size_t>(skin.joints[0])] * ibm;
+            }
+        }
+        const Eigen::Matrix3d L = M.topLeftCorner<3, 3>();
+        const Eigen::Matrix3d NM = L.determinant() != 0 ? Eigen::Matrix3d(L.inverse().transpose()) : L;
+        const bool flip = L.determinant() < 0;
+        for (const auto& prim : model.meshes[static_cast<std::size_t>(node.mesh)].primitives) {
+            const int mode = prim.mode < 0 ? TINYGLTF_MODE_TRIANGLES : prim.mode;
+            if (mode != TINYGLTF_MODE_TRIANGLES && mode != TINYGLTF_MODE_TRIANGLE_STRIP &&
+                mode != TINYGLTF_MODE_TRIANGLE_FAN)
+                continue; // points and lines carry no surface
+            auto pos_it = prim.attributes.find("POSITION");
+            if (pos_it == prim.attributes.end()) continue;
+            std::size_t nv = 0;
+            const auto pos = read_accessor(path, model, pos_it->second, 3, &nv);
+            const int base = static_cast<int>(P.size());
+            for (std::size_t i = 0; i < nv; ++i) {
+                const Eigen::Vector4d p(pos[3 * i], pos[3 * i + 1], pos[3 * i + 2], 1.0);
+                P.push_back((M * p).head<3>());
+            }
+            auto nit = prim.attributes.find("NORMAL");
+            if (nit != prim.attributes.end()) {
+                std::size_t cnt = 0;
+                const auto nrm = read_accessor(path, model, nit->second, 3, &cnt);
+                if (cnt != nv) fail(path, "NORMAL count differs from POSITION count");
+                for (std::size_t i = 0; i < nv; ++i) {
+                    Vec3 v = NM * Vec3(nrm[3 * i], nrm[3 * i + 1], nrm[3 * i + 2]);
+                    const double len = v.norm();
+                    N.push_back(len > 0 ? Vec3(v / len) : v);
+                }
+                any_normal = true;
+            } else {
+                all_normal = false;
+                N.resize(P.size(), Vec3::Zero());
+            }
+            auto tit = prim.attributes.find("TEXCOORD_0");
+            if (tit != prim.attributes.end()) {
+                std::size_t cnt = 0;
+                const auto uv = read_accessor(path, model, tit->second, 2, &cnt);
+                if (cnt != nv) fail(path, "TEXCOORD_0 count differs from POSITION count");
+                for (std::size_t i = 0; i < nv; ++i) T.emplace_back(uv[2 * i], uv[2 * i + 1]);
+                any_uv = true;
+            } else {
+                all_uv = false;
+                T.resize(P.size(), Eigen::Vector2d::Zero());
+            }
+            std::vector<std::size_t> idx;
+            if (prim.indices >= 0) {
+                std::size_t cnt = 0;
+                const auto ind = read_accessor(path, model, prim.indices, 1, &cnt);
+                idx.reserve(cnt);
+                for (double d : ind) {
+                    if (!(d >= 0) || d >= static_cast<double>(nv))
+                        fail(path, "index " + std::to_string(static_cast<long long>(d)) + " out of range (primitive has " +
+                                       std::to_string(nv) + " vertices)");
+                    idx.push_back(static_cast<std::size_t>(d));
+                }
+            } else {
+                idx.resize(nv);
+                for (std::size_t i = 0; i < nv; ++i) idx[i] = i;
+            }
+            auto add = [&](std::size_t a, std::size_t b, std::size_t c) {
+                if (options.max_triangles && tris.size() >= options.max_triangles)
+                    fail(path, "more than " + std::to_string(options.max_triangles) + " triangles (limit)");
+                std::array<int, 3> t{base + static_cast<int>(a), base + static_cast<int>(b), base + static_cast<int>(c)};
+                if (flip) std::swap(t[1], t[2]);
+                tris.push_back(t);
+                tri_mat.push_back(prim.material >= 0 && prim.material < static_cast<int>(mesh.materials.size())
+                                      ? prim.material
+                                      : -1);
+            };
+            if (mode == TINYGLTF_MODE_TRIANGLES) {
+                for (std::size_t i = 0; i + 2 < idx.size(); i += 3) add(idx[i], idx[i + 1], idx[i + 2]);
+            } else if (mode == TINYGLTF_MODE_TRIANGLE_STRIP) {
+                for (std::size_t i = 0; i + 2 < idx.size(); ++i)
+                    if (i % 2 == 0) add(idx[i], idx[i + 1], idx[i + 2]);
+                    else add(idx[i + 1], idx[i], idx[i + 2]);
+            } else {
+                for (std::size_t i = 1; i + 1 < idx.size(); ++i) add(idx[0], idx[i], idx[i + 1]);
+            }
+        }
+    }
+    if (tris.empty()) fail(path, "no triangles in the default scene");
+    const auto nv = static_cast<Eigen::Index>(P.size());
+    mesh.V.resize(nv, 3);
+    for (Eigen::Index i = 0; i < nv; ++i) mesh.V.row(i) = P[static_cast<std::size_t>(i)].transpose();
+    mesh.F.resize(static_cast<Eigen::Index>(tris.size()), 3);
+    for (std::size_t f = 0; f < tris.size(); ++f)
+        for (int k = 0; k < 3; ++k) mesh.F(static_cast<Eigen::Index>(f), k) = tris[f][k];
+    if (any_normal && all_normal) {
+        mesh.N.resize(nv, 3);
+        for (Eigen::Index i = 0; i < nv; ++i) mesh.N.row(i) = N[static_cast<std::size_t>(i)].transpose();
+    }
+    if (any_uv) {
+        (void)all_uv; // vertices of primitives without UVs get (0, 0)
+        mesh.UV.resize(nv, 2);
+        for (Eigen::Index i = 0; i < nv; ++i) mesh.UV.row(i) = T[static_cast<std::size_t>(i)].transpose();
+    }
+    const bool any_material = std::any_of(tri_mat.begin(), tri_mat.end(), [](int m) { return m >= 0; });
+    if (any_material) {
+        // Faces without a material get a default one so every face has an index.
+        int fallback = -1;
+        mesh.face_material.resize(static_cast<Eigen::Index>(tri_mat.size()));
+        for (std::size_t f = 0; f < tri_mat.size(); ++f) {
+            int m = tri_mat[f];
+            if (m < 0) {
+                if (fallback < 0) {
+                    fallback = static_cast<int>(mesh.materials.size());
+                    Material d;
+                    d.name = "default";
+                    mesh.materials.push_back(d);
+                }
+                m = fallback;
+            }
+            mesh.face_material[static_cast<Eigen::Index>(f)] = m;
+        }
+    } else {
+        mesh.materials.clear();
+    }
+    return mesh;
+}
+
+void validate(const std::string& path, const Mesh& mesh) {
+    if (mesh.F.rows() == 0) fail(path, "mesh has no faces");
+    if (mesh.V.rows() == 0) fail(path, "mesh has no vertices");
+    for (Eigen::Index i = 0; i < mesh.V.rows(); ++i)
+        for (int k = 0; k < 3; ++k)
+            if (!std::isfinite(mesh.V(i, k)))
+                fail(path, "vertex " + std::to_string(i) + " has a non-finite coordinate (" +
+                               (std::isnan(mesh.V(i, k)) ? std::string("nan") : std::string("inf")) + ")");
+    const int nv = static_cast<int>(mesh.V.rows());
+    for (Eigen::Index f = 0; f < mesh.F.rows(); ++f)
+        for (int k = 0; k < 3; ++k)
+            if (mesh.F(f, k) < 0 || mesh.F(f, k) >= nv)
+                fail(path, "face " + std::to_string(f) + " refers to vertex " + std::to_string(mesh.F(f, k)) +
+                               " of " + std::to_string(nv));
+}
+
+} // namespace
+
+Mesh load_mesh(const std::string& path, const LoadOptions& options) {
+    const std::string ext = lower_extension(path);
+    if (std::find(mesh_extensions().begin(), mesh_extensions().end(), ext) == mesh_extensions().end())
+        fail(path, ext.empty() ? "no file extension (expected .obj, .off, .ply, .stl, .gltf or .glb)"
+                               : "unknown extension '." + ext + "' (expected .obj, .off, .ply, .stl, .gltf or .glb)");
+    std::error_code ec;
+    if (!fs::exists(path, ec)) fail(path, "no such file");
+    Mesh mesh = (ext == "gltf" || ext == "glb") ? load_gltf(path, ext, options) : load_with_openmesh(path, ext, options);
+    validate(path, mesh);
+    if (mesh.N.rows() != 0 && !mesh.N.allFinite()) mesh.N.resize(0, 3);
+    if (mesh.UV.rows() != 0 && !mesh.UV.allFinite()) mesh.UV.resize(0, 2);
+    return mesh;
+}
+
+} // namespace autorig

@@ -1,0 +1,42 @@
+#include "autorig/normalize.h"
+
+#include "autorig/errors.h"
+
+namespace autorig {
+
+Eigen::Matrix3d orientation_rotation(Axis up, Axis forward) {
+    const Vec3 u = axis_vector(up), f = axis_vector(forward);
+    if (std::abs(u.dot(f)) > 0.5)
+        throw InputError("up (" + to_string(up) + ") and forward (" + to_string(forward) + ") must be different axes");
+    const Vec3 left = u.cross(f); // +Y up, +Z forward => left is +X
+    Eigen::Matrix3d R;
+    R.row(0) = left.transpose();
+    R.row(1) = u.transpose();
+    R.row(2) = f.transpose();
+    return R;
+}
+
+Points Frame::to_canonical(const Points& input) const {
+    return input * rotation.transpose();
+}
+
+Points Frame::to_unit(const Points& input) const {
+    Points out = to_canonical(input);
+    for (Eigen::Index i = 0; i < out.rows(); ++i) out.row(i) = canonical_to_unit(out.row(i).transpose()).transpose();
+    return out;
+}
+
+Frame normalize(const Points& V, const NormalizeOptions& options) {
+    Frame frame;
+    frame.up = options.up;
+    frame.forward = options.forward;
+    frame.rotation = orientation_rotation(options.up, options.forward);
+    const Points C = frame.to_canonical(V);
+    const Vec3 lo = C.colwise().minCoeff().transpose(), hi = C.colwise().maxCoeff().transpose();
+    frame.center = 0.5 * (lo + hi);
+    const double side = (hi - lo).maxCoeff();
+    frame.scale = side > 0 ? 1.0 / side : 1.0;
+    return frame;
+}
+
+} // namespace autorig

@@ -1,0 +1,30 @@
+find_package(Catch2 2 REQUIRED)
+include(Catch)
+
+add_library(autorig_test_main OBJECT test_main.cpp)
+target_link_libraries(autorig_test_main PUBLIC Catch2::Catch2 autorig::autorig)
+
+# Paths the tests read from and write to.
+set(AUTORIG_TEST_DEFS
+  AUTORIG_DATA_DIR="${PROJECT_SOURCE_DIR}/data"
+  AUTORIG_TESTS_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
+  AUTORIG_TEST_OUT="${CMAKE_CURRENT_BINARY_DIR}/out"
+  AUTORIG_CLI="$<TARGET_FILE:autorig_cli>")
+file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/out)
+
+# Every tests/test_<name>.cpp is one executable; each TEST_CASE is one ctest entry.
+file(GLOB AUTORIG_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
+foreach(src ${AUTORIG_TEST_SOURCES})
+  get_filename_component(name ${src} NAME_WE)
+  add_executable(${name} ${src} $<TARGET_OBJECTS:autorig_test_main>)
+  target_link_libraries(${name} PRIVATE Catch2::Catch2 autorig::autorig nlohmann_json::nlohmann_json)
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_compile_definitions(${name} PRIVATE ${AUTORIG_TEST_DEFS})
+  add_dependencies(${name} autorig_cli)
+  catch_discover_tests(${name} TEST_PREFIX "${name}:" PROPERTIES TIMEOUT 300)
+endforeach()
+
+# JavaScript checks of written glTF files (Khronos validator, three.js), when node exists.
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/js/CMakeLists.txt)
+  add_subdirectory(js)
+endif()
