@@ -140,7 +140,12 @@ private:
 };
 
 // Header sanity checks, so a lying count cannot make a reader allocate or loop for it.
-void check_counts_against_size(const std::string& path, const std::string& ext, const std::string& data) {
+struct HeaderCounts {
+    long long vertices = -1, faces = -1; // as the header declares them; -1 when the format has none
+};
+
+HeaderCounts check_counts_against_size(const std::string& path, const std::string& ext, const std::string& data) {
+    HeaderCounts counts;
     const std::size_t size = data.size();
     if (ext == "stl") {
         const bool ascii = size >= 5 && data.compare(0, 5, "solid") == 0 &&
@@ -177,7 +182,45 @@ void check_counts_against_size(const std::string& path, const std::string& ext, 
                 if (min_bytes > static_cast<double>(size))
                     fail(path, "PLY header claims " + std::to_string(static_cast<long long>(count)) + " " + kind +
                                    " elements, more than the file can hold");
+                if (kind == "vertex") counts.vertices = static_cast<long long>(count);
+                if (kind == "face") counts.faces = static_cast<long long>(count);
             }
+        }
+    } else if (ext == "obj") {
+        // OpenMesh silently skips vertices it cannot parse (nan, inf) and wraps huge face
+        // indices; check both here so the message names the real problem and line.
+        std::size_t line_no = 0, nv = 0, pos = 0;
+        while (pos < size) {
+            std::size_t end = data.find('\n', pos);
+            if (end == std::string::npos) end = size;
+            ++line_no;
+            std::size_t p = pos;
+            while (p < end && (data[p] == ' ' || data[p] == '\t')) ++p;
+            if (p + 1 < end && data[p] == 'v' && (data[p + 1] == ' ' || data[p + 1] == '\t')) {
+                const std::string line = data.substr(p + 2, end - p - 2);
+                const char* s = line.c_str();
+                for (int k = 0; k < 3; ++k) {
+                    char* e = nullptr;
+                    const double v = std::strtod(s, &e);
+                    if (e == s) fail(path, "line " + std::to_string(line_no) + ": vertex with fewer than 3 numbers");
+                    if (!std::isfinite(v))
+                        fail(path, "line " + std::to_string(line_no) + ": vertex has a non-finite coordinate");
+                    s = e;
+                }
+                ++nv;
+            } else if (p + 1 < end && data[p] == 'f' && (data[p + 1] == ' ' || data[p + 1] == '\t')) {
+                const std::string line = data.substr(p + 2, end - p - 2);
+                std::istringstream ls(line);
+                std::string tok;
+                while (ls >> tok) {
+                    const long long idx = std::atoll(tok.c_str());
+                    const long long n = static_cast<long long>(nv);
+                    if (idx == 0 || idx > n || idx < -n)
+                        fail(path, "line " + std::to_string(line_no) + ": face refers to vertex " + tok.substr(0, tok.find('/')) +
+                                       " but only " + std::to_string(nv) + " vertices are defined before it");
+                }
+            }
+            pos = end + 1;
         }
     } else if (ext == "off") {
         std::istringstream in(data.substr(0, std::min<std::size_t>(size, 4096)));
@@ -201,8 +244,11 @@ void check_counts_against_size(const std::string& path, const std::string& ext, 
             if ((nv + nf) * 2.0 > static_cast<double>(size))
                 fail(path, "OFF header claims " + std::to_string(static_cast<long long>(nv)) + " vertices and " +
                                std::to_string(static_cast<long long>(nf)) + " faces, more than the file can hold");
+            counts.vertices = static_cast<long long>(nv);
+            counts.faces = static_cast<long long>(nf);
         }
     }
+    return counts;
 }
 
 std::mutex openmesh_mutex; // OpenMesh's IO manager and log streams are global state
@@ -210,7 +256,7 @@ std::mutex openmesh_mutex; // OpenMesh's IO manager and log streams are global s
 Mesh load_with_openmesh(const std::string& path, const std::string& ext, const LoadOptions& options) {
     const std::string data = read_file(path);
     if (data.empty()) fail(path, "empty file");
-    check_counts_against_size(path, ext, data);
+    const HeaderCounts declared = check_counts_against_size(path, ext, data);
     RawImporter importer;
     importer.max_triangles = options.max_triangles;
     bool ok = false;
@@ -232,11 +278,20 @@ Mesh load_with_openmesh(const std::string& path, const std::string& ext, const L
     }
     if (importer.too_many)
         fail(path, "more than " + std::to_string(options.max_triangles) + " triangles (limit)");
+    if (declared.vertices >= 0 && static_cast<long long>(importer.points.size()) < declared.vertices)
+        fail(path, "header declares " + std::to_string(declared.vertices) + " vertices but only " +
+                       std::to_string(importer.points.size()) + " could be read (truncated or unparsable data)");
     if (!ok && importer.triangles.empty()) fail(path, "unreadable or corrupt " + ext + " content");
     if (importer.bad_faces > 0 && importer.triangles.empty())
         fail(path, std::to_string(importer.bad_faces) + " faces with vertex indices out of range, no valid face");
+    if (declared.vertices >= 0 && static_cast<long long>(importer.points.size()) != declared.vertices)
+        fail(path, "header declares " + std::to_string(declared.vertices) + " vertices but " +
+                       std::to_string(importer.points.size()) + " could be read (truncated or unparsable data)");
     if (importer.bad_faces > 0)
         fail(path, std::to_string(importer.bad_faces) + " face(s) with vertex indices out of range");
+    if (declared.faces >= 0 && static_cast<long long>(importer.triangles.size()) < declared.faces)
+        fail(path, "header declares " + std::to_string(declared.faces) + " faces but " +
+                       std::to_string(importer.triangles.size()) + " could be read (truncated or unparsable data)");
     Mesh mesh;
     mesh.source = path;
     const auto nv = static_cast<Eigen::Index>(importer.points.size());

@@ -1,0 +1,25 @@
+#!/usr/bin/env bash
+# Installs what autorig needs to build and test on Debian 12 / Ubuntu, as root or with sudo.
+# Installs only what is missing; safe to run again.
+set -euo pipefail
+packages=(build-essential cmake pkg-config libeigen3-dev libopenmesh-dev libtinygltf-dev nlohmann-json3-dev
+          libcli11-dev catch2 libstb-dev)
+# Node.js runs the Khronos glTF validator and the three.js checks in the test suite.
+command -v node >/dev/null 2>&1 || packages+=(nodejs)
+command -v npm >/dev/null 2>&1 || packages+=(npm)
+missing=()
+for p in "${packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+[ ${#missing[@]} -eq 0 ] && exit 0
+if [ "$(id -u)" -eq 0 ]; then
+  sudo=()
+elif command -v sudo >/dev/null 2>&1; then
+  sudo=(sudo)
+else
+  echo "install-deps: need root or sudo to install: ${missing[*]}" >&2
+  exit 1
+fi
+echo "install-deps: installing ${missing[*]}" >&2
+"${sudo[@]}" apt-get update -qq
+DEBIAN_FRONTEND=noninteractive "${sudo[@]}" apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
