@@ -1,0 +1,64 @@
+#pragma once
+// Test helper: a complete Rig from an artist-rigged character in data/characters
+// (NAME.obj + NAME.joints.json + NAME.weights.json), without the rigging pipeline.
+#include "autorig/mesh_io.h"
+#include "autorig/rig.h"
+
+#include <nlohmann/json.hpp>
+
+#include <fstream>
+#include <map>
+#include <stdexcept>
+#include <string>
+
+namespace autorig_test {
+
+inline nlohmann::json read_json(const std::string& path) {
+    std::ifstream in(path);
+    if (!in) throw std::runtime_error("cannot open " + path);
+    return nlohmann::json::parse(in);
+}
+
+/// The artist rig of data/characters/NAME. When `template_names` is set, joints that
+/// NAME.map.json assigns to a template role are renamed to that role (hips, spine, ...),
+/// so that motions retarget onto the artist skeleton.
+inline autorig::Rig character_rig(const std::string& data_dir, const std::string& name, bool template_names = false) {
+    using namespace autorig;
+    const std::string base = data_dir + "/characters/" + name;
+    Rig rig;
+    rig.mesh = load_mesh(base + ".obj");
+    const auto joints = read_json(base + ".joints.json");
+    std::map<std::string, std::string> rename;
+    if (template_names) {
+        const auto map = read_json(base + ".map.json");
+        for (const auto& [role, artist] : map["joints"].items())
+            if (artist.is_string()) rename[artist.get<std::string>()] = role;
+    }
+    rig.skeleton.name = name;
+    rig.skeleton.space = SkeletonSpace::Mesh;
+    for (const auto& j : joints["joints"]) {
+        Joint jt;
+        jt.name = j["name"].get<std::string>();
+        if (auto it = rename.find(jt.name); it != rename.end()) jt.name = it->second;
+        jt.parent = j["parent"].get<int>();
+        for (int c = 0; c < 3; ++c) jt.position[c] = j["position"][c].get<double>();
+        rig.skeleton.joints.push_back(jt);
+    }
+    const auto w = read_json(base + ".weights.json");
+    std::vector<Eigen::Triplet<double>> trips;
+    const auto& verts = w["vertices"];
+    for (std::size_t v = 0; v < verts.size(); ++v)
+        for (const auto& e : verts[v]) trips.emplace_back(int(v), e[0].get<int>(), e[1].get<double>());
+    rig.weights.resize(rig.mesh.V.rows(), Eigen::Index(rig.skeleton.joints.size()));
+    rig.weights.setFromTriplets(trips.begin(), trips.end());
+    rig.weights.makeCompressed();
+    return rig;
+}
+
+/// The four artist-rigged characters.
+inline const std::vector<std::string>& character_names() {
+    static const std::vector<std::string> names{"cesiumman", "brainstem", "riggedfigure", "fox"};
+    return names;
+}
+
+} // namespace autorig_test

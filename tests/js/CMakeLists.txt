@@ -1,0 +1,57 @@
+# JavaScript checks of the glTF files autorig writes: the Khronos glTF-Validator and
+# three.js skinning (GLTFLoader under Node). Needs node and npm; the two packages are
+# installed into the build tree with `npm ci` from the pinned package-lock.json.
+find_program(AUTORIG_NODE node)
+find_program(AUTORIG_NPM npm)
+if(NOT AUTORIG_NODE OR NOT AUTORIG_NPM)
+  message(STATUS "node/npm not found: skipping the glTF JavaScript checks")
+  return()
+endif()
+
+set(AUTORIG_JS_PREFIX ${CMAKE_CURRENT_BINARY_DIR}/npm)
+set(AUTORIG_JS_OUT ${CMAKE_CURRENT_BINARY_DIR}/files)
+
+# Small program writing the test files from the artist rigs in data/characters.
+add_executable(make_gltf_test_files make_test_files.cpp)
+target_link_libraries(make_gltf_test_files PRIVATE autorig::autorig nlohmann_json::nlohmann_json)
+target_compile_definitions(make_gltf_test_files PRIVATE AUTORIG_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
+
+# Fixtures: npm packages, then the files; each check requires both. `npm ci --prefix`
+# reads the lock file from the prefix, so both manifests are copied there.
+configure_file(package.json ${AUTORIG_JS_PREFIX}/package.json COPYONLY)
+configure_file(package-lock.json ${AUTORIG_JS_PREFIX}/package-lock.json COPYONLY)
+add_test(NAME js:npm_install
+  COMMAND ${AUTORIG_NPM} ci --prefix ${AUTORIG_JS_PREFIX} --ignore-scripts --no-audit --no-fund)
+set_tests_properties(js:npm_install PROPERTIES FIXTURES_SETUP autorig_npm TIMEOUT 600)
+
+add_test(NAME js:make_files COMMAND make_gltf_test_files ${AUTORIG_JS_OUT})
+set_tests_properties(js:make_files PROPERTIES FIXTURES_SETUP autorig_gltf_files TIMEOUT 300)
+
+set(AUTORIG_JS_FILES
+  ${AUTORIG_JS_OUT}/cesiumman.glb ${AUTORIG_JS_OUT}/brainstem.glb ${AUTORIG_JS_OUT}/riggedfigure.glb
+  ${AUTORIG_JS_OUT}/fox.glb ${AUTORIG_JS_OUT}/cesiumman_zup.glb ${AUTORIG_JS_OUT}/cesiumman_7influences.glb
+  ${AUTORIG_JS_OUT}/cesiumman_animated.glb)
+
+add_test(NAME js:validate
+  COMMAND ${AUTORIG_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/validate.mjs ${AUTORIG_JS_FILES}
+          ${AUTORIG_JS_OUT}/riggedfigure.gltf ${AUTORIG_JS_OUT}/riggedfigure_materials.glb)
+add_test(NAME js:skin_check
+  COMMAND ${AUTORIG_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/skin_check.mjs ${AUTORIG_JS_FILES} ${AUTORIG_JS_OUT}/riggedfigure.gltf)
+set_tests_properties(js:validate js:skin_check PROPERTIES
+  FIXTURES_REQUIRED "autorig_npm;autorig_gltf_files"
+  ENVIRONMENT "AUTORIG_NODE_PREFIX=${AUTORIG_JS_PREFIX}"
+  TIMEOUT 600)
+
+# The CLI end to end (issue 6): rig a Pinocchio demo mesh with walk.txt, then check it.
+add_test(NAME js:cli_rig_walk
+  COMMAND ${CMAKE_COMMAND}
+          -DCLI=$<TARGET_FILE:autorig_cli> -DNODE=${AUTORIG_NODE}
+          -DMESH=${PROJECT_SOURCE_DIR}/data/pinocchio/meshes/test.obj
+          -DMOTION=${PROJECT_SOURCE_DIR}/data/pinocchio/motions/walk.txt
+          -DOUT=${AUTORIG_JS_OUT}/cli_test_walk.glb
+          -DSCRIPTS=${CMAKE_CURRENT_SOURCE_DIR}
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/cli_rig_walk.cmake)
+set_tests_properties(js:cli_rig_walk PROPERTIES
+  FIXTURES_REQUIRED autorig_npm
+  ENVIRONMENT "AUTORIG_NODE_PREFIX=${AUTORIG_JS_PREFIX}"
+  TIMEOUT 900)
