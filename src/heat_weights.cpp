@@ -7,6 +7,7 @@
 
 #include <Eigen/SparseCholesky>
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <numeric>
@@ -30,6 +31,15 @@ Vec3 closest_on_segment(const Vec3& p, const Vec3& a, const Vec3& b) {
     return a + t * ab;
 }
 
+constexpr int kMaxShares = 4; // joints that can share a vertex's heat (exact ties)
+
+// The joints (columns) whose bones are nearest to a vertex, with their shares.
+struct Share {
+    int n = 0;
+    std::array<int, kMaxShares> col{};
+    std::array<double, kMaxShares> w{};
+};
+
 struct Column {
     int joint;
     double value;
@@ -38,6 +48,49 @@ struct Column {
 // Deterministic "largest first" order: by value, then by lower joint index.
 bool larger(const Column& x, const Column& y) {
     return x.value > y.value || (x.value == y.value && x.joint < y.joint);
+}
+
+// Keeps the k largest positive entries of row[0, n) (pruning those below `prune` times
+// their sum, never the largest), renormalized and sorted by joint; returns the count.
+int select_row(Column* row, int n, int k, double prune) {
+    int m = 0;
+    for (int i = 0; i < n; ++i)
+        if (row[i].value > 0.0) row[m++] = row[i];
+    if (m == 0) return 0;
+    const int keep_max = std::min(m, std::max(k, 1));
+    std::partial_sort(row, row + keep_max, row + m, larger);
+    double total = 0.0;
+    for (int i = 0; i < keep_max; ++i) total += row[i].value;
+    int keep = 1;
+    while (keep < keep_max && row[keep].value >= prune * total) ++keep;
+    total = 0.0;
+    for (int i = 0; i < keep; ++i) total += row[i].value;
+    std::sort(row, row + keep, [](const Column& x, const Column& y) { return x.joint < y.joint; });
+    for (int i = 0; i < keep; ++i) row[i].value /= total;
+    return keep;
+}
+
+// Row-major sparse matrix from per-row (joint, value) lists of at most `stride` entries.
+Weights assemble_rows(Eigen::Index rows, Eigen::Index cols, const std::vector<Column>& entries,
+                      const std::vector<int>& count, int stride) {
+    Weights W(rows, cols);
+    std::size_t nnz = 0;
+    for (int c : count) nnz += static_cast<std::size_t>(c);
+    W.resizeNonZeros(static_cast<Eigen::Index>(nnz));
+    int* outer = W.outerIndexPtr();
+    int* inner = W.innerIndexPtr();
+    double* value = W.valuePtr();
+    outer[0] = 0;
+    std::size_t at = 0;
+    for (Eigen::Index i = 0; i < rows; ++i) {
+        const std::size_t base = static_cast<std::size_t>(i) * static_cast<std::size_t>(stride);
+        for (int k = 0; k < count[static_cast<std::size_t>(i)]; ++k, ++at) {
+            inner[at] = entries[base + static_cast<std::size_t>(k)].joint;
+            value[at] = entries[base + static_cast<std::size_t>(k)].value;
+        }
+        outer[i + 1] = static_cast<int>(at);
+    }
+    return W;
 }
 
 } // namespace
@@ -69,30 +122,18 @@ std::vector<Bone> skeleton_bones(const Skeleton& skeleton) {
 }
 
 Weights limit_influences(const Weights& W, int k, double prune_threshold) {
-    Weights out(W.rows(), W.cols());
-    std::vector<Eigen::Triplet<double>> triplets;
-    triplets.reserve(static_cast<std::size_t>(W.rows()) * static_cast<std::size_t>(std::max(k, 1)));
+    const int stride = std::max(k, 1);
+    std::vector<Column> entries(static_cast<std::size_t>(W.rows()) * static_cast<std::size_t>(stride));
+    std::vector<int> count(static_cast<std::size_t>(W.rows()), 0);
     std::vector<Column> row;
-    for (Eigen::Index i = 0; i < W.outerSize(); ++i) {
+    for (Eigen::Index i = 0; i < W.rows(); ++i) {
         row.clear();
-        for (Weights::InnerIterator it(W, i); it; ++it)
-            if (it.value() > 0.0) row.push_back({static_cast<int>(it.col()), it.value()});
-        if (row.empty()) continue;
-        std::sort(row.begin(), row.end(), larger);
-        if (static_cast<int>(row.size()) > k) row.resize(static_cast<std::size_t>(std::max(k, 1)));
-        double total = 0.0;
-        for (const Column& c : row) total += c.value;
-        // Prune relative to the row's mass, never the largest entry.
-        std::size_t keep = 1;
-        while (keep < row.size() && row[keep].value >= prune_threshold * total) ++keep;
-        row.resize(keep);
-        total = 0.0;
-        for (const Column& c : row) total += c.value;
-        std::sort(row.begin(), row.end(), [](const Column& x, const Column& y) { return x.joint < y.joint; });
-        for (const Column& c : row) triplets.emplace_back(static_cast<int>(i), c.joint, c.value / total);
+        for (Weights::InnerIterator it(W, i); it; ++it) row.push_back({static_cast<int>(it.col()), it.value()});
+        const int n = select_row(row.data(), static_cast<int>(row.size()), k, prune_threshold);
+        std::copy(row.begin(), row.begin() + n, entries.begin() + static_cast<std::ptrdiff_t>(i * stride));
+        count[static_cast<std::size_t>(i)] = n;
     }
-    out.setFromTriplets(triplets.begin(), triplets.end());
-    return out;
+    return assemble_rows(W.rows(), W.cols(), entries, count, stride);
 }
 
 Weights heat_weights(const Points& V_in, const Triangles& F, const Skeleton& skeleton,
@@ -160,20 +201,24 @@ Weights heat_weights(const Points& V_in, const Triangles& F, const Skeleton& ske
     report_progress(progress, "heat_weights", 0.05);
     check_cancel(progress);
     std::vector<double> heat(nv);
-    Eigen::MatrixXd P = Eigen::MatrixXd::Zero(nv, nc);
+    std::vector<Share> share(static_cast<std::size_t>(nv));
     const int nb = static_cast<int>(bones.size());
     const double c = options.heat_constant;
     parallel_for(static_cast<std::size_t>(nv), options.threads, [&](std::size_t iv) {
+        // Per-thread scratch: this runs once per vertex.
+        thread_local std::vector<std::pair<double, int>> order;
+        thread_local std::vector<Vec3> closest;
+        thread_local std::vector<int> ignore, chosen;
         const Eigen::Index i = static_cast<Eigen::Index>(iv);
         const Vec3 v = V.row(i).transpose();
-        std::vector<std::pair<double, int>> order(nb);
-        std::vector<Vec3> closest(nb);
+        order.resize(static_cast<std::size_t>(nb));
+        closest.resize(static_cast<std::size_t>(nb));
         for (int b = 0; b < nb; ++b) {
             closest[b] = closest_on_segment(v, bones[b].a, bones[b].b);
             order[b] = {(closest[b] - v).norm(), b};
         }
         std::sort(order.begin(), order.end());
-        const std::vector<int> ignore(ring.begin() + ring_start[i], ring.begin() + ring_start[i + 1]);
+        ignore.assign(ring.begin() + ring_start[i], ring.begin() + ring_start[i + 1]);
         auto visible = [&](int b) {
             const double len = (closest[b] - v).norm();
             if (len <= kVisibilityEps) return true;
@@ -181,7 +226,7 @@ Weights heat_weights(const Points& V_in, const Triangles& F, const Skeleton& ske
             return !bvh.segment_hits(v, closest[b], eps, 1.0 - eps, ignore);
         };
         double dmin = -1.0;
-        std::vector<int> chosen;
+        chosen.clear();
         for (const auto& [d, b] : order) {
             if (dmin >= 0.0 && d > dmin * (1.0 + kTieTolerance) + 1e-12) break;
             if (!visible(b)) continue;
@@ -197,16 +242,33 @@ Weights heat_weights(const Points& V_in, const Triangles& F, const Skeleton& ske
         }
         const double d = std::max(dmin, kMinBoneDistance);
         heat[i] = c / (d * d);
-        for (int b : chosen) P(i, column_of[bones[b].joint]) += 1.0 / static_cast<double>(chosen.size());
+        // Tied bones share the vertex; bones of one joint add up (at most kMaxShares joints).
+        Share& sh = share[iv];
+        for (int b : chosen) {
+            const int col = column_of[bones[b].joint];
+            int k = 0;
+            while (k < sh.n && sh.col[k] != col) ++k;
+            if (k == sh.n) {
+                if (sh.n == kMaxShares) continue;
+                sh.col[k] = col;
+                sh.w[k] = 0.0;
+                ++sh.n;
+            }
+            sh.w[k] += 1.0;
+        }
+        double total = 0.0;
+        for (int k = 0; k < sh.n; ++k) total += sh.w[k];
+        for (int k = 0; k < sh.n; ++k) sh.w[k] /= total;
     });
     report_progress(progress, "heat_weights", 0.3);
     check_cancel(progress);
 
     // Cotangent stiffness L (symmetric, positive semi-definite per triangle: it is the
     // Gram matrix of the rotated edges over 4 area) and barycentric vertex areas.
-    std::vector<double> area(nv, 0.0);
-    std::vector<Eigen::Triplet<double>> triplets;
-    triplets.reserve(static_cast<std::size_t>(9 * nf + nv));
+    // Edge weights go to the lower vertex of each edge, in face order (deterministic sums).
+    std::vector<double> area(nv, 0.0), diagonal(nv, 0.0);
+    std::vector<int> edge_start(nv + 1, 0);
+    std::vector<std::array<double, 3>> face_w(static_cast<std::size_t>(nf), {0.0, 0.0, 0.0});
     double total_area = 0.0;
     for (Eigen::Index f = 0; f < nf; ++f) {
         const int idx[3] = {F(f, 0), F(f, 1), F(f, 2)};
@@ -215,28 +277,70 @@ Weights heat_weights(const Points& V_in, const Triangles& F, const Skeleton& ske
         const double sum_sq = (p[1] - p[0]).squaredNorm() + (p[2] - p[1]).squaredNorm() + (p[0] - p[2]).squaredNorm();
         for (int k = 0; k < 3; ++k) area[idx[k]] += twice_area / 6.0;
         total_area += twice_area / 2.0;
+        for (int k = 0; k < 3; ++k) ++edge_start[std::min(idx[k], idx[(k + 1) % 3]) + 1];
         if (!(twice_area > kDegenerateRatio * sum_sq)) continue; // sliver: no reliable angles
         if (idx[0] == idx[1] || idx[1] == idx[2] || idx[0] == idx[2]) continue;
         for (int k = 0; k < 3; ++k) {
             const int a = k, b = (k + 1) % 3, o = (k + 2) % 3; // edge a-b opposite o
-            const double cot = (p[a] - p[o]).dot(p[b] - p[o]) / twice_area;
-            const double w = 0.5 * cot;
-            triplets.emplace_back(idx[a], idx[b], -w);
-            triplets.emplace_back(idx[b], idx[a], -w);
-            triplets.emplace_back(idx[a], idx[a], w);
-            triplets.emplace_back(idx[b], idx[b], w);
+            const double w = 0.5 * (p[a] - p[o]).dot(p[b] - p[o]) / twice_area;
+            face_w[static_cast<std::size_t>(f)][k] = w;
+            diagonal[idx[a]] += w;
+            diagonal[idx[b]] += w;
         }
     }
+    std::partial_sum(edge_start.begin(), edge_start.end(), edge_start.begin());
+    std::vector<std::pair<int, double>> half(static_cast<std::size_t>(3 * nf)); // (higher vertex, -w)
+    {
+        std::vector<int> fill(edge_start.begin(), edge_start.end() - 1);
+        for (Eigen::Index f = 0; f < nf; ++f)
+            for (int k = 0; k < 3; ++k) {
+                const int a = F(f, k), b = F(f, (k + 1) % 3);
+                half[static_cast<std::size_t>(fill[std::min(a, b)]++)] = {std::max(a, b),
+                                                                          -face_w[static_cast<std::size_t>(f)][k]};
+            }
+    }
+    std::vector<std::array<double, 3>>().swap(face_w);
     // Vertices with (almost) no area keep a tiny one so that A H > 0 everywhere.
     const double area_floor = 1e-10 * std::max(total_area / static_cast<double>(nv), 1e-12);
     Eigen::VectorXd mass_heat(nv);
-    for (Eigen::Index i = 0; i < nv; ++i) {
-        mass_heat[i] = std::max(area[i], area_floor) * heat[i];
-        triplets.emplace_back(static_cast<int>(i), static_cast<int>(i), mass_heat[i]);
-    }
+    for (Eigen::Index i = 0; i < nv; ++i) mass_heat[i] = std::max(area[i], area_floor) * heat[i];
+    // Lower triangle, column by column: the diagonal, then the merged edges below it.
+    std::vector<int> col_count(nv);
+    parallel_for(static_cast<std::size_t>(nv), options.threads, [&](std::size_t j) {
+        auto begin = half.begin() + edge_start[j], end = half.begin() + edge_start[j + 1];
+        std::stable_sort(begin, end, [](const auto& x, const auto& y) { return x.first < y.first; });
+        int unique = 0;
+        for (auto it = begin; it != end; ++it)
+            if (it == begin || it->first != (it - 1)->first) ++unique;
+        col_count[j] = unique + 1;
+    });
     Eigen::SparseMatrix<double> M(nv, nv);
-    M.setFromTriplets(triplets.begin(), triplets.end());
-    std::vector<Eigen::Triplet<double>>().swap(triplets);
+    {
+        std::size_t nnz = 0;
+        for (int k : col_count) nnz += static_cast<std::size_t>(k);
+        M.resizeNonZeros(static_cast<Eigen::Index>(nnz));
+        int* outer = M.outerIndexPtr();
+        int* inner = M.innerIndexPtr();
+        double* value = M.valuePtr();
+        outer[0] = 0;
+        for (Eigen::Index j = 0; j < nv; ++j) outer[j + 1] = outer[j] + col_count[j];
+        parallel_for(static_cast<std::size_t>(nv), options.threads, [&](std::size_t j) {
+            int at = outer[j];
+            inner[at] = static_cast<int>(j);
+            value[at] = diagonal[j] + mass_heat[static_cast<Eigen::Index>(j)];
+            for (int e = edge_start[j]; e < edge_start[j + 1]; ++e) {
+                const auto& [row, w] = half[static_cast<std::size_t>(e)];
+                if (e == edge_start[j] || row != half[static_cast<std::size_t>(e - 1)].first) {
+                    ++at;
+                    inner[at] = row;
+                    value[at] = w;
+                } else {
+                    value[at] += w;
+                }
+            }
+        });
+    }
+    std::vector<std::pair<int, double>>().swap(half);
     report_progress(progress, "heat_weights", 0.4);
     check_cancel(progress);
 
@@ -244,38 +348,86 @@ Weights heat_weights(const Points& V_in, const Triangles& F, const Skeleton& ske
     ldlt.compute(M);
     if (ldlt.info() != Eigen::Success)
         throw RigError("heat weights: the heat system could not be factorized (" + std::to_string(nv) + " vertices)");
+    M.resize(0, 0);
+    M.data().squeeze();
     report_progress(progress, "heat_weights", 0.7);
     check_cancel(progress);
 
-    Eigen::MatrixXd X(nv, nc);
-    parallel_for(static_cast<std::size_t>(nc), options.threads, [&](std::size_t col) {
-        const Eigen::VectorXd rhs = mass_heat.cwiseProduct(P.col(static_cast<Eigen::Index>(col)));
-        X.col(static_cast<Eigen::Index>(col)) = ldlt.solve(rhs);
+    // Solves for blocks of columns at once: L is read once per block instead of once per
+    // column. Each column sees the same operations in the same order whatever the
+    // blocking, so the result does not depend on the thread count.
+    using RowBlock = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+    const int threads = resolve_threads(options.threads);
+    const int width = std::max(1, (nc + threads - 1) / threads);
+    const int blocks = (nc + width - 1) / width;
+    std::vector<RowBlock> Y(static_cast<std::size_t>(blocks));
+    const auto& Lmat = ldlt.matrixL().nestedExpression(); // strictly lower, unit diagonal implied
+    const Eigen::VectorXd& D = ldlt.vectorD();
+    const auto& perm = ldlt.permutationP().indices();
+    parallel_for(static_cast<std::size_t>(blocks), options.threads, [&](std::size_t blk) {
+        const int c0 = static_cast<int>(blk) * width, w = std::min(width, nc - c0);
+        RowBlock& y = Y[blk];
+        y.resize(nv, w);
+        y.setZero();
+        for (Eigen::Index i = 0; i < nv; ++i) { // y = P b, b = A H p
+            const Share& sh = share[static_cast<std::size_t>(i)];
+            for (int k = 0; k < sh.n; ++k)
+                if (sh.col[k] >= c0 && sh.col[k] < c0 + w) y(perm[i], sh.col[k] - c0) = mass_heat[i] * sh.w[k];
+        }
+        const int* Lp = Lmat.outerIndexPtr();
+        const int* Li = Lmat.innerIndexPtr();
+        const double* Lx = Lmat.valuePtr();
+        double* yd = y.data();
+        for (Eigen::Index j = 0; j < nv; ++j) { // L z = y
+            const double* yj = yd + j * w;
+            for (int p = Lp[j]; p < Lp[j + 1]; ++p) {
+                double* yi = yd + static_cast<Eigen::Index>(Li[p]) * w;
+                const double l = Lx[p];
+                for (int k = 0; k < w; ++k) yi[k] -= l * yj[k];
+            }
+        }
+        for (Eigen::Index j = 0; j < nv; ++j) // D
+            for (int k = 0; k < w; ++k) yd[j * w + k] /= D[j];
+        for (Eigen::Index j = nv - 1; j >= 0; --j) { // L^T x = z
+            double* yj = yd + j * w;
+            for (int p = Lp[j]; p < Lp[j + 1]; ++p) {
+                const double* yi = yd + static_cast<Eigen::Index>(Li[p]) * w;
+                const double l = Lx[p];
+                for (int k = 0; k < w; ++k) yj[k] -= l * yi[k];
+            }
+        }
     });
+    // x = P^-1 y: row i of the solution is row perm[i] of y.
+    auto solution = [&](Eigen::Index i, int col) {
+        return Y[static_cast<std::size_t>(col / width)](perm[i], col % width);
+    };
     report_progress(progress, "heat_weights", 0.95);
     check_cancel(progress);
 
     // Clamp, keep the K largest, prune, renormalize. A row that ends up empty (possible
     // only through round-off with obtuse triangles) takes its nearest bones' shares.
-    Weights raw(nv, nj);
-    {
-        std::vector<Eigen::Triplet<double>> t;
-        t.reserve(static_cast<std::size_t>(nv) * static_cast<std::size_t>(std::min(nc, 8)));
-        for (Eigen::Index i = 0; i < nv; ++i) {
-            bool any = false;
-            for (int col = 0; col < nc; ++col)
-                if (X(i, col) > 1e-12) {
-                    t.emplace_back(static_cast<int>(i), joint_of[col], std::min(X(i, col), 1.0));
-                    any = true;
-                }
-            if (!any)
-                for (int col = 0; col < nc; ++col)
-                    if (P(i, col) > 0.0) t.emplace_back(static_cast<int>(i), joint_of[col], P(i, col));
+    const int K = options.max_influences;
+    std::vector<Column> entries(static_cast<std::size_t>(nv) * static_cast<std::size_t>(K));
+    std::vector<int> count(static_cast<std::size_t>(nv), 0);
+    parallel_for(static_cast<std::size_t>(nv), options.threads, [&](std::size_t iv) {
+        thread_local std::vector<Column> row;
+        row.resize(static_cast<std::size_t>(nc));
+        const Eigen::Index i = static_cast<Eigen::Index>(iv);
+        for (int col = 0; col < nc; ++col) {
+            const double x = solution(i, col);
+            row[col] = {joint_of[col], x > 1e-12 ? std::min(x, 1.0) : 0.0};
         }
-        raw.setFromTriplets(t.begin(), t.end());
-    }
-    Weights W = limit_influences(raw, options.max_influences, options.prune_threshold);
-    W.makeCompressed();
+        int n = select_row(row.data(), nc, K, options.prune_threshold);
+        if (n == 0) {
+            const Share& sh = share[iv];
+            for (int k = 0; k < sh.n; ++k) row[k] = {joint_of[sh.col[k]], sh.w[k]};
+            n = select_row(row.data(), sh.n, K, 0.0);
+        }
+        std::copy(row.begin(), row.begin() + n, entries.begin() + static_cast<std::ptrdiff_t>(iv) * K);
+        count[iv] = n;
+    });
+    const int stride = K;
+    Weights W = assemble_rows(nv, nj, entries, count, stride);
     report_progress(progress, "heat_weights", 1.0);
     return W;
 }
