@@ -10,6 +10,9 @@ namespace autorig {
 struct DistanceFieldOptions {
     /// A cell splits while trilinear interpolation of its corner distances misses the
     /// true distance (checked at its centre, face and edge midpoints) by more than this.
+    /// As in Pinocchio, a cell entirely outside the mesh (centre farther from the surface
+    /// than the half-diagonal) is not refined: the field is accurate inside and near the
+    /// surface, and only correctly signed (positive) farther out.
     double tolerance = 0.003;
     int max_depth = 7;  ///< finest cells are 2^-max_depth of the root; 1..10
     int min_depth = 3;  ///< cells always split down to this depth, so thin parts are not missed

@@ -1,0 +1,122 @@
+// Discretization time and peak memory against triangle count.
+//
+//   bench_discretize [-j N] [TRIANGLES...]     (default 1000 10000 100000 400000)
+//
+// Each size runs in its own child process, so the peak resident memory is that
+// size's alone. Meshes are shared characters made larger by subdivision: 1-to-4
+// midpoint splits while they fit, then 1-to-3 centroid splits of the first faces
+// up to the exact count (both keep a closed mesh closed).
+#include "autorig/discretize.h"
+#include "autorig/mesh_io.h"
+#include "autorig/normalize.h"
+#include "autorig/repair.h"
+
+#include <sys/resource.h>
+
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <map>
+#include <string>
+#include <vector>
+
+using namespace autorig;
+
+namespace {
+
+void midpoint_subdivide(Points& V, Triangles& F) {
+    std::map<std::pair<int, int>, int> mid;
+    std::vector<Vec3> verts(V.rows());
+    for (int i = 0; i < V.rows(); ++i) verts[i] = V.row(i).transpose();
+    auto midpoint = [&](int a, int b) {
+        const auto key = std::make_pair(std::min(a, b), std::max(a, b));
+        auto it = mid.find(key);
+        if (it != mid.end()) return it->second;
+        verts.push_back(0.5 * (verts[a] + verts[b]));
+        const int id = static_cast<int>(verts.size()) - 1;
+        mid.emplace(key, id);
+        return id;
+    };
+    Triangles out(F.rows() * 4, 3);
+    for (int f = 0; f < F.rows(); ++f) {
+        const int a = F(f, 0), b = F(f, 1), c = F(f, 2);
+        const int ab = midpoint(a, b), bc = midpoint(b, c), ca = midpoint(c, a);
+        out.row(4 * f + 0) << a, ab, ca;
+        out.row(4 * f + 1) << ab, b, bc;
+        out.row(4 * f + 2) << ca, bc, c;
+        out.row(4 * f + 3) << ab, bc, ca;
+    }
+    V.resize(static_cast<int>(verts.size()), 3);
+    for (std::size_t i = 0; i < verts.size(); ++i) V.row(static_cast<int>(i)) = verts[i].transpose();
+    F = out;
+}
+
+void centroid_split(Points& V, Triangles& F, int count) {
+    const int nv = static_cast<int>(V.rows()), nf = static_cast<int>(F.rows());
+    V.conservativeResize(nv + count, 3);
+    F.conservativeResize(nf + 2 * count, 3);
+    for (int k = 0; k < count; ++k) {
+        const int a = F(k, 0), b = F(k, 1), c = F(k, 2), m = nv + k;
+        V.row(m) = (V.row(a) + V.row(b) + V.row(c)) / 3.0;
+        F.row(k) << a, b, m;
+        F.row(nf + 2 * k) << b, c, m;
+        F.row(nf + 2 * k + 1) << c, a, m;
+    }
+}
+
+int run_one(long target, int threads) {
+    const std::string base = target < 4672 ? "fox" : "cesiumman";
+    const Mesh mesh = load_mesh(std::string(AUTORIG_DATA_DIR) + "/characters/" + base + ".obj");
+    const RepairedMesh r = repair(mesh);
+    Points V = r.V;
+    Triangles F = r.F;
+    while (F.rows() * 4 <= target) midpoint_subdivide(V, F);
+    centroid_split(V, F, static_cast<int>((target - F.rows()) / 2));
+    const Frame frame = normalize(V);
+    const Points U = frame.to_unit(V);
+
+    StageTimes times;
+    DiscretizeOptions o;
+    o.threads = threads;
+    const auto t0 = std::chrono::steady_clock::now();
+    const Discretization d = discretize(U, F, o, nullptr, &times);
+    const double total = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    rusage ru{};
+    getrusage(RUSAGE_SELF, &ru);
+    std::printf("%-10s %9ld %8.3f", base.c_str(), static_cast<long>(F.rows()), total);
+    for (const char* phase : {"bvh", "winding_number", "distance_field", "medial", "sphere_packing", "graph"}) {
+        double s = 0;
+        for (const auto& e : times.entries)
+            if (e.first == phase) s = e.second;
+        std::printf(" %8.3f", s);
+    }
+    std::printf(" %8.1f %8zu %8zu %6zu %6zu\n", ru.ru_maxrss / 1024.0, d.report.cells, d.report.evaluations,
+                d.report.spheres, d.report.components);
+    return 0;
+}
+
+} // namespace
+
+int main(int argc, char** argv) {
+    int threads = 0;
+    std::vector<long> sizes;
+    bool child = false;
+    for (int i = 1; i < argc; ++i) {
+        const std::string a = argv[i];
+        if (a == "-j" && i + 1 < argc) threads = std::atoi(argv[++i]);
+        else if (a == "--child") child = true;
+        else sizes.push_back(std::atol(argv[i]));
+    }
+    if (sizes.empty()) sizes = {1000, 10000, 100000, 400000};
+    if (child) return run_one(sizes.front(), threads);
+    std::printf("# discretization (distance field + medial + packing + graph), threads=%d (0 = all cores)\n", threads);
+    std::printf("%-10s %9s %8s %8s %8s %8s %8s %8s %8s %8s %8s %8s %6s %6s\n", "mesh", "triangles", "total_s", "bvh",
+                "winding", "field", "medial", "packing", "graph", "peak_MB", "cells", "evals", "spheres", "comps");
+    std::fflush(stdout);
+    for (long n : sizes) {
+        const std::string cmd = std::string("\"") + argv[0] + "\" --child -j " + std::to_string(threads) + " " +
+                                std::to_string(n);
+        if (std::system(cmd.c_str()) != 0) return 1;
+    }
+    return 0;
+}

@@ -1,0 +1,53 @@
+#pragma once
+// Stage 1 as one call: distance field, medial samples, sphere packing and graph,
+// with the shared acceleration structures built once and every phase timed.
+#include "autorig/distance_field.h"
+#include "autorig/medial.h"
+#include "autorig/progress.h"
+#include "autorig/sphere_graph.h"
+#include "autorig/sphere_packing.h"
+
+#include <string>
+
+namespace autorig {
+
+struct DiscretizeOptions {
+    DistanceFieldOptions field;
+    MedialOptions medial;
+    SpherePackingOptions packing;
+    SphereGraphOptions graph;
+    /// Thread count for every phase (overrides the phases' own); 0 = all cores.
+    int threads = 0;
+    /// Names the mesh in messages (usually its file path).
+    std::string source;
+};
+
+struct DiscretizeReport {
+    std::size_t cells = 0;           ///< octree cells
+    std::size_t finest_cells = 0;    ///< leaves at the finest level
+    std::size_t evaluations = 0;     ///< exact distance evaluations
+    std::size_t medial_samples = 0;
+    std::size_t spheres = 0;
+    std::size_t edges = 0;
+    std::size_t components = 0;      ///< graph components
+    std::size_t main_spheres = 0;    ///< spheres in component 0 (the main body)
+    /// Spheres of each other component (small pieces: eyes, buttons, thin parts), largest first.
+    std::vector<std::size_t> small_piece_spheres;
+};
+
+struct Discretization {
+    DistanceField field;
+    MedialSamples samples;  ///< before packing
+    SphereGraph graph;      ///< packed spheres and their graph
+    DiscretizeReport report;
+};
+
+/// V  #V by 3 positions in the unit box (Frame::to_unit of the repaired mesh), F  #F by 3.
+/// Phases are added to `times` as "bvh", "winding_number", "distance_field", "medial",
+/// "sphere_packing", "graph". Small pieces are reported through `progress` (a warning),
+/// not fatal. Throws InputError when F is empty, RigError when no sphere fits inside the
+/// mesh (nothing encloses a volume).
+Discretization discretize(const Points& V, const Triangles& F, const DiscretizeOptions& options = {},
+                          const Progress* progress = nullptr, StageTimes* times = nullptr);
+
+} // namespace autorig
