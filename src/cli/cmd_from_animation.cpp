@@ -1,0 +1,118 @@
+// autorig from-animation: animated mesh (frames or glTF) -> skinned glTF with bones,
+// weights and one clip (docs/from-animation.md).
+#include "cli_common.h"
+
+#include "autorig/animation_io.h"
+#include "autorig/errors.h"
+#include "autorig/file_util.h"
+#include "autorig/gltf_export.h"
+#include "autorig/skinning_decomposition.h"
+
+#include <chrono>
+#include <cstdio>
+
+namespace autorig::cli {
+
+Command add_from_animation_command(CLI::App& app) {
+    struct Opts {
+        std::string frames, rest, gltf, output, report;
+        int bones = 0;
+        int max_influences = 4;
+        int iters = 30;
+        double fps = 30.0;
+        bool no_weld = false;
+        bool flat = false;
+        CommonFlags common;
+    };
+    auto opts = std::make_shared<Opts>();
+    CLI::App* sub = app.add_subcommand(
+        "from-animation", "Recover bones, skin weights and bone motion from an animated mesh (skinning decomposition)");
+    auto* fr = sub->add_option("--frames", opts->frames, "Frame meshes, a quoted pattern such as 'DIR/*.obj' (natural order)");
+    sub->add_option("--rest", opts->rest, "Rest pose mesh (default: the first frame)")->needs(fr);
+    auto* gl = sub->add_option("--gltf", opts->gltf, "glTF/GLB with morph-target or per-mesh animation")->excludes(fr);
+    fr->excludes(gl);
+    sub->add_option("-o,--output", opts->output, "Output .glb or .gltf")->required();
+    sub->add_option("--bones", opts->bones, "Number of bones (0 = add bones until E_RMS <= 0.5)")
+        ->capture_default_str()->check(CLI::NonNegativeNumber);
+    sub->add_option("--max-influences", opts->max_influences, "Bones per vertex, 1..8")
+        ->capture_default_str()->check(CLI::Range(1, 8));
+    sub->add_option("--iters", opts->iters, "Maximum alternations of weight and transform solves")
+        ->capture_default_str()->check(CLI::NonNegativeNumber);
+    sub->add_option("--fps", opts->fps, "Frames per second of the output clip (frame-file input)")
+        ->capture_default_str()->check(CLI::PositiveNumber);
+    sub->add_option("--report", opts->report, "Write the metrics as JSON to this file");
+    sub->add_flag("--no-weld", opts->no_weld, "Do not merge coincident vertices that move together (UV seams)");
+    sub->add_flag("--flat", opts->flat, "No bone hierarchy: every bone is a root");
+    add_common_flags(sub, opts->common);
+
+    Command cmd;
+    cmd.app = sub;
+    cmd.run = [opts]() -> int {
+        const auto t0 = std::chrono::steady_clock::now();
+        Console console(opts->common);
+        if (opts->frames.empty() && opts->gltf.empty()) throw InputError("from-animation: give --frames or --gltf");
+        AnimatedMesh anim;
+        std::string input;
+        if (!opts->gltf.empty()) {
+            input = opts->gltf;
+            check_output_not_input(opts->gltf, opts->output);
+            anim = load_animated_gltf(opts->gltf);
+        } else {
+            input = opts->frames;
+            const std::vector<std::string> files = glob_files(opts->frames);
+            for (const auto& f : files) check_output_not_input(f, opts->output);
+            anim = load_frame_sequence(files, opts->rest);
+        }
+        SkinningDecompositionOptions so;
+        so.bones = opts->bones;
+        so.max_influences = opts->max_influences;
+        so.iterations = opts->iters;
+        so.threads = opts->common.threads;
+        so.weld = !opts->no_weld;
+        so.hierarchy = !opts->flat;
+        const SkinningDecomposition d = decompose_animation(anim.rest.V, anim.rest.F, anim.frames, so, console.progress());
+        Rig rig = decomposition_to_rig(d, anim.rest, opts->fps);
+        if (anim.times.size() == anim.frames.size() && !anim.times.empty()) {
+            bool increasing = true;
+            for (std::size_t k = 1; k < anim.times.size(); ++k) increasing = increasing && anim.times[k] > anim.times[k - 1];
+            if (increasing) rig.clips[0].times = anim.times;
+        }
+        GltfExportOptions go;
+        go.max_influences = opts->max_influences;
+        go.generator = std::string("autorig ") + AUTORIG_VERSION + " from-animation";
+        save_gltf(opts->output, rig, go);
+        console.finish_bar();
+
+        const SkinningMetrics& m = d.metrics;
+        nlohmann::json j;
+        j["version"] = AUTORIG_VERSION;
+        j["input"] = input;
+        j["output"] = opts->output;
+        j["vertices"] = d.rest.rows();
+        j["frames"] = anim.frames.size();
+        j["bones"] = m.bones;
+        j["max_influences"] = m.max_influences;
+        j["mean_influences"] = m.mean_influences;
+        j["rmse"] = m.rmse;
+        j["e_rms"] = m.e_rms;
+        j["distortion_percent"] = m.distortion_percent;
+        j["compression_ratio"] = m.compression_ratio;
+        j["iterations"] = m.iterations;
+        j["welded_vertices"] = m.welded_vertices;
+        j["decomposition_seconds"] = m.seconds;
+        j["seconds"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        j["warnings"] = console.warnings();
+        if (!opts->report.empty()) write_file_atomically(opts->report, j.dump(2) + "\n");
+        if (opts->common.json) {
+            print_json(j);
+        } else if (!opts->common.quiet) {
+            std::printf("%s: %d bones, E_RMS %.4g, distortion %.4g%%, RMSE %.4g, %d iterations, %.2f s -> %s\n",
+                        input.c_str(), m.bones, m.e_rms, m.distortion_percent, m.rmse, m.iterations,
+                        j["seconds"].get<double>(), opts->output.c_str());
+        }
+        return 0;
+    };
+    return cmd;
+}
+
+} // namespace autorig::cli
