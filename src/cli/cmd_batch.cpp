@@ -1,0 +1,190 @@
+// autorig batch INPUT... -o OUTDIR: rig many files; autorig report merge: join shard reports.
+#include "cli_common.h"
+#include "rig_flags.h"
+
+#include "autorig/batch.h"
+#include "autorig/errors.h"
+#include "autorig/file_util.h"
+
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <filesystem>
+#include <unistd.h>
+
+namespace fs = std::filesystem;
+
+namespace autorig::cli {
+
+namespace {
+
+std::atomic<bool> g_interrupted{false};
+
+extern "C" void on_signal(int) { g_interrupted.store(true); }
+
+std::string ends_lower(const std::string& s) {
+    std::string e = fs::path(s).extension().string();
+    for (char& c : e) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    return e;
+}
+
+std::string format_eta(double s) {
+    if (!(s >= 0) || s > 1e7) return "--:--";
+    const int t = static_cast<int>(s + 0.5);
+    char buf[32];
+    if (t >= 3600) std::snprintf(buf, sizeof buf, "%d:%02d:%02d", t / 3600, t / 60 % 60, t % 60);
+    else std::snprintf(buf, sizeof buf, "%02d:%02d", t / 60, t % 60);
+    return buf;
+}
+
+} // namespace
+
+Command add_batch_command(CLI::App& app) {
+    struct Opts {
+        std::vector<std::string> inputs;
+        std::string output_dir, config, report, shard;
+        bool force = false, dump_config = false, gltf_text = false;
+        RigFlags rig;
+        CommonFlags common;
+    };
+    auto opts = std::make_shared<Opts>();
+    CLI::App* sub = app.add_subcommand("batch", "Rig files, folders and glob patterns into OUTDIR, mirroring the input tree");
+    sub->add_option("inputs", opts->inputs, "Mesh files, folders (recursive) or glob patterns (quote them)")->required();
+    sub->add_option("-o,--output", opts->output_dir, "Output folder")->required();
+    sub->add_option("--config", opts->config, "JSON file mapping glob patterns to options (docs/batch.md)");
+    sub->add_option("--report", opts->report, "Write a report: FILE.json or FILE.csv");
+    sub->add_flag("--force", opts->force, "Redo files whose output is up to date");
+    sub->add_option("--shard", opts->shard, "K/N: take every N-th file starting at the K-th (1-based)");
+    sub->add_flag("--dump-config", opts->dump_config, "Print the effective options of each file and exit");
+    sub->add_flag("--gltf", opts->gltf_text, "Write .gltf (JSON) instead of .glb");
+    add_rig_flags(sub, opts->rig, /*batch=*/true);
+    add_common_flags(sub, opts->common);
+
+    Command cmd;
+    cmd.app = sub;
+    cmd.run = [opts]() -> int {
+        BatchOptions bo;
+        bo.output_dir = opts->output_dir;
+        bo.defaults = rig_options_from_flags(opts->rig);
+        bo.config = opts->config;
+        bo.force = opts->force;
+        bo.jobs = opts->common.threads;
+        bo.extension = opts->gltf_text ? ".gltf" : ".glb";
+        if (!opts->shard.empty()) {
+            int k = 0, n = 0;
+            char tail = 0;
+            if (std::sscanf(opts->shard.c_str(), "%d/%d%c", &k, &n, &tail) != 2)
+                throw InputError("--shard '" + opts->shard + "': expected K/N, e.g. 2/8");
+            bo.shard_index = k;
+            bo.shard_count = n;
+        }
+        if (!opts->report.empty()) {
+            const std::string e = ends_lower(opts->report);
+            if (e != ".json" && e != ".csv")
+                throw InputError("--report '" + opts->report + "': must end in .json or .csv");
+        }
+        const std::vector<BatchItem> items = plan_batch(opts->inputs, bo);
+        if (opts->dump_config) {
+            nlohmann::json all = nlohmann::json::array();
+            for (const auto& it : items)
+                all.push_back({{"input", it.input},
+                               {"output", it.output},
+                               {"source", it.options_source},
+                               {"options", nlohmann::json::parse(rig_options_to_json(it.options))}});
+            print_json(all);
+            return 0;
+        }
+        std::error_code ec;
+        fs::create_directories(bo.output_dir, ec);
+        if (ec || !fs::is_directory(bo.output_dir))
+            throw OutputError(bo.output_dir + ": cannot create the output folder" + (ec ? ": " + ec.message() : ""));
+
+        struct sigaction sa {};
+        sa.sa_handler = on_signal;
+        sigemptyset(&sa.sa_mask);
+        sigaction(SIGINT, &sa, nullptr);
+        sigaction(SIGTERM, &sa, nullptr);
+
+        const bool tty = ::isatty(STDERR_FILENO) != 0;
+        const bool quiet = opts->common.quiet;
+        const bool json_lines = opts->common.json;
+        std::size_t ok = 0, failed = 0, skipped = 0;
+        const auto start = std::chrono::steady_clock::now();
+        auto on_done = [&](const BatchResult& r, std::size_t done, std::size_t total) {
+            if (r.status == BatchStatus::Ok) ++ok;
+            else if (r.status == BatchStatus::Failed) ++failed;
+            else if (r.status == BatchStatus::Skipped) ++skipped;
+            if (json_lines) {
+                nlohmann::json j{{"event", "file"},      {"input", r.item.input},  {"status", to_string(r.status)},
+                                 {"error", r.error},     {"seconds", r.seconds},   {"done", done},
+                                 {"total", total},       {"output", r.item.output}};
+                std::printf("%s\n", j.dump().c_str());
+                std::fflush(stdout);
+                return;
+            }
+            if (r.status == BatchStatus::Failed) std::fprintf(stderr, "%sfailed: %s\n", tty && !quiet ? "\r\033[K" : "", r.error.c_str());
+            if (quiet) return;
+            const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+            const double eta = done ? elapsed / static_cast<double>(done) * static_cast<double>(total - done) : -1;
+            if (tty) {
+                const int width = 28;
+                const int filled = total ? static_cast<int>(width * done / total) : width;
+                std::fprintf(stderr, "\r\033[K[%s%s] %zu/%zu  ok %zu  failed %zu  skipped %zu  ETA %s",
+                             std::string(static_cast<std::size_t>(filled), '#').c_str(),
+                             std::string(static_cast<std::size_t>(width - filled), ' ').c_str(), done, total, ok, failed,
+                             skipped, format_eta(eta).c_str());
+                if (done == total) std::fputc('\n', stderr);
+            } else if (r.status != BatchStatus::Failed) {
+                std::fprintf(stderr, "[%zu/%zu] %s %s (%.2f s)\n", done, total, to_string(r.status), r.item.input.c_str(),
+                             r.seconds);
+            }
+            std::fflush(stderr);
+        };
+        const std::vector<BatchResult> results = run_batch(items, bo, on_done, &g_interrupted);
+        const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        if (tty && !quiet && !json_lines && g_interrupted.load()) std::fputc('\n', stderr);
+        std::size_t cancelled = 0;
+        for (const auto& r : results) cancelled += r.status == BatchStatus::Cancelled;
+        if (!opts->report.empty()) {
+            const std::string text =
+                ends_lower(opts->report) == ".csv" ? batch_report_csv(results) : batch_report_json(results, wall);
+            write_file_atomically(opts->report, text);
+        }
+        if (json_lines) {
+            nlohmann::json j{{"event", "summary"}, {"files", results.size()}, {"ok", ok},
+                             {"failed", failed},   {"skipped", skipped},      {"cancelled", cancelled},
+                             {"wall_seconds", wall}};
+            std::printf("%s\n", j.dump().c_str());
+        } else if (!quiet) {
+            std::fprintf(stderr, "%zu files: %zu ok, %zu failed, %zu skipped%s in %.1f s\n", results.size(), ok, failed,
+                         skipped, cancelled ? (", " + std::to_string(cancelled) + " cancelled").c_str() : "", wall);
+        }
+        if (g_interrupted.load()) return 130;
+        return failed > 0 ? 3 : 0;
+    };
+    return cmd;
+}
+
+Command add_report_command(CLI::App& app) {
+    struct Opts {
+        std::vector<std::string> reports;
+        std::string output;
+    };
+    auto opts = std::make_shared<Opts>();
+    CLI::App* sub = app.add_subcommand("report", "Work with batch reports");
+    sub->require_subcommand(1);
+    CLI::App* merge = sub->add_subcommand("merge", "Merge the JSON reports of batch shards into one");
+    merge->add_option("reports", opts->reports, "Shard reports (JSON)")->required();
+    merge->add_option("-o,--output", opts->output, "Merged report (JSON); stdout when absent");
+    Command cmd;
+    cmd.app = sub;
+    cmd.run = [opts]() -> int {
+        const std::string merged = merge_batch_reports(opts->reports);
+        if (opts->output.empty()) std::fwrite(merged.data(), 1, merged.size(), stdout);
+        else write_file_atomically(opts->output, merged);
+        return 0;
+    };
+    return cmd;
+}
+
+} // namespace autorig::cli

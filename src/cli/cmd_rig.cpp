@@ -1,0 +1,54 @@
+// autorig rig MESH -o OUT.glb: the whole job for one file.
+#include "cli_common.h"
+#include "rig_flags.h"
+
+#include "autorig/file_util.h"
+
+namespace autorig::cli {
+
+Command add_rig_command(CLI::App& app) {
+    struct Opts {
+        std::string mesh, output;
+        RigFlags rig;
+        CommonFlags common;
+    };
+    auto opts = std::make_shared<Opts>();
+    CLI::App* sub = app.add_subcommand("rig", "Rig and skin a character: mesh + skeleton -> rigged glTF");
+    sub->add_option("mesh", opts->mesh, "Mesh file (.obj .off .ply .stl .gltf .glb)")->required();
+    sub->add_option("-o,--output", opts->output, "Output .glb or .gltf (a folder for --format pinocchio)")->required();
+    add_rig_flags(sub, opts->rig, /*batch=*/false);
+    add_common_flags(sub, opts->common);
+
+    Command cmd;
+    cmd.app = sub;
+    cmd.run = [opts]() -> int {
+        Console console(opts->common);
+        RigOptions o = rig_options_from_flags(opts->rig);
+        o.threads = opts->common.threads;
+        check_output_not_input(opts->mesh, opts->output);
+        const RigStats stats = rig_file(opts->mesh, opts->output, o, console.progress());
+        console.finish_bar();
+        if (opts->common.json) {
+            nlohmann::json j;
+            j["version"] = AUTORIG_VERSION;
+            j["input"] = opts->mesh;
+            j["outputs"] = stats.outputs;
+            j["counts"] = {{"vertices", stats.vertices}, {"triangles", stats.triangles},
+                           {"components", stats.components}, {"joints", stats.joints},
+                           {"spheres", stats.spheres}, {"frames", stats.frames}};
+            nlohmann::json times = nlohmann::json::object();
+            for (const auto& [name, s] : stats.times.entries) times[name] = s;
+            j["times"] = times;
+            j["total_seconds"] = stats.times.total();
+            j["warnings"] = stats.warnings;
+            j["options"] = nlohmann::json::parse(rig_options_to_json(o));
+            print_json(j);
+        } else {
+            for (const auto& f : stats.outputs) console.info("wrote " + f);
+        }
+        return 0;
+    };
+    return cmd;
+}
+
+} // namespace autorig::cli

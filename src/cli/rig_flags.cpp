@@ -1,0 +1,65 @@
+#include "rig_flags.h"
+
+#include "autorig/errors.h"
+
+#include <cmath>
+#include <cstdlib>
+
+namespace autorig::cli {
+
+void add_rig_flags(CLI::App* app, RigFlags& f, bool batch) {
+    app->add_option("--skeleton", f.skeleton, "human|quadruped|horse|centaur or a skeleton file")->capture_default_str();
+    if (!batch)
+        app->add_option("--joints", f.joints, "Joint positions (embed output or a skeleton file in mesh space): weights only");
+    app->add_option("--pin", f.pins, "JOINT=x,y,z: fix a joint (input units and frame); repeatable");
+    app->add_option("--motion", f.motion, "BVH or Pinocchio motion file to retarget and write as an animation");
+    app->add_option("--up", f.up, "Up axis of the input: x|y|z|-x|-y|-z")->capture_default_str();
+    app->add_option("--forward", f.forward, "Facing direction of the input")->capture_default_str();
+    app->add_option("--max-influences", f.max_influences, "Joints per vertex, 1..8")
+        ->check(CLI::Range(1, 8))
+        ->capture_default_str();
+    if (!batch)
+        app->add_option("--format", f.format, "gltf (.glb/.gltf by extension) or pinocchio (skeleton.out + attachment.out)")
+            ->check(CLI::IsMember({"gltf", "pinocchio"}))
+            ->capture_default_str();
+    app->add_flag("--allow-external-uris", f.allow_external_uris, "Let glTF inputs read files outside their folder");
+}
+
+RigOptions rig_options_from_flags(const RigFlags& f) {
+    RigOptions o;
+    o.skeleton = f.skeleton;
+    o.joints = f.joints;
+    o.motion = f.motion;
+    o.up = f.up;
+    o.forward = f.forward;
+    o.max_influences = f.max_influences;
+    o.format = f.format;
+    o.allow_external_uris = f.allow_external_uris;
+    for (const auto& p : f.pins) {
+        const auto eq = p.find('=');
+        if (eq == std::string::npos || eq == 0) throw InputError("--pin '" + p + "': expected JOINT=x,y,z");
+        Pin pin;
+        pin.joint = p.substr(0, eq);
+        const std::string xyz = p.substr(eq + 1);
+        const char* s = xyz.c_str();
+        for (int k = 0; k < 3; ++k) {
+            char* e = nullptr;
+            const double v = std::strtod(s, &e);
+            if (e == s || !std::isfinite(v)) throw InputError("--pin '" + p + "': expected JOINT=x,y,z with three numbers");
+            pin.position[k] = v;
+            s = e;
+            if (k < 2) {
+                if (*s != ',') throw InputError("--pin '" + p + "': expected JOINT=x,y,z");
+                ++s;
+            }
+        }
+        if (*s) throw InputError("--pin '" + p + "': trailing characters");
+        o.pins.push_back(pin);
+    }
+    // Validate axes early so the message names the option.
+    (void)parse_axis(o.up);
+    (void)parse_axis(o.forward);
+    return o;
+}
+
+} // namespace autorig::cli

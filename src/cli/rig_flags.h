@@ -1,0 +1,25 @@
+#pragma once
+// The rigging options shared by `rig` and `batch`.
+#include "autorig/pipeline.h"
+#include <CLI/CLI.hpp>
+#include <string>
+#include <vector>
+
+namespace autorig::cli {
+
+struct RigFlags {
+    std::string skeleton = "human";
+    std::string joints;
+    std::vector<std::string> pins; ///< JOINT=x,y,z
+    std::string motion;
+    std::string up = "y", forward = "z";
+    int max_influences = 4;
+    std::string format = "gltf";
+    bool allow_external_uris = false;
+};
+
+void add_rig_flags(CLI::App* app, RigFlags& flags, bool batch);
+/// Parses pins and checks values; InputError for a malformed --pin.
+RigOptions rig_options_from_flags(const RigFlags& flags);
+
+} // namespace autorig::cli

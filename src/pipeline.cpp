@@ -1,0 +1,171 @@
+#include "autorig/pipeline.h"
+
+#include "autorig/discretize.h"
+#include "autorig/errors.h"
+#include "autorig/file_util.h"
+#include "autorig/gltf_export.h"
+#include "autorig/heat_weights.h"
+#include "autorig/mesh_io.h"
+#include "autorig/normalize.h"
+#include "autorig/repair.h"
+#include "autorig/skeleton.h"
+#include "autorig/skeleton_io.h"
+
+#include <nlohmann/json.hpp>
+
+#include <filesystem>
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace autorig {
+
+std::string rig_options_to_json(const RigOptions& o) {
+    json j;
+    j["skeleton"] = o.skeleton;
+    j["joints"] = o.joints;
+    json pins = json::object();
+    for (const auto& p : o.pins) pins[p.joint] = {p.position.x(), p.position.y(), p.position.z()};
+    j["pins"] = pins;
+    j["motion"] = o.motion;
+    j["up"] = o.up;
+    j["forward"] = o.forward;
+    j["max_influences"] = o.max_influences;
+    j["format"] = o.format;
+    j["allow_external_uris"] = o.allow_external_uris;
+    return j.dump();
+}
+
+RigOptions rig_options_from_json(const std::string& text, const RigOptions& base, const std::string& source) {
+    json j;
+    try {
+        j = json::parse(text);
+    } catch (const std::exception& e) {
+        throw InputError(source + ": not valid JSON: " + e.what());
+    }
+    if (!j.is_object()) throw InputError(source + ": options must be a JSON object");
+    RigOptions o = base;
+    auto str = [&](const char* key, std::string& dst) {
+        if (!j.contains(key)) return;
+        if (!j[key].is_string()) throw InputError(source + ": \"" + key + "\" must be a string");
+        dst = j[key].get<std::string>();
+    };
+    for (auto it = j.begin(); it != j.end(); ++it) {
+        static const char* known[] = {"skeleton", "joints", "pins", "motion", "up", "forward",
+                                      "max_influences", "format", "allow_external_uris"};
+        bool ok = false;
+        for (const char* k : known) ok = ok || it.key() == k;
+        if (!ok) throw InputError(source + ": unknown option \"" + it.key() + "\"");
+    }
+    // Relative file paths in a sidecar or config are relative to that file's folder.
+    const fs::path base_dir = fs::path(source).parent_path();
+    auto rel = [&](std::string& p) {
+        if (!p.empty() && fs::path(p).is_relative() && !base_dir.empty() && fs::exists(base_dir / p)) p = (base_dir / p).string();
+    };
+    str("skeleton", o.skeleton);
+    if (j.contains("skeleton")) rel(o.skeleton);
+    str("joints", o.joints);
+    rel(o.joints);
+    str("motion", o.motion);
+    if (j.contains("motion")) rel(o.motion);
+    str("up", o.up);
+    str("forward", o.forward);
+    str("format", o.format);
+    if (j.contains("max_influences")) {
+        if (!j["max_influences"].is_number_integer() || j["max_influences"].get<int>() < 1 ||
+            j["max_influences"].get<int>() > 8)
+            throw InputError(source + ": \"max_influences\" must be an integer 1..8");
+        o.max_influences = j["max_influences"].get<int>();
+    }
+    if (j.contains("allow_external_uris")) {
+        if (!j["allow_external_uris"].is_boolean()) throw InputError(source + ": \"allow_external_uris\" must be true or false");
+        o.allow_external_uris = j["allow_external_uris"].get<bool>();
+    }
+    if (j.contains("pins")) {
+        if (!j["pins"].is_object()) throw InputError(source + ": \"pins\" must map joint names to [x, y, z]");
+        o.pins.clear();
+        for (auto it = j["pins"].begin(); it != j["pins"].end(); ++it) {
+            const auto& v = it.value();
+            if (!v.is_array() || v.size() != 3 || !v[0].is_number() || !v[1].is_number() || !v[2].is_number())
+                throw InputError(source + ": pin \"" + it.key() + "\" must be [x, y, z]");
+            o.pins.push_back({it.key(), Vec3(v[0].get<double>(), v[1].get<double>(), v[2].get<double>())});
+        }
+    }
+    (void)parse_axis(o.up);
+    (void)parse_axis(o.forward);
+    if (o.format != "gltf" && o.format != "pinocchio") throw InputError(source + ": \"format\" must be gltf or pinocchio");
+    return o;
+}
+
+Rig rig_mesh(const Mesh& mesh, const RigOptions& options, const Progress* progress, RigStats* stats) {
+    RigStats local;
+    RigStats& st = stats ? *stats : local;
+    st.vertices = static_cast<std::size_t>(mesh.V.rows());
+    st.triangles = static_cast<std::size_t>(mesh.F.rows());
+    if (options.max_influences < 1 || options.max_influences > 8)
+        throw InputError("max influences must be 1..8 (got " + std::to_string(options.max_influences) + ")");
+    NormalizeOptions no;
+    no.up = parse_axis(options.up);
+    no.forward = parse_axis(options.forward);
+
+    RepairedMesh rm;
+    {
+        ScopedTimer t(&st.times, "repair");
+        rm = repair(mesh, {}, progress);
+    }
+    st.components = rm.report.components;
+    if (rm.F.rows() == 0) throw InputError(mesh.source + ": no usable faces after repair (all degenerate)");
+    const Frame frame = normalize(rm.V, no);
+    check_cancel(progress);
+
+    Rig rig;
+    rig.frame = frame;
+    if (!options.joints.empty()) {
+        // Weights only: the joints are given in the mesh's own units and frame.
+        rig.skeleton = load_skeleton(options.joints);
+        if (rig.skeleton.space != SkeletonSpace::Mesh)
+            throw InputError(options.joints + ": --joints needs positions in the mesh's frame (\"space\": \"mesh\")");
+    } else {
+        throw RigError(mesh.source + ": embedding is not wired in yet");
+    }
+    st.joints = rig.skeleton.joints.size();
+    check_cancel(progress);
+
+    HeatWeightsOptions ho;
+    ho.max_influences = options.max_influences;
+    ho.threads = options.threads;
+    Weights W;
+    {
+        ScopedTimer t(&st.times, "heat_weights");
+        W = heat_weights(rm.V, rm.F, rig.skeleton, ho, progress);
+    }
+    rig.weights = weights_to_input(W, rm, mesh.V, rig.skeleton);
+    rig.mesh = mesh;
+    return rig;
+}
+
+RigStats rig_file(const std::string& input, const std::string& output, const RigOptions& options,
+                  const Progress* progress) {
+    RigStats st;
+    LoadOptions lo;
+    lo.allow_external_uris = options.allow_external_uris;
+    check_output_not_input(input, output);
+    Mesh mesh;
+    {
+        ScopedTimer t(&st.times, "load");
+        mesh = load_mesh(input, lo);
+    }
+    Rig rig = rig_mesh(mesh, options, progress, &st);
+    check_cancel(progress);
+    {
+        ScopedTimer t(&st.times, "write");
+        GltfExportOptions go;
+        go.max_influences = options.max_influences;
+        go.generator = std::string("autorig ") + AUTORIG_VERSION;
+        save_gltf(output, rig, go);
+        st.outputs.push_back(output);
+    }
+    return st;
+}
+
+} // namespace autorig
