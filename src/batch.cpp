@@ -222,7 +222,11 @@ std::vector<BatchItem> plan_batch(const std::vector<std::string>& inputs, const 
         sidecar.replace_extension(".rig.json");
         std::error_code ec;
         if (fs::exists(sidecar, ec)) {
-            item.options = rig_options_from_json(read_file(sidecar.string(), 1u << 20), item.options, sidecar.string());
+            try {
+                item.options = rig_options_from_json(read_file(sidecar.string(), 1u << 20), item.options, sidecar.string());
+            } catch (const InputError& e) {
+                item.error = e.what();
+            }
             item.options_source = generic(sidecar);
         }
         items.push_back(std::move(item));
@@ -261,6 +265,10 @@ std::vector<BatchResult> run_batch(const std::vector<BatchItem>& items, const Ba
         if (cancel && cancel->load()) {
             r.status = BatchStatus::Cancelled;
             r.exit_code = 130;
+        } else if (!items[i].error.empty()) {
+            r.status = BatchStatus::Failed;
+            r.exit_code = 2;
+            r.error = items[i].error;
         } else if (!options.force && batch_up_to_date(items[i])) {
             r.status = BatchStatus::Skipped;
         } else {

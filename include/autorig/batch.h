@@ -17,6 +17,7 @@ struct BatchItem {
     std::string output;   ///< OUTDIR/relative with the output extension
     RigOptions options;   ///< effective options (defaults < config rules < sidecar)
     std::string options_source; ///< where the options came from ("defaults", config path, sidecar path)
+    std::string error;          ///< a malformed sidecar: this file fails, the batch goes on
 };
 
 struct BatchOptions {
@@ -33,7 +34,8 @@ struct BatchOptions {
 /// Expands files, folders (recursive, known mesh extensions) and glob patterns into a
 /// sorted, duplicate-free list, applies the shard, per-file sidecars (`NAME.rig.json`
 /// beside `NAME.ext`) and config rules. An input that matches nothing -> InputError.
-/// Throws InputError for a malformed config or sidecar (naming it).
+/// Throws InputError for a malformed config (naming it); a malformed sidecar becomes
+/// that item's `error`.
 std::vector<BatchItem> plan_batch(const std::vector<std::string>& inputs, const BatchOptions& options);
 
 enum class BatchStatus { Ok, Failed, Skipped, Cancelled };
