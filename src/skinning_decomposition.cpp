@@ -317,20 +317,9 @@ struct State {
     std::vector<Vec3> T;
     std::vector<int> idx;    // n * K bone of each slot, -1 unused
     std::vector<double> wt;  // n * K weight of each slot
+    double error = 0;        // squared reconstruction error (welded vertices)
+    double init_seconds = 0; // time spent clustering
 };
-
-void resize_bones(State& s, int nf, int newB) {
-    std::vector<Mat3> R(static_cast<std::size_t>(nf) * newB, Mat3::Identity());
-    std::vector<Vec3> T(static_cast<std::size_t>(nf) * newB, Vec3::Zero());
-    for (int t = 0; t < nf; ++t)
-        for (int b = 0; b < std::min(s.B, newB); ++b) {
-            R[t * newB + b] = s.R[t * s.B + b];
-            T[t * newB + b] = s.T[t * s.B + b];
-        }
-    s.R.swap(R);
-    s.T.swap(T);
-    s.B = newB;
-}
 
 /// Sets bone b's motion to the rigid fit of the neighbourhood of `seed` (all frames).
 void seed_bone(const Work& w, State& s, int b, int seed) {
@@ -539,6 +528,83 @@ std::vector<double> solve_transforms(const Work& w, State& s, int passes) {
     return ferr;
 }
 
+/// Clustering, then alternating weight and transform solves with B bones.
+State solve_fixed(const Work& w, int B, const SkinningDecompositionOptions& o, double diag, const Progress* progress,
+                  int& iterations) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const int nf = w.nf;
+    State s;
+    s.K = o.max_influences;
+    s.B = std::max(1, B);
+    {
+        const std::vector<int> label = rigid_clustering(w, s.B, progress);
+        s.idx.assign(static_cast<std::size_t>(w.n) * s.K, -1);
+        s.wt.assign(static_cast<std::size_t>(w.n) * s.K, 0.0);
+        for (int i = 0; i < w.n; ++i) {
+            s.idx[i * s.K] = label[i];
+            s.wt[i * s.K] = 1.0;
+        }
+        s.R.assign(static_cast<std::size_t>(nf) * s.B, Mat3::Identity());
+        s.T.assign(static_cast<std::size_t>(nf) * s.B, Vec3::Zero());
+        const std::vector<double> ferr = solve_transforms(w, s, 1); // exact cluster motions, all frames
+        s.error = std::accumulate(ferr.begin(), ferr.end(), 0.0);
+    }
+    s.init_seconds = seconds_since(t0);
+    auto erms_of = [&](double sq) { return 1000.0 * std::sqrt(sq / (3.0 * w.n * nf)) / diag; };
+    double prev = std::numeric_limits<double>::infinity();
+    int since_change = 0, reseeds = 0;
+    iterations = 0;
+    std::vector<double> verr;
+    for (int it = 0; it < o.iterations; ++it) {
+        check_cancel(progress);
+        report_progress(progress, "from_animation: solving", double(it) / std::max(1, o.iterations));
+        const auto tw = std::chrono::steady_clock::now();
+        verr = solve_weights(w, s);
+        const double t_weights = seconds_since(tw);
+        const auto tt = std::chrono::steady_clock::now();
+        const std::vector<double> ferr = solve_transforms(w, s, o.transform_passes);
+        const double t_transforms = seconds_since(tt);
+        const double e = std::accumulate(ferr.begin(), ferr.end(), 0.0);
+        s.error = e;
+        ++iterations;
+        ++since_change;
+        log_message(progress, LogLevel::Debug,
+                    "from_animation: iteration " + std::to_string(it + 1) + ", bones " + std::to_string(s.B) +
+                        ", E_RMS " + std::to_string(erms_of(e)) + ", weights " + std::to_string(t_weights) +
+                        " s, transforms " + std::to_string(t_transforms) + " s");
+        if (erms_of(e) < o.converged_erms) break;
+        const bool stalled = since_change > 2 && prev - e <= o.tolerance * prev;
+        prev = e;
+        // Bones that lost (almost) all their vertices move to where the error is largest.
+        std::vector<double> support(s.B, 0.0);
+        for (int i = 0; i < w.n; ++i)
+            for (int k = 0; k < s.K; ++k)
+                if (s.idx[i * s.K + k] >= 0) support[s.idx[i * s.K + k]] += s.wt[i * s.K + k];
+        bool changed = false;
+        if (reseeds < 2 * s.B && since_change > 2) {
+            std::vector<char> taken(w.n, 0);
+            for (int b = 0; b < s.B; ++b) {
+                if (support[b] >= 1.0) continue;
+                int worst = -1;
+                for (int i = 0; i < w.n; ++i)
+                    if (!taken[i] && (worst < 0 || verr[i] > verr[worst])) worst = i;
+                if (worst < 0) break;
+                for (int v : neighbourhood(w, worst, 16)) taken[v] = 1;
+                seed_bone(w, s, b, worst);
+                ++reseeds;
+                changed = true;
+            }
+        }
+        if (changed) {
+            since_change = 0;
+            prev = std::numeric_limits<double>::infinity();
+        } else if (stalled) {
+            break;
+        }
+    }
+    return s;
+}
+
 double bbox_diagonal(const Points& P) {
     if (P.rows() == 0) return 1.0;
     const double d = (P.colwise().maxCoeff() - P.colwise().minCoeff()).norm();
@@ -679,88 +745,43 @@ SkinningDecomposition decompose_animation(const Points& rest_in, const Triangles
     w.frame_sample = even_sample(nf, 24);
     w.rank_frames = even_sample(nf, 12);
 
-    const bool automatic = o.bones == 0;
-    const int first_bones = automatic ? std::min(2, o.max_bones) : o.bones;
-    State s;
-    s.K = o.max_influences;
-    s.B = std::max(1, std::min(first_bones, w.n));
-    {
-        const std::vector<int> label = rigid_clustering(w, s.B, progress);
-        s.idx.assign(static_cast<std::size_t>(w.n) * s.K, -1);
-        s.wt.assign(static_cast<std::size_t>(w.n) * s.K, 0.0);
-        for (int i = 0; i < w.n; ++i) {
-            s.idx[i * s.K] = label[i];
-            s.wt[i * s.K] = 1.0;
-        }
-        s.R.assign(static_cast<std::size_t>(nf) * s.B, Mat3::Identity());
-        s.T.assign(static_cast<std::size_t>(nf) * s.B, Vec3::Zero());
-        solve_transforms(w, s, 1); // exact cluster motions over all frames
-    }
-    const double init_seconds = seconds_since(t0);
-
+    int iterations = 0;
     auto erms_of = [&](double sq) { return 1000.0 * std::sqrt(sq / (3.0 * w.n * nf)) / diag; };
-    double prev = std::numeric_limits<double>::infinity();
-    int iterations = 0, since_change = 0, reseeds = 0;
-    const int total_iters = automatic ? o.iterations * 4 : o.iterations;
-    std::vector<double> verr;
-    for (int it = 0; it < total_iters; ++it) {
-        check_cancel(progress);
-        report_progress(progress, "from_animation: solving", double(it) / total_iters);
-        const auto tw = std::chrono::steady_clock::now();
-        verr = solve_weights(w, s);
-        const double t_weights = seconds_since(tw);
-        const auto tt = std::chrono::steady_clock::now();
-        const std::vector<double> ferr = solve_transforms(w, s, o.transform_passes);
-        const double t_transforms = seconds_since(tt);
-        double e = 0;
-        for (double x : ferr) e += x;
-        ++iterations;
-        ++since_change;
-        log_message(progress, LogLevel::Debug,
-                    "from_animation: iteration " + std::to_string(it + 1) + ", bones " + std::to_string(s.B) +
-                        ", E_RMS " + std::to_string(erms_of(e)) +
-                        ", weights " + std::to_string(t_weights) + " s, transforms " + std::to_string(t_transforms) + " s");
-        const bool exact = erms_of(e) < 1e-6;
-        const bool stalled = since_change > 2 && prev - e <= o.tolerance * prev;
-        prev = e;
-        if (exact) break;
-        // Bones that lost (almost) all their vertices move to where the error is largest.
-        std::vector<double> support(s.B, 0.0);
-        for (int i = 0; i < w.n; ++i)
-            for (int k = 0; k < s.K; ++k)
-                if (s.idx[i * s.K + k] >= 0) support[s.idx[i * s.K + k]] += s.wt[i * s.K + k];
-        bool changed = false;
-        if (reseeds < 2 * s.B && since_change > 2) {
-            std::vector<char> taken(w.n, 0);
-            for (int b = 0; b < s.B; ++b) {
-                if (support[b] >= 1.0) continue;
-                int worst = -1;
-                for (int i = 0; i < w.n; ++i)
-                    if (!taken[i] && (worst < 0 || verr[i] > verr[worst])) worst = i;
-                if (worst < 0) break;
-                for (int v : neighbourhood(w, worst, 16)) taken[v] = 1;
-                seed_bone(w, s, b, worst);
-                ++reseeds;
-                changed = true;
-            }
-        }
-        if (!changed && stalled) {
-            if (automatic && erms_of(e) > o.target_erms && s.B < std::min(o.max_bones, w.n)) {
-                // Add a bone where the fit is worst.
-                int worst = 0;
-                for (int i = 1; i < w.n; ++i)
-                    if (verr[i] > verr[worst]) worst = i;
-                resize_bones(s, nf, s.B + 1);
-                seed_bone(w, s, s.B - 1, worst);
-                changed = true;
-            } else {
+    State s;
+    if (o.bones > 0) {
+        s = solve_fixed(w, std::min(o.bones, w.n), o, diag, progress, iterations);
+    } else {
+        // Automatic count: grow by doubling until E_RMS <= target, then bisect; each count
+        // gets its own clustering (a fresh start avoids inheriting a poor local minimum).
+        const int cap = std::max(1, std::min(o.max_bones, w.n));
+        std::vector<std::pair<int, State>> tried;
+        auto attempt = [&](int B) -> double {
+            int its = 0;
+            State st = solve_fixed(w, B, o, diag, progress, its);
+            iterations += its;
+            const double e = erms_of(st.error);
+            log_message(progress, LogLevel::Info,
+                        "from_animation: " + std::to_string(B) + " bones, E_RMS " + std::to_string(e));
+            tried.emplace_back(B, std::move(st));
+            return e;
+        };
+        int lo = 0, hi = -1; // lo fails the target, hi meets it
+        for (int B = 1;; B = std::min(cap, 2 * B)) {
+            if (attempt(B) <= o.target_erms) {
+                hi = B;
                 break;
             }
+            lo = B;
+            if (B == cap) break;
         }
-        if (changed) {
-            since_change = 0;
-            prev = std::numeric_limits<double>::infinity();
+        if (hi < 0) hi = cap; // target not reached: use the most bones allowed
+        while (hi - lo > 1) {
+            const int mid = (lo + hi) / 2;
+            if (attempt(mid) <= o.target_erms) hi = mid;
+            else lo = mid;
         }
+        for (auto& [B, st] : tried)
+            if (B == hi) s = std::move(st);
     }
 
     // Drop bones without weight, then build the result on input vertices.
@@ -877,7 +898,7 @@ SkinningDecomposition decompose_animation(const Points& rest_in, const Triangles
     d.metrics.welded_vertices = nin - w.n;
     d.metrics.compression_ratio =
         (3.0 * nin * nf) / (3.0 * nin + 2.0 * double(d.weights.nonZeros()) + 7.0 * B * nf);
-    d.metrics.init_seconds = init_seconds;
+    d.metrics.init_seconds = s.init_seconds;
     d.metrics.seconds = seconds_since(t0);
     report_progress(progress, "from_animation: solving", 1.0);
     return d;

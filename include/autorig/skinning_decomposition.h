@@ -20,6 +20,7 @@ struct SkinningDecompositionOptions {
     int max_influences = 4;        ///< K: at most K non-zero weights per vertex, >= 1
     int iterations = 30;           ///< alternations of weight and transform solves
     int transform_passes = 2;      ///< bone transform sweeps per alternation
+    double converged_erms = 0.01;  ///< stop once E_RMS is below this (indistinguishable from exact)
     double tolerance = 1e-3;       ///< stop when an alternation improves the squared error by less than this fraction
     bool weld = true;              ///< merge rest-coincident vertices that move together (UV seams)
     bool hierarchy = true;         ///< give bones a parent tree (maximum spanning tree of weight overlap)
