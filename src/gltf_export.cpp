@@ -650,9 +650,14 @@ Rig load_rigged_gltf(const std::string& path) {
             if (++depth[std::size_t(j)] > nj) rd.fail("cycle in the skin joints");
         }
     }
+    // Keep the skin's order when it is already parents first (ours always is);
+    // otherwise sort by depth, which is parents first too.
     std::vector<int> order(static_cast<std::size_t>(nj));
     for (int j = 0; j < nj; ++j) order[std::size_t(j)] = j;
-    std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return depth[std::size_t(a)] < depth[std::size_t(b)]; });
+    bool parents_first = true;
+    for (int j = 0; j < nj; ++j) parents_first = parents_first && jparent[std::size_t(j)] < j;
+    if (!parents_first)
+        std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return depth[std::size_t(a)] < depth[std::size_t(b)]; });
     std::vector<int> new_index(static_cast<std::size_t>(nj));
     for (int i = 0; i < nj; ++i) new_index[std::size_t(order[std::size_t(i)])] = i;
 

@@ -396,9 +396,12 @@ MotionClip load_motion(const std::string& path) {
     std::size_t i = bom_length(head);
     while (i < head.size() && std::isspace(static_cast<unsigned char>(head[i]))) ++i;
     if (head.compare(i, 9, "HIERARCHY") == 0) return bvh_from_text(path, head);
-    // Pinocchio's format starts with a number (or a comment).
-    if (i < head.size() && (std::isdigit(static_cast<unsigned char>(head[i])) || head[i] == '-' || head[i] == '+' ||
-                            head[i] == '.' || head[i] == '#'))
+    // Pinocchio's format: a .txt file, or text starting with a number or a comment.
+    std::string ext = std::filesystem::path(path).extension().string();
+    for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
+    if (ext == ".txt" ||
+        (i < head.size() && (std::isdigit(static_cast<unsigned char>(head[i])) || head[i] == '-' || head[i] == '+' ||
+                             head[i] == '.' || head[i] == '#')))
         return pinocchio_from_text(path, head);
     throw InputError(path + ": not a motion file (expected BVH or Pinocchio's motion text format)");
 }
