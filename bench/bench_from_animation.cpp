@@ -21,6 +21,12 @@ using namespace autorig;
 
 namespace {
 
+double cpu_seconds() {
+    rusage u{};
+    getrusage(RUSAGE_SELF, &u);
+    return u.ru_utime.tv_sec + 1e-6 * u.ru_utime.tv_usec + u.ru_stime.tv_sec + 1e-6 * u.ru_stime.tv_usec;
+}
+
 double peak_mb() {
     rusage u{};
     getrusage(RUSAGE_SELF, &u);
@@ -130,7 +136,9 @@ int main(int argc, char** argv) {
     Progress progress;
     if (std::getenv("VERBOSE"))
         progress.on_log = [](LogLevel, const std::string& m) { std::fprintf(stderr, "%s\n", m.c_str()); };
+    const double cpu0 = cpu_seconds();
     const SkinningDecomposition d = decompose_animation(a.rest, a.F, a.frames, o, &progress);
+    const double cpu = cpu_seconds() - cpu0;
     const auto& m = d.metrics;
     nlohmann::json j{{"case", name},
                      {"vertices", a.rest.rows()},
@@ -144,6 +152,7 @@ int main(int argc, char** argv) {
                      {"iterations", m.iterations},
                      {"init_seconds", m.init_seconds},
                      {"seconds", m.seconds},
+                     {"cpu_seconds", cpu},
                      {"seconds_per_iteration", m.iterations ? (m.seconds - m.init_seconds) / m.iterations : 0.0},
                      {"peak_mb", peak_mb()}};
     std::printf("%s\n", j.dump().c_str());

@@ -479,11 +479,27 @@ std::vector<double> solve_transforms(const Work& w, State& s, int passes) {
                 ++fill[b];
             }
     }
+    // Frame-independent sums of each bone: with r = v - recon, q = r + w (R p + T) gives
+    // sum w q = sum w r + R sum w^2 p + T sum w^2 and sum w p q^T = sum w p r^T + (sum w^2 p p^T) R^T + (sum w^2 p) T^T.
+    std::vector<double> cww(B, 0.0);
+    std::vector<Vec3> cwwp(B, Vec3::Zero());
+    std::vector<Mat3> cwwpp(B, Mat3::Zero());
+    std::vector<Vec3> wp(ptr[B]);
+    for (int b = 0; b < B; ++b)
+        for (int e = ptr[b]; e < ptr[b + 1]; ++e) {
+            const Vec3 p = w.P.row(vi[e]).transpose();
+            const double ww = vw[e] * vw[e];
+            cww[b] += ww;
+            cwwp[b] += ww * p;
+            cwwpp[b] += ww * p * p.transpose();
+            wp[e] = vw[e] * p;
+        }
     std::vector<double> ferr(w.nf, 0.0);
     parallel_for(w.nf, w.threads, [&](std::size_t tu) {
         const int t = static_cast<int>(tu);
         const Points& Vt = w.V[t];
-        Points recon = Points::Zero(w.n, 3);
+        // Residual r = v - reconstruction, kept up to date bone by bone.
+        Points res = Vt;
         for (int i = 0; i < w.n; ++i) {
             const Vec3 p = w.P.row(i).transpose();
             Vec3 r = Vec3::Zero();
@@ -491,39 +507,34 @@ std::vector<double> solve_transforms(const Work& w, State& s, int passes) {
                 const int b = s.idx[i * K + k];
                 if (b >= 0) r += s.wt[i * K + k] * (s.R[t * B + b] * p + s.T[t * B + b]);
             }
-            recon.row(i) = r.transpose();
+            res.row(i) -= r.transpose();
         }
         for (int pass = 0; pass < passes; ++pass) {
             for (int b = 0; b < B; ++b) {
                 if (ptr[b] == ptr[b + 1]) continue;
                 Mat3& Rb = s.R[t * B + b];
                 Vec3& Tb = s.T[t * B + b];
-                double sww = 0;
-                Vec3 swwp = Vec3::Zero(), swq = Vec3::Zero();
-                Mat3 swpq = Mat3::Zero();
+                Vec3 swr = Vec3::Zero();
+                Mat3 swpr = Mat3::Zero();
                 for (int e = ptr[b]; e < ptr[b + 1]; ++e) {
-                    const int i = vi[e];
-                    const double wi = vw[e];
-                    const Vec3 p = w.P.row(i).transpose();
-                    const Vec3 q = (Vt.row(i) - recon.row(i)).transpose() + wi * (Rb * p + Tb);
-                    sww += wi * wi;
-                    swwp += (wi * wi) * p;
-                    swq += wi * q;
-                    swpq += (wi * p) * q.transpose();
+                    const Vec3 r = res.row(vi[e]).transpose();
+                    swr += vw[e] * r;
+                    swpr.noalias() += wp[e] * r.transpose();
                 }
+                const Vec3 swq = swr + Rb * cwwp[b] + Tb * cww[b];
+                const Mat3 swpq = swpr + cwwpp[b] * Rb.transpose() + cwwp[b] * Tb.transpose();
                 Mat3 Rn = Rb;
                 Vec3 Tn = Tb;
-                if (!rigid_from_sums(sww, swwp, swq, swpq, Rn, Tn)) continue;
-                for (int e = ptr[b]; e < ptr[b + 1]; ++e) {
-                    const int i = vi[e];
-                    const Vec3 p = w.P.row(i).transpose();
-                    recon.row(i) += (vw[e] * ((Rn * p + Tn) - (Rb * p + Tb))).transpose();
-                }
+                if (!rigid_from_sums(cww[b], cwwp[b], swq, swpq, Rn, Tn)) continue;
+                const Mat3 dR = Rn - Rb;
+                const Vec3 dT = Tn - Tb;
+                for (int e = ptr[b]; e < ptr[b + 1]; ++e)
+                    res.row(vi[e]) -= (dR * wp[e] + vw[e] * dT).transpose();
                 Rb = Rn;
                 Tb = Tn;
             }
         }
-        ferr[t] = (Vt - recon).squaredNorm();
+        ferr[t] = res.squaredNorm();
     });
     return ferr;
 }

@@ -6,6 +6,7 @@
 #include "test_util.h"
 
 #include <catch2/catch.hpp>
+#include <tiny_gltf.h>
 #include <nlohmann/json.hpp>
 
 #include <fstream>
@@ -239,4 +240,116 @@ TEST_CASE("bad frames are input errors (exit 2)", "[from_animation][cli]") {
     frames[0](3, 1) = std::numeric_limits<double>::quiet_NaN();
     CHECK_THROWS_AS(decompose_animation(a.rest, a.F, frames), InputError);
     CHECK_THROWS_AS(decompose_animation(a.rest, a.F, {}), InputError);
+}
+
+TEST_CASE("morph-target glTF input is decomposed", "[from_animation][cli]") {
+    const auto a = synthetic::tube(16, 12, 3, 6);
+    const int n = int(a.rest.rows()), nt = int(a.frames.size());
+    // One buffer: indices, base positions, one displacement per frame, key times, weights.
+    tinygltf::Model m;
+    tinygltf::Buffer buf;
+    auto append = [&](const void* p, std::size_t bytes) {
+        const std::size_t off = buf.data.size();
+        const auto* c = static_cast<const unsigned char*>(p);
+        buf.data.insert(buf.data.end(), c, c + bytes);
+        while (buf.data.size() % 4) buf.data.push_back(0);
+        return off;
+    };
+    auto add_accessor = [&](std::size_t off, std::size_t bytes, int comp, int type, std::size_t count, int target,
+                            std::vector<double> mn = {}, std::vector<double> mx = {}) {
+        tinygltf::BufferView bv;
+        bv.buffer = 0;
+        bv.byteOffset = off;
+        bv.byteLength = bytes;
+        if (target) bv.target = target;
+        m.bufferViews.push_back(bv);
+        tinygltf::Accessor acc;
+        acc.bufferView = int(m.bufferViews.size()) - 1;
+        acc.componentType = comp;
+        acc.type = type;
+        acc.count = count;
+        acc.minValues = mn;
+        acc.maxValues = mx;
+        m.accessors.push_back(acc);
+        return int(m.accessors.size()) - 1;
+    };
+    auto vec3 = [&](const Points& P) {
+        std::vector<float> f;
+        for (int i = 0; i < P.rows(); ++i)
+            for (int k = 0; k < 3; ++k) f.push_back(float(P(i, k)));
+        std::vector<double> mn(3, 1e30), mx(3, -1e30);
+        for (std::size_t i = 0; i < f.size(); ++i) {
+            mn[i % 3] = std::min(mn[i % 3], double(f[i]));
+            mx[i % 3] = std::max(mx[i % 3], double(f[i]));
+        }
+        const std::size_t off = append(f.data(), f.size() * 4);
+        return add_accessor(off, f.size() * 4, TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC3, P.rows(),
+                            TINYGLTF_TARGET_ARRAY_BUFFER, mn, mx);
+    };
+    std::vector<std::uint32_t> idx;
+    for (int f = 0; f < a.F.rows(); ++f)
+        for (int k = 0; k < 3; ++k) idx.push_back(std::uint32_t(a.F(f, k)));
+    const std::size_t ioff = append(idx.data(), idx.size() * 4);
+    const int iacc = add_accessor(ioff, idx.size() * 4, TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT, TINYGLTF_TYPE_SCALAR,
+                                  idx.size(), TINYGLTF_TARGET_ELEMENT_ARRAY_BUFFER);
+    tinygltf::Primitive prim;
+    prim.mode = TINYGLTF_MODE_TRIANGLES;
+    prim.indices = iacc;
+    prim.attributes["POSITION"] = vec3(a.rest);
+    for (int t = 0; t < nt; ++t) prim.targets.push_back({{"POSITION", vec3(a.frames[t] - a.rest)}});
+    std::vector<float> times, weights;
+    for (int t = 0; t < nt; ++t) {
+        times.push_back(0.5f * float(t));
+        for (int j = 0; j < nt; ++j) weights.push_back(j == t ? 1.f : 0.f);
+    }
+    const std::size_t toff = append(times.data(), times.size() * 4);
+    const int tacc = add_accessor(toff, times.size() * 4, TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_SCALAR, nt, 0,
+                                  {0.0}, {0.5 * (nt - 1)});
+    const std::size_t woff = append(weights.data(), weights.size() * 4);
+    const int wacc = add_accessor(woff, weights.size() * 4, TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_SCALAR,
+                                  weights.size(), 0);
+    m.buffers.push_back(buf);
+    tinygltf::Mesh mesh;
+    mesh.primitives.push_back(prim);
+    mesh.weights.assign(nt, 0.0);
+    m.meshes.push_back(mesh);
+    tinygltf::Node node;
+    node.mesh = 0;
+    m.nodes.push_back(node);
+    tinygltf::Scene scene;
+    scene.nodes.push_back(0);
+    m.scenes.push_back(scene);
+    m.defaultScene = 0;
+    tinygltf::Animation anim;
+    tinygltf::AnimationSampler smp;
+    smp.input = tacc;
+    smp.output = wacc;
+    smp.interpolation = "STEP";
+    anim.samplers.push_back(smp);
+    tinygltf::AnimationChannel ch;
+    ch.sampler = 0;
+    ch.target_node = 0;
+    ch.target_path = "weights";
+    anim.channels.push_back(ch);
+    m.animations.push_back(anim);
+    m.asset.version = "2.0";
+    const std::string in = out("from_animation_morph.glb"), res = out("from_animation_morph_out.glb");
+    tinygltf::TinyGLTF writer;
+    REQUIRE(writer.WriteGltfSceneToFile(&m, in, true, true, false, true));
+
+    const AnimatedMesh am = load_animated_gltf(in);
+    REQUIRE(am.frames.size() == std::size_t(nt));
+    REQUIRE(am.rest.V.rows() == n);
+    CHECK((am.frames[2] - a.frames[2]).cwiseAbs().maxCoeff() < 1e-5);
+    CHECK(am.times.size() == std::size_t(nt));
+
+    const auto r = run_cli("from-animation --json --gltf " + quote(in) + " --bones 3 -o " + quote(res));
+    INFO(r.err);
+    REQUIRE(r.exit_code == 0);
+    const auto j = nlohmann::json::parse(r.out);
+    CHECK(j["frames"] == nt);
+    CHECK(j["distortion_percent"].get<double>() < 1.0);
+    const Rig rig = load_rigged_gltf(res);
+    REQUIRE(rig.clips.size() == 1);
+    CHECK(rig.clips[0].times.back() == Approx(0.5 * (nt - 1)));
 }
