@@ -1,7 +1,8 @@
 // Heat-weight time and peak memory on a shared character refined to a given vertex count.
 // Usage: bench_heat_weights [--character NAME] [--vertices N] [--runs R] [--threads T]
-// Prints one JSON object per line: vertices, faces, bones, median seconds (total and per
-// phase), peak resident memory of the process in MB.
+// Prints one JSON object per line: vertices, faces, bones, median wall seconds (total and
+// per phase), median CPU seconds of the process during the call (all threads), peak
+// resident memory of the process in MB.
 // The mesh is refined by longest-edge bisection (each split adds one vertex at an edge's
 // midpoint), so the surface and therefore the weights stay those of the original mesh.
 #include "autorig/eval.h"
@@ -89,6 +90,13 @@ double peak_rss_mb() {
     return static_cast<double>(u.ru_maxrss) / 1024.0; // Linux: kilobytes
 }
 
+double cpu_seconds() {
+    rusage u{};
+    getrusage(RUSAGE_SELF, &u);
+    return static_cast<double>(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
+           1e-6 * static_cast<double>(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+}
+
 double median(std::vector<double> v) {
     std::sort(v.begin(), v.end());
     const std::size_t n = v.size();
@@ -126,16 +134,18 @@ int main(int argc, char** argv) {
     progress.on_progress = [&](const std::string&, double f) { marks.push_back({f, Clock::now()}); };
     HeatWeightsOptions options;
     options.threads = threads;
-    std::vector<double> total, visibility, assembly, factor, solve;
+    std::vector<double> cpu, total, visibility, assembly, factor, solve;
     std::size_t bones = 0;
     for (const Joint& j : rig.joints)
         if (!j.tip) ++bones;
     for (int r = 0; r < runs; ++r) {
         marks.clear();
+        const double c0 = cpu_seconds();
         const auto t0 = Clock::now();
         const Weights W = heat_weights(V, F, rig, options, &progress);
         const auto t1 = Clock::now();
         total.push_back(std::chrono::duration<double>(t1 - t0).count());
+        cpu.push_back(cpu_seconds() - c0);
         auto at = [&](double f) {
             for (const auto& [g, t] : marks)
                 if (g == f) return std::chrono::duration<double>(t - t0).count();
@@ -148,10 +158,10 @@ int main(int argc, char** argv) {
         if (W.rows() != V.rows()) return 2;
     }
     std::printf("{\"character\": \"%s\", \"vertices\": %ld, \"faces\": %ld, \"bones\": %zu, \"threads\": %d, "
-                "\"runs\": %d, \"seconds\": %.4f, \"visibility\": %.4f, \"assembly\": %.4f, \"factorization\": %.4f, "
+                "\"runs\": %d, \"seconds\": %.4f, \"cpu_seconds\": %.4f, \"visibility\": %.4f, \"assembly\": %.4f, \"factorization\": %.4f, "
                 "\"solves\": %.4f, \"peak_rss_mb\": %.1f, \"rss_before_mb\": %.1f}\n",
                 character.c_str(), static_cast<long>(V.rows()), static_cast<long>(F.rows()), bones, threads, runs,
-                median(total), median(visibility), median(assembly), median(factor), median(solve), peak_rss_mb(),
+                median(total), median(cpu), median(visibility), median(assembly), median(factor), median(solve), peak_rss_mb(),
                 rss_before);
     return 0;
 }
