@@ -46,7 +46,7 @@ Discretization discretize(const Points& V, const Triangles& F, const DiscretizeO
         ScopedTimer t(times, "graph");
         SphereGraphOptions o = options.graph;
         o.threads = options.threads;
-        d.graph = build_sphere_graph(packed, bvh, o, progress);
+        d.graph = build_sphere_graph(packed, d.field, bvh, o, progress);
     }
 
     DiscretizeReport& r = d.report;

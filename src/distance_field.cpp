@@ -66,6 +66,13 @@ private:
     std::size_t mask_ = 0, size_ = 0;
 };
 
+// The root cube holds the unit box with a small uneven margin. Normalized characters are
+// centred at 0.5 and often mirror-symmetric, so with the plain unit box their symmetry
+// plane (a sheet of the medial surface) would lie exactly on cell faces, where corner
+// gradients cannot straddle it; the offset puts such planes inside cells.
+const Vec3 kRootMin(-0.0137, -0.0211, -0.0173);
+constexpr double kRootSide = 1.0539;
+
 double trilinear(const std::array<double, 8>& c, double u, double v, double w) {
     const double x00 = c[0] + (c[1] - c[0]) * u, x10 = c[2] + (c[3] - c[2]) * u;
     const double x01 = c[4] + (c[5] - c[4]) * u, x11 = c[6] + (c[7] - c[6]) * u;
@@ -88,7 +95,7 @@ struct Builder {
 
     Vec3 position(int id) const {
         const auto& c = coord[id];
-        return Vec3(c[0], c[1], c[2]) / double(n);
+        return kRootMin + Vec3(c[0], c[1], c[2]) * (kRootSide / n);
     }
     /// Id of lattice point (i, j, k), adding an unevaluated point when new.
     int point(int i, int j, int k, bool* added) {
@@ -182,7 +189,7 @@ DistanceField build_distance_field(const TriangleBVH& bvh, const WindingNumber& 
         for (int k = 0; k < 8; ++k) ids[k] = b.point((k & 1) * n, ((k >> 1) & 1) * n, ((k >> 2) & 1) * n, &added);
         parallel_for(8, options.threads, [&](std::size_t k) { b.value[ids[k]] = b.evaluate(ids[k], nullptr, 0); });
         DistanceField::Cell root;
-        root.box = Eigen::AlignedBox3d(Vec3::Zero(), Vec3::Ones());
+        root.box = Eigen::AlignedBox3d(kRootMin, kRootMin + Vec3::Constant(kRootSide));
         root.depth = 0;
         for (int k = 0; k < 8; ++k) root.corner[k] = b.value[ids[k]];
         cells.push_back(root);
@@ -221,7 +228,7 @@ DistanceField build_distance_field(const TriangleBVH& bvh, const WindingNumber& 
         });
         std::vector<char> outside(m, 0);
         for (std::size_t c = 0; c < m; ++c) {
-            const double half_diagonal = std::sqrt(3.0) * 0.5 * origin[frontier[c]][3] / double(n);
+            const double half_diagonal = std::sqrt(3.0) * 0.5 * origin[frontier[c]][3] * (kRootSide / n);
             outside[c] = depth >= min_depth && b.value[grid[c][grid_id(1, 1, 1)]] > half_diagonal;
         }
         // 2. The rest of the 3x3x3 grid of the other cells; new points remember the cell that asked first.
@@ -278,8 +285,8 @@ DistanceField build_distance_field(const TriangleBVH& bvh, const WindingNumber& 
                 const int cx = ch & 1, cy = (ch >> 1) & 1, cz = (ch >> 2) & 1;
                 DistanceField::Cell cell;
                 cell.depth = depth + 1;
-                const Vec3 lo = Vec3(o[0] + cx * h, o[1] + cy * h, o[2] + cz * h) / double(n);
-                cell.box = Eigen::AlignedBox3d(lo, lo + Vec3::Constant(double(h) / n));
+                const Vec3 lo = kRootMin + Vec3(o[0] + cx * h, o[1] + cy * h, o[2] + cz * h) * (kRootSide / n);
+                cell.box = Eigen::AlignedBox3d(lo, lo + Vec3::Constant(h * (kRootSide / n)));
                 std::array<int, 8> ids{};
                 for (int k = 0; k < 8; ++k) {
                     ids[k] = grid[c][grid_id(cx + (k & 1), cy + ((k >> 1) & 1), cz + ((k >> 2) & 1))];

@@ -23,9 +23,12 @@ MedialSamples medial_samples(const DistanceField& field, const TriangleBVH& bvh,
     }
     const int n = 1 << field.max_depth();
     const std::uint64_t stride = std::uint64_t(n) + 1;
+    const Vec3 root_min = cells[0].box.min();
+    const double root_side = cells[0].box.sizes().x();
     auto key_of = [&](const Vec3& p) {
-        const auto i = std::uint64_t(std::llround(p.x() * n)), j = std::uint64_t(std::llround(p.y() * n)),
-                   k = std::uint64_t(std::llround(p.z() * n));
+        const Vec3 t = (p - root_min) * (n / root_side);
+        const auto i = std::uint64_t(std::llround(t.x())), j = std::uint64_t(std::llround(t.y())),
+                   k = std::uint64_t(std::llround(t.z()));
         return (i * stride + j) * stride + k;
     };
     auto corner_pos = [&](const DistanceField::Cell& cell, int k) {

@@ -1,17 +1,62 @@
 #include "autorig/sphere_graph.h"
 
 #include "autorig/bvh.h"
+#include "autorig/distance_field.h"
 #include "autorig/parallel.h"
 
 #include <algorithm>
+#include <array>
+#include <cmath>
 #include <functional>
 #include <limits>
 #include <queue>
 
 namespace autorig {
 
-SphereGraph build_sphere_graph(const MedialSamples& spheres, const TriangleBVH& bvh, const SphereGraphOptions& options,
-                               const Progress* progress) {
+namespace {
+
+/// Uniform grid of sphere centres for "is any other centre inside this ball" queries.
+class CentreGrid {
+public:
+    CentreGrid(const Points& c, int resolution) : c_(c), res_(resolution) {
+        box_ = Eigen::AlignedBox3d(c.colwise().minCoeff().transpose(), c.colwise().maxCoeff().transpose());
+        cell_ = std::max(box_.sizes().maxCoeff(), 1e-12) / res_;
+        lists_.resize(std::size_t(res_) * res_ * res_);
+        for (int i = 0; i < c.rows(); ++i) {
+            const auto k = index3(c.row(i).transpose());
+            lists_[(std::size_t(k[2]) * res_ + k[1]) * res_ + k[0]].push_back(i);
+        }
+    }
+    /// True when a centre other than a and b lies strictly inside the ball (m, sqrt(r2)).
+    bool any_inside(const Vec3& m, double r2, int a, int b) const {
+        const double r = std::sqrt(r2);
+        const auto lo = index3(m - Vec3::Constant(r)), hi = index3(m + Vec3::Constant(r));
+        for (int z = lo[2]; z <= hi[2]; ++z)
+            for (int y = lo[1]; y <= hi[1]; ++y)
+                for (int x = lo[0]; x <= hi[0]; ++x)
+                    for (int k : lists_[(std::size_t(z) * res_ + y) * res_ + x])
+                        if (k != a && k != b && (Vec3(c_.row(k).transpose()) - m).squaredNorm() < r2) return true;
+        return false;
+    }
+
+private:
+    std::array<int, 3> index3(const Vec3& p) const {
+        std::array<int, 3> i{};
+        for (int k = 0; k < 3; ++k)
+            i[k] = std::clamp(static_cast<int>(std::floor((p[k] - box_.min()[k]) / cell_)), 0, res_ - 1);
+        return i;
+    }
+    const Points& c_;
+    int res_;
+    Eigen::AlignedBox3d box_;
+    double cell_ = 1.0;
+    std::vector<std::vector<int>> lists_;
+};
+
+} // namespace
+
+SphereGraph build_sphere_graph(const MedialSamples& spheres, const DistanceField& field, const TriangleBVH& bvh,
+                               const SphereGraphOptions& options, const Progress* progress) {
     const int n = static_cast<int>(spheres.points.rows());
     SphereGraph g;
     g.centers = spheres.points;
@@ -21,7 +66,10 @@ SphereGraph build_sphere_graph(const MedialSamples& spheres, const TriangleBVH& 
     g.path.setConstant(n, n, std::numeric_limits<double>::infinity());
     if (n == 0) return g;
 
-    // 1. Edges: overlapping pairs (j > i) whose segment stays inside (crosses no triangle).
+    // 1. Edges (j > i): overlapping pairs whose segment crosses no triangle, and Gabriel
+    //    pairs whose segment stays well inside.
+    const CentreGrid grid(g.centers, 24);
+    const double step = 0.5 / (1 << field.max_depth());
     std::vector<std::vector<int>> forward(n);
     parallel_for(n, options.threads, [&](std::size_t si) {
         const int i = static_cast<int>(si);
@@ -29,9 +77,20 @@ SphereGraph build_sphere_graph(const MedialSamples& spheres, const TriangleBVH& 
         for (int j = i + 1; j < n; ++j) {
             const Vec3 cj = g.centers.row(j).transpose();
             const double reach = g.radii[i] + g.radii[j];
-            if ((ci - cj).squaredNorm() >= reach * reach) continue;
-            if (bvh.segment_hits(ci, cj, 0.0, 1.0)) continue;
-            forward[i].push_back(j);
+            const double len2 = (ci - cj).squaredNorm();
+            if (len2 < reach * reach) {
+                if (!bvh.segment_hits(ci, cj, 0.0, 1.0)) forward[i].push_back(j);
+                continue;
+            }
+            if (!options.gabriel_edges) continue;
+            const Vec3 mid = 0.5 * (ci + cj);
+            if (grid.any_inside(mid, 0.25 * len2, i, j)) continue;
+            const double deepest_allowed = -options.gabriel_depth * std::min(g.radii[i], g.radii[j]);
+            const int samples = std::max(2, static_cast<int>(std::ceil(std::sqrt(len2) / step)));
+            bool inside = true;
+            for (int k = 0; k <= samples && inside; ++k)
+                inside = field.distance(ci + (cj - ci) * (double(k) / samples)) <= deepest_allowed;
+            if (inside && !bvh.segment_hits(ci, cj, 0.0, 1.0)) forward[i].push_back(j);
         }
     });
     for (int i = 0; i < n; ++i)

@@ -25,36 +25,37 @@ WindingNumber::WindingNumber(const Points& V, const Triangles& F, double beta) :
 int WindingNumber::build(int begin, int end, std::vector<Vec3>& centroids) {
     const int id = static_cast<int>(nodes_.size());
     nodes_.emplace_back();
-    // Dipole moment and centre of the whole range.
-    Vec3 area_normal = Vec3::Zero(), weighted = Vec3::Zero(), mean = Vec3::Zero();
-    double area = 0.0;
-    Eigen::AlignedBox3d cbox;
-    for (int i = begin; i < end; ++i) {
-        const int f = order_[i];
-        const Vec3 a = V_.row(F_(f, 0)), b = V_.row(F_(f, 1)), c = V_.row(F_(f, 2));
-        const Vec3 n = 0.5 * (b - a).cross(c - a);
-        const double ar = n.norm();
-        area_normal += n;
-        weighted += ar * centroids[f];
-        mean += centroids[f];
-        area += ar;
-        cbox.extend(centroids[f]);
-    }
-    // Degenerate ranges (zero area) fall back to the plain mean of centroids.
-    const Vec3 center = area > 0.0 ? Vec3(weighted / area) : Vec3(mean / double(end - begin));
-    double r2 = 0.0;
-    for (int i = begin; i < end; ++i)
-        for (int k = 0; k < 3; ++k) r2 = std::max(r2, (Vec3(V_.row(F_(order_[i], k))) - center).squaredNorm());
-    {
+    nodes_[id].begin = begin;
+    nodes_[id].end = end;
+    if (end - begin <= kLeafSize) {
+        // Dipole moment and area-weighted centre of the leaf's triangles.
+        Vec3 area_normal = Vec3::Zero(), weighted = Vec3::Zero(), mean = Vec3::Zero();
+        double area = 0.0;
+        for (int i = begin; i < end; ++i) {
+            const int f = order_[i];
+            const Vec3 a = V_.row(F_(f, 0)), b = V_.row(F_(f, 1)), c = V_.row(F_(f, 2));
+            const Vec3 n = 0.5 * (b - a).cross(c - a);
+            const double ar = n.norm();
+            area_normal += n;
+            weighted += ar * centroids[f];
+            mean += centroids[f];
+            area += ar;
+        }
+        // Degenerate leaves (zero area) fall back to the plain mean of centroids.
+        const Vec3 center = area > 0.0 ? Vec3(weighted / area) : Vec3(mean / double(end - begin));
+        double r2 = 0.0;
+        for (int i = begin; i < end; ++i)
+            for (int k = 0; k < 3; ++k) r2 = std::max(r2, (Vec3(V_.row(F_(order_[i], k))) - center).squaredNorm());
         Node& node = nodes_[id];
         node.center = center;
         node.area_normal = area_normal;
+        node.area = area;
         node.radius = std::sqrt(r2);
-        node.begin = begin;
-        node.end = end;
+        return id;
     }
-    if (end - begin <= kLeafSize) return id;
 
+    Eigen::AlignedBox3d cbox;
+    for (int i = begin; i < end; ++i) cbox.extend(centroids[order_[i]]);
     int axis = 0;
     cbox.sizes().maxCoeff(&axis);
     const int mid = begin + (end - begin) / 2;
@@ -65,8 +66,20 @@ int WindingNumber::build(int begin, int end, std::vector<Vec3>& centroids) {
     });
     const int left = build(begin, mid, centroids);
     const int right = build(mid, end, centroids);
-    nodes_[id].left = left;
-    nodes_[id].right = right;
+    // Internal nodes combine their children: O(1) per node.
+    const Node& l = nodes_[left];
+    const Node& r = nodes_[right];
+    const double area = l.area + r.area;
+    const Vec3 center = area > 0.0 ? Vec3((l.area * l.center + r.area * r.center) / area)
+                                   : Vec3(0.5 * (l.center + r.center));
+    const double radius = std::max((l.center - center).norm() + l.radius, (r.center - center).norm() + r.radius);
+    Node& node = nodes_[id];
+    node.left = left;
+    node.right = right;
+    node.center = center;
+    node.area_normal = l.area_normal + r.area_normal;
+    node.area = area;
+    node.radius = radius;
     return id;
 }
 

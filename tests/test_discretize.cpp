@@ -16,48 +16,57 @@ using autorig::test::Shape;
 namespace {
 
 struct FieldCheck {
-    double max_error = 0;        // over all points
-    double max_error_coarse = 0; // over points in leaves above the finest level
-    double within_tolerance = 0; // fraction of points with error <= tolerance
+    double max_error = 0;        // over the inside points
+    double max_error_coarse = 0; // over the inside points in leaves above the finest level
+    double within_tolerance = 0; // fraction of inside points with error <= tolerance
+    double finest = 0;           // finest cell size
+    int inside_points = 0;
     int sign_checked = 0, sign_wrong = 0;
 };
 
-// Compares the field at random points with a brute-force distance and an independent inside test.
+// Compares the field at random points with a brute-force distance and an independent
+// inside test. Accuracy is a promise inside the mesh (outside, cells entirely outside are
+// not refined); the sign is a promise everywhere.
 FieldCheck check_field(const Shape& s, const DistanceField& field, const std::vector<Vec3>& points, double tolerance,
                        const std::function<bool(const Vec3&)>& inside) {
     FieldCheck out;
     int ok = 0;
-    const double finest = 1.0 / (1 << field.max_depth());
+    out.finest = field.cells()[0].box.sizes().x() / (1 << field.max_depth());
     for (const Vec3& p : points) {
         const double ud = test::brute_distance(s, p);
         const double d = field.distance(p);
+        const bool in = inside(p);
+        if (ud > tolerance) {
+            ++out.sign_checked;
+            if ((d < 0) != in) ++out.sign_wrong;
+        }
+        if (!in) continue;
+        ++out.inside_points;
         const double err = std::abs(std::abs(d) - ud);
         out.max_error = std::max(out.max_error, err);
-        // Leaf size at p: find it by descending the cells.
-        int c = 0;
+        int c = 0; // the leaf holding p
         while (field.cells()[c].first_child >= 0) {
             const Vec3 m = field.cells()[c].box.center();
             c = field.cells()[c].first_child + (p.x() >= m.x()) + 2 * (p.y() >= m.y()) + 4 * (p.z() >= m.z());
         }
-        if (field.cells()[c].box.sizes().x() > 1.5 * finest) out.max_error_coarse = std::max(out.max_error_coarse, err);
+        if (field.cells()[c].box.sizes().x() > 1.5 * out.finest)
+            out.max_error_coarse = std::max(out.max_error_coarse, err);
         ok += err <= tolerance;
-        if (ud > tolerance) {
-            ++out.sign_checked;
-            if ((d < 0) != inside(p)) ++out.sign_wrong;
-        }
     }
-    out.within_tolerance = double(ok) / points.size();
+    out.within_tolerance = out.inside_points ? double(ok) / out.inside_points : 0.0;
     return out;
 }
 
 void require_good_field(const FieldCheck& c, double tolerance) {
-    INFO("max error " << c.max_error << ", coarse-leaf max error " << c.max_error_coarse << ", within tolerance "
-                      << c.within_tolerance << ", wrong signs " << c.sign_wrong << " of " << c.sign_checked);
+    INFO("inside points " << c.inside_points << ": max error " << c.max_error << ", coarse-leaf max error "
+                          << c.max_error_coarse << ", within tolerance " << c.within_tolerance << "; wrong signs "
+                          << c.sign_wrong << " of " << c.sign_checked);
+    CHECK(c.inside_points >= 50);
     // Where the octree stopped refining, trilinear interpolation met the tolerance at
     // 19 points per cell; between them it may miss by a little more.
     CHECK(c.max_error_coarse <= 2.0 * tolerance);
     // Finest cells near creases of the distance (the medial surface) cannot refine further.
-    CHECK(c.max_error <= 1.0 / 128.0);
+    CHECK(c.max_error <= c.finest);
     CHECK(c.within_tolerance >= 0.98);
     CHECK(c.sign_checked > 0);
     CHECK(c.sign_wrong == 0);
@@ -118,7 +127,190 @@ TEST_CASE("distance field matches brute force on a shared character", "[discreti
     const Shape s = test::character("cesiumman");
     DistanceFieldOptions o;
     const DistanceField field = build_distance_field(s.V, s.F, o);
-    require_good_field(check_field(s, field, test::random_points(3000, 4), o.tolerance,
+    // Uniform points, and points near the surface (the body fills little of its box).
+    std::vector<Vec3> points = test::random_points(2000, 4);
+    std::mt19937 rng(5);
+    std::uniform_int_distribution<int> vertex(0, static_cast<int>(s.V.rows()) - 1);
+    for (const Vec3& offset : test::random_points(2000, 6, -0.02, 0.02))
+        points.push_back(s.V.row(vertex(rng)).transpose() + offset);
+    require_good_field(check_field(s, field, points, o.tolerance,
                                    [&](const Vec3& p) { return test::brute_inside(s, p); }),
                        o.tolerance);
+}
+
+TEST_CASE("medial samples of a capsule lie near its axis, of a sphere near its centre", "[discretize]") {
+    const Vec3 c(0.5, 0.5, 0.5);
+    const double finest = 1.0539 / 128; // the root cube's side over 2^max_depth
+    {
+        const double half = 0.3, r = 0.12;
+        const Shape s = test::capsule(c, half, r);
+        const Discretization d = discretize(s.V, s.F);
+        REQUIRE(d.samples.points.rows() > 20);
+        const Vec3 a = c - Vec3(half, 0, 0), b = c + Vec3(half, 0, 0);
+        double worst = 0;
+        for (int i = 0; i < d.samples.points.rows(); ++i)
+            worst = std::max(worst, distance_to_segment(d.samples.points.row(i).transpose(), a, b));
+        INFO("farthest capsule sample from the axis: " << worst);
+        CHECK(worst < 2.5 * finest);
+        // Samples cover the axis from end to end.
+        double lo = 1, hi = 0;
+        for (int i = 0; i < d.samples.points.rows(); ++i) {
+            lo = std::min(lo, d.samples.points(i, 0));
+            hi = std::max(hi, d.samples.points(i, 0));
+        }
+        CHECK(lo < a.x() + 0.05);
+        CHECK(hi > b.x() - 0.05);
+        CHECK(d.report.components == 1);
+    }
+    {
+        const double r = 0.35;
+        const Shape s = test::sphere(c, r);
+        const Discretization d = discretize(s.V, s.F);
+        REQUIRE(d.samples.points.rows() > 0);
+        double worst = 0;
+        for (int i = 0; i < d.samples.points.rows(); ++i)
+            worst = std::max(worst, (d.samples.points.row(i).transpose() - c).norm());
+        INFO("farthest sphere sample from the centre: " << worst);
+        CHECK(worst < 2.5 * finest);
+        // The biggest packed sphere is (nearly) the sphere itself.
+        CHECK(d.graph.radii[0] == Approx(r).margin(2 * finest));
+    }
+}
+
+TEST_CASE("packed spheres lie inside the mesh and the graph of a connected solid is connected", "[discretize]") {
+    const std::vector<std::pair<std::string, Shape>> shapes = {
+        {"torus", test::torus(Vec3(0.5, 0.5, 0.5), 0.3, 0.12)},
+        {"capsule", test::capsule(Vec3(0.5, 0.5, 0.5), 0.3, 0.1)},
+        {"cesiumman", test::character("cesiumman")}};
+    for (const auto& [name, s] : shapes) {
+        INFO(name);
+        const Discretization d = discretize(s.V, s.F);
+        const SphereGraph& g = d.graph;
+        REQUIRE(g.centers.rows() > 3);
+        for (int i = 0; i < g.centers.rows(); ++i) {
+            const Vec3 p = g.centers.row(i).transpose();
+            CHECK(test::brute_inside(s, p));
+            // The sphere does not cross the surface.
+            CHECK(g.radii[i] <= test::brute_distance(s, p) + 1e-9);
+            if (i > 0) CHECK(g.radii[i] <= g.radii[i - 1]);
+            // Packing: no centre inside an earlier (larger) sphere.
+            for (int j = 0; j < i; ++j) CHECK((g.centers.row(j) - g.centers.row(i)).norm() >= g.radii[j]);
+        }
+        CHECK(d.report.components == 1);
+        CHECK(std::all_of(g.component.begin(), g.component.end(), [](int c) { return c == 0; }));
+        // Paths: finite, symmetric, at least the straight distance, triangle inequality along edges.
+        for (int i = 0; i < g.centers.rows(); ++i)
+            for (int j = 0; j < g.centers.rows(); ++j) {
+                REQUIRE(std::isfinite(g.path(i, j)));
+                CHECK(g.path(i, j) == g.path(j, i));
+                CHECK(g.path(i, j) >= (g.centers.row(i) - g.centers.row(j)).norm() - 1e-12);
+            }
+        for (int i = 0; i < g.centers.rows(); ++i)
+            for (int j : g.adjacency[i]) CHECK(g.path(i, j) <= (g.centers.row(i) - g.centers.row(j)).norm() + 1e-12);
+    }
+}
+
+TEST_CASE("a torus's graph goes around the hole", "[discretize]") {
+    const Shape s = test::torus(Vec3(0.5, 0.5, 0.5), 0.3, 0.1);
+    const Discretization d = discretize(s.V, s.F);
+    const SphereGraph& g = d.graph;
+    // Two spheres on opposite sides of the ring: the path goes along the ring (about pi R),
+    // not across the hole (2 R).
+    int a = 0, b = 0;
+    for (int i = 0; i < g.centers.rows(); ++i) {
+        if (g.centers(i, 0) < g.centers(a, 0)) a = i;
+        if (g.centers(i, 0) > g.centers(b, 0)) b = i;
+    }
+    CHECK(g.path(a, b) > 0.85 * M_PI * 0.3);
+    for (int i = 0; i < g.centers.rows(); ++i) CHECK(std::abs((g.centers.row(i).head<2>() - Eigen::RowVector2d(0.5, 0.5)).norm() - 0.3) < 0.03);
+}
+
+TEST_CASE("an open mesh gives nearly the same inside/outside as the closed one", "[discretize]") {
+    const Shape closed = test::character("cesiumman");
+    // Cut a hole: drop the faces near the top of the head.
+    int top = 0;
+    for (int i = 0; i < closed.V.rows(); ++i)
+        if (closed.V(i, 1) > closed.V(top, 1)) top = i;
+    const Vec3 centre = closed.V.row(top).transpose();
+    std::vector<int> kept;
+    for (int f = 0; f < closed.F.rows(); ++f) {
+        const Vec3 m = (closed.V.row(closed.F(f, 0)) + closed.V.row(closed.F(f, 1)) + closed.V.row(closed.F(f, 2))) / 3.0;
+        if ((m - centre).norm() > 0.03) kept.push_back(f);
+    }
+    REQUIRE(kept.size() < static_cast<std::size_t>(closed.F.rows()));
+    Shape open{closed.V, Triangles(static_cast<int>(kept.size()), 3)};
+    for (std::size_t k = 0; k < kept.size(); ++k) open.F.row(static_cast<int>(k)) = closed.F.row(kept[k]);
+
+    const DistanceField fc = build_distance_field(closed.V, closed.F);
+    const DistanceField fo = build_distance_field(open.V, open.F);
+    int same = 0, total = 0, inside_closed = 0;
+    for (const Vec3& p : test::random_points(20000, 11)) {
+        const double dc = fc.distance(p);
+        if (std::abs(dc) < 0.003) continue; // sign is ill-defined on the surface
+        ++total;
+        inside_closed += dc < 0;
+        same += (dc < 0) == (fo.distance(p) < 0);
+    }
+    INFO("agreement " << same << " of " << total << ", inside " << inside_closed);
+    CHECK(inside_closed > 100);
+    CHECK(same >= 0.995 * total);
+    // The skeleton's graph survives the hole.
+    const Discretization d = discretize(open.V, open.F);
+    CHECK(d.report.components == 1);
+    CHECK(d.graph.centers.rows() > 20);
+}
+
+TEST_CASE("discretization does not depend on the thread count", "[discretize]") {
+    const Shape s = test::character("cesiumman");
+    DiscretizeOptions one, two;
+    one.threads = 1;
+    two.threads = 2;
+    StageTimes times;
+    const Discretization a = discretize(s.V, s.F, one);
+    const Discretization b = discretize(s.V, s.F, two, nullptr, &times);
+    REQUIRE(a.field.cells().size() == b.field.cells().size());
+    for (std::size_t c = 0; c < a.field.cells().size(); ++c) {
+        CHECK(a.field.cells()[c].corner == b.field.cells()[c].corner);
+        CHECK(a.field.cells()[c].first_child == b.field.cells()[c].first_child);
+    }
+    CHECK(a.samples.points == b.samples.points);
+    CHECK(a.graph.centers == b.graph.centers);
+    CHECK(a.graph.adjacency == b.graph.adjacency);
+    CHECK(a.graph.path == b.graph.path);
+    // Every phase was timed.
+    std::vector<std::string> names;
+    for (const auto& e : times.entries) names.push_back(e.first);
+    CHECK(names == std::vector<std::string>{"bvh", "winding_number", "distance_field", "medial", "sphere_packing", "graph"});
+}
+
+TEST_CASE("small separate pieces are reported, not fatal; bad options are InputErrors", "[discretize]") {
+    // A big capsule and a small far-away ball (an "eye").
+    Shape body = test::capsule(Vec3(0.45, 0.5, 0.5), 0.3, 0.12);
+    const Shape eye = test::sphere(Vec3(0.5, 0.85, 0.5), 0.04, 16, 32);
+    const int nv = static_cast<int>(body.V.rows()), nf = static_cast<int>(body.F.rows());
+    body.V.conservativeResize(nv + eye.V.rows(), 3);
+    body.V.bottomRows(eye.V.rows()) = eye.V;
+    body.F.conservativeResize(nf + eye.F.rows(), 3);
+    body.F.bottomRows(eye.F.rows()) = eye.F.array() + nv;
+    std::vector<std::string> warnings;
+    Progress progress;
+    progress.on_log = [&](LogLevel level, const std::string& msg) {
+        if (level == LogLevel::Warning) warnings.push_back(msg);
+    };
+    DiscretizeOptions o;
+    o.source = "body+eye";
+    const Discretization d = discretize(body.V, body.F, o, &progress);
+    CHECK(d.report.components >= 2);
+    REQUIRE(!d.report.small_piece_spheres.empty());
+    CHECK(d.report.main_spheres > d.report.small_piece_spheres[0]);
+    REQUIRE(warnings.size() == 1);
+    CHECK(warnings[0].find("body+eye") != std::string::npos);
+    // The main body is component 0: its spheres are on the capsule's axis.
+    for (int i = 0; i < d.graph.centers.rows(); ++i)
+        if (d.graph.component[i] == 0) CHECK(std::abs(d.graph.centers(i, 1) - 0.5) < 0.03);
+
+    DistanceFieldOptions bad;
+    bad.max_depth = 0;
+    CHECK_THROWS_AS(build_distance_field(body.V, body.F, bad), InputError);
+    CHECK_THROWS_AS(discretize(body.V, Triangles(0, 3)), InputError);
 }

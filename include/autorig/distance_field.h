@@ -1,5 +1,6 @@
 #pragma once
-// Stage 1a: an adaptive signed distance field on an octree over the unit box.
+// Stage 1a: an adaptive signed distance field on an octree over the unit box (the root
+// cube is the unit box with a margin of about 2% of its side, unevenly placed).
 #include "autorig/progress.h"
 #include "autorig/types.h"
 #include <array>

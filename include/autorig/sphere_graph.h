@@ -18,17 +18,24 @@ struct SphereGraph {
 };
 
 class TriangleBVH;
+class DistanceField;
 
 struct SphereGraphOptions {
+    /// Also connect non-overlapping spheres as in Pinocchio: when no other centre lies in
+    /// the sphere with their segment as diameter (Gabriel condition) and every point of
+    /// the segment is deeper inside than `gabriel_depth` times the smaller radius.
+    /// Keeps thin, sparsely sampled parts (wrists, ankles) connected.
+    bool gabriel_edges = true;
+    double gabriel_depth = 0.5;
     int threads = 0; ///< 0 = all cores; the result does not depend on it
 };
 
 /// Stage 1d: edges between overlapping spheres (|ci - cj| < ri + rj) whose connecting
-/// segment crosses no triangle of `bvh`; all-pairs shortest paths along the edges
-/// (Euclidean edge lengths, Dijkstra from every sphere); components ranked by volume
-/// (sum of r^3), so component 0 is the main body.
-/// Precondition: spheres in the unit box of the mesh of `bvh`, e.g. from pack_spheres.
-SphereGraph build_sphere_graph(const MedialSamples& spheres, const TriangleBVH& bvh,
+/// segment crosses no triangle of `bvh`, plus the Gabriel edges above; all-pairs
+/// shortest paths along the edges (Euclidean edge lengths, Dijkstra from every sphere);
+/// components ranked by volume (sum of r^3), so component 0 is the main body.
+/// Precondition: spheres in the unit box of the mesh of `bvh` and `field`, e.g. from pack_spheres.
+SphereGraph build_sphere_graph(const MedialSamples& spheres, const DistanceField& field, const TriangleBVH& bvh,
                                const SphereGraphOptions& options = {}, const Progress* progress = nullptr);
 
 } // namespace autorig

@@ -28,7 +28,8 @@ private:
     struct Node {
         Vec3 center{0, 0, 0};      ///< area-weighted centroid of the node's triangles
         Vec3 area_normal{0, 0, 0}; ///< sum of the triangles' area vectors (dipole moment)
-        double radius = 0.0;       ///< distance from center to the farthest vertex of the node
+        double area = 0.0;         ///< total triangle area
+        double radius = 0.0;       ///< bound on the distance from center to the node's vertices
         int left = -1, right = -1; ///< children; -1 for a leaf
         int begin = 0, end = 0;    ///< leaf: range in order_
     };
