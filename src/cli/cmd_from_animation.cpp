@@ -50,7 +50,10 @@ Command add_from_animation_command(CLI::App& app) {
     cmd.run = [opts]() -> int {
         const auto t0 = std::chrono::steady_clock::now();
         Console console(opts->common);
-        if (opts->frames.empty() && opts->gltf.empty()) throw InputError("from-animation: give --frames or --gltf");
+        if (opts->frames.empty() && opts->gltf.empty()) { // a usage error: exit 1 like CLI11's
+            std::fprintf(stderr, "from-animation: give --frames or --gltf\nRun with --help for more information.\n");
+            return 1;
+        }
         AnimatedMesh anim;
         std::string input;
         if (!opts->gltf.empty()) {
