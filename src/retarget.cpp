@@ -508,4 +508,10 @@ AnimationClip retarget(const MotionClip& motion, const Skeleton& rig, const Reta
     return clip;
 }
 
+AnimationClip retarget_to_rig(const MotionClip& motion, const Rig& rig, const RetargetOptions& options) {
+    Skeleton canonical = rig.skeleton;
+    for (Joint& j : canonical.joints) j.position = rig.frame.rotation * j.position;
+    return retarget(motion, canonical, options);
+}
+
 } // namespace autorig

@@ -333,3 +333,21 @@ TEST_CASE("A T-pose capture at rest puts an A-pose rig into T-pose", "[retarget]
     CHECK((P[0] - rig.joints[0].position).head<1>().norm() < 1e-9);
     CHECK(std::abs(P[0].z() - rig.joints[0].position.z()) < 1e-9);
 }
+
+TEST_CASE("retarget_to_rig works in canonical space whatever the input frame", "[retarget]") {
+    Rig yup = autorig_test::character_rig(kData, "cesiumman", true);
+    Rig zup = yup;
+    const Eigen::Matrix3d R = orientation_rotation(Axis::PosZ, Axis::NegY);
+    for (auto& j : zup.skeleton.joints) j.position = R.transpose() * j.position;
+    zup.frame.rotation = R;
+    const MotionClip m = load_motion(kData + "/motion/cmu1_jumping_jacks.bvh");
+    const AnimationClip a = retarget_to_rig(m, yup), b = retarget_to_rig(m, zup);
+    REQUIRE(a.times.size() == b.times.size());
+    double worst = 0;
+    for (std::size_t f = 0; f < a.times.size(); f += 5)
+        for (std::size_t j = 0; j < yup.skeleton.joints.size(); ++j) {
+            worst = std::max(worst, a.rotations[f][j].angularDistance(b.rotations[f][j]));
+            worst = std::max(worst, (a.translations[f][j] - b.translations[f][j]).norm());
+        }
+    CHECK(worst < 1e-9);
+}

@@ -1,6 +1,7 @@
 #pragma once
 // Motion retargeting: a captured motion (motion.h) onto a rig's skeleton (docs/motion.md).
 #include "autorig/motion.h"
+#include "autorig/rig.h"
 #include "autorig/types.h"
 #include <map>
 #include <string>
@@ -37,5 +38,9 @@ std::vector<int> map_joints(const MotionClip& motion, const Skeleton& rig, const
 /// for joint nodes whose rest rotation is the identity (as save_gltf writes them).
 /// Throws InputError as map_joints, and for a motion without frames.
 AnimationClip retarget(const MotionClip& motion, const Skeleton& rig, const RetargetOptions& options = {});
+
+/// retarget() onto rig.skeleton after rotating its joints into canonical space by
+/// rig.frame.rotation; the result is what Rig::clips holds and save_gltf writes.
+AnimationClip retarget_to_rig(const MotionClip& motion, const Rig& rig, const RetargetOptions& options = {});
 
 } // namespace autorig
