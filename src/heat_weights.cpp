@@ -21,6 +21,8 @@ namespace {
 constexpr double kMinBoneDistance = 1e-4;  // floor of d in H = c / d^2 (vertex on a bone)
 constexpr double kTieTolerance = 1e-4;     // bones this much (relative) farther than the nearest share it
 constexpr double kVisibilityEps = 1e-6;    // ignore crossings this close to either end of a sight line
+constexpr double kSearchRatio = 3.0;       // look for a visible bone up to this times the nearest distance
+constexpr int kMaxHiddenTests = 8;         // ... and at most this many sight lines per vertex
 constexpr double kDegenerateRatio = 1e-8;  // 2 area / sum of squared edges below this: no stiffness
 
 Vec3 closest_on_segment(const Vec3& p, const Vec3& a, const Vec3& b) {
@@ -227,8 +229,13 @@ Weights heat_weights(const Points& V_in, const Triangles& F, const Skeleton& ske
         };
         double dmin = -1.0;
         chosen.clear();
+        int tests = 0;
         for (const auto& [d, b] : order) {
             if (dmin >= 0.0 && d > dmin * (1.0 + kTieTolerance) + 1e-12) break;
+            // A bone much farther than the nearest one would not win even if it were seen
+            // through a gap; stop there (and after a few hidden bones) and fall back.
+            if (dmin < 0.0 && (d > kSearchRatio * order[0].first + 1e-12 || tests == kMaxHiddenTests)) break;
+            ++tests;
             if (!visible(b)) continue;
             if (dmin < 0.0) dmin = d;
             chosen.push_back(b);
