@@ -85,4 +85,24 @@ std::string read_file(const std::string& path, std::size_t max_bytes) {
     return data;
 }
 
+void check_json_nesting(const std::string& source, const char* text, std::size_t size, int max_depth) {
+    int depth = 0;
+    bool in_string = false;
+    for (std::size_t i = 0; i < size; ++i) {
+        const char c = text[i];
+        if (in_string) {
+            if (c == '\\') ++i; // skip the escaped character
+            else if (c == '"') in_string = false;
+        } else if (c == '"') {
+            in_string = true;
+        } else if (c == '[' || c == '{') {
+            if (++depth > max_depth)
+                throw InputError(source + ": JSON nested more than " + std::to_string(max_depth) +
+                                 " levels deep (refused)");
+        } else if (c == ']' || c == '}') {
+            --depth;
+        }
+    }
+}
+
 } // namespace autorig

@@ -37,6 +37,13 @@ std::string lower_extension(const std::string& path) {
 
 [[noreturn]] void fail(const std::string& path, const std::string& why) { throw InputError(path + ": " + why); }
 
+// Limits for untrusted input (docs/security.md). tinygltf takes sizes as unsigned int,
+// so 2 GiB is also the most it can be handed safely.
+constexpr std::size_t kMaxMeshBytes = (std::size_t(1) << 31) - 1;
+// An accessor without a bufferView is all zeros and costs nothing on disk: bound it.
+constexpr std::size_t kMaxZeroAccessorValues = std::size_t(1) << 24;
+
+
 // ---------------------------------------------------------------------------------------------
 // OpenMesh readers, with an importer that records raw arrays. OpenMesh's own mesh kernel
 // would reject or duplicate non-manifold faces and reorder nothing we can map back; the
@@ -144,6 +151,34 @@ struct HeaderCounts {
     long long vertices = -1, faces = -1; // as the header declares them; -1 when the format has none
 };
 
+// OpenMesh's ASCII readers skip or garble numbers they cannot use, so a NaN or infinite
+// coordinate would surface later as a confusing "index out of range" or "no faces".
+// Refuse any token from `from` on that parses completely as a non-finite number.
+void check_ascii_finite(const std::string& path, const std::string& data, std::size_t from) {
+    const std::size_t size = data.size();
+    from = std::min(from, size);
+    std::size_t line = 1 + static_cast<std::size_t>(std::count(data.begin(), data.begin() + static_cast<std::ptrdiff_t>(from), '\n'));
+    std::size_t i = from;
+    while (i < size) {
+        const char c = data[i];
+        if (c == '\n') ++line;
+        if (std::isspace(static_cast<unsigned char>(c))) {
+            ++i;
+            continue;
+        }
+        std::size_t j = i;
+        while (j < size && !std::isspace(static_cast<unsigned char>(data[j]))) ++j;
+        if (std::strchr("+-.0123456789nNiI", c) != nullptr && j - i < 64) {
+            const std::string tok = data.substr(i, j - i);
+            char* end = nullptr;
+            const double v = std::strtod(tok.c_str(), &end);
+            if (end == tok.c_str() + tok.size() && !std::isfinite(v))
+                fail(path, "line " + std::to_string(line) + ": non-finite number '" + tok + "'");
+        }
+        i = j;
+    }
+}
+
 HeaderCounts check_counts_against_size(const std::string& path, const std::string& ext, const std::string& data) {
     HeaderCounts counts;
     const std::size_t size = data.size();
@@ -158,6 +193,8 @@ HeaderCounts check_counts_against_size(const std::string& path, const std::strin
             if (need > size)
                 fail(path, "binary STL header claims " + std::to_string(n) + " triangles but the file holds " +
                                std::to_string((size - 84) / 50));
+        } else {
+            check_ascii_finite(path, data, data.find('\n')); // from line 2: "solid NAME" may be anything
         }
     } else if (ext == "ply") {
         if (data.compare(0, 3, "ply") != 0) fail(path, "not a PLY file (missing 'ply' magic)");
@@ -186,6 +223,7 @@ HeaderCounts check_counts_against_size(const std::string& path, const std::strin
                 if (kind == "face") counts.faces = static_cast<long long>(count);
             }
         }
+        if (!binary) check_ascii_finite(path, data, end);
     } else if (ext == "obj") {
         // OpenMesh silently skips vertices it cannot parse (nan, inf) and wraps huge face
         // indices; check both here so the message names the real problem and line.
@@ -246,6 +284,7 @@ HeaderCounts check_counts_against_size(const std::string& path, const std::strin
                                std::to_string(static_cast<long long>(nf)) + " faces, more than the file can hold");
             counts.vertices = static_cast<long long>(nv);
             counts.faces = static_cast<long long>(nf);
+            check_ascii_finite(path, data, 0);
         }
     }
     return counts;
@@ -254,7 +293,7 @@ HeaderCounts check_counts_against_size(const std::string& path, const std::strin
 std::mutex openmesh_mutex; // OpenMesh's IO manager and log streams are global state
 
 Mesh load_with_openmesh(const std::string& path, const std::string& ext, const LoadOptions& options) {
-    const std::string data = read_file(path);
+    const std::string data = read_file(path, kMaxMeshBytes);
     if (data.empty()) fail(path, "empty file");
     const HeaderCounts declared = check_counts_against_size(path, ext, data);
     RawImporter importer;
@@ -324,14 +363,30 @@ struct FsContext {
     std::string refused;
 };
 
+bool inside_base(const fs::path& base, const fs::path& file);
+
+// tinygltf asks whether a file exists before reading it: refuse here already, so that
+// the message says "outside the input's folder" rather than "not found".
 bool fs_exists(const std::string& abs, void* user) {
     auto* ctx = static_cast<FsContext*>(user);
+    if (!ctx->allow_external && !inside_base(ctx->base, abs)) {
+        if (ctx->refused.empty()) ctx->refused = abs;
+        return false;
+    }
     std::error_code ec;
-    (void)ctx;
     return fs::exists(abs, ec);
 }
 
-std::string fs_expand(const std::string& p, void*) { return p; } // never shell-expand (wordexp)
+// Never shell-expand (tinygltf's default uses wordexp). tinygltf joins every URI to the
+// base folder, so an absolute URI arrives as BASE + "/" + "/abs/path": give back the
+// absolute path, so that confinement sees where it really points.
+std::string fs_expand(const std::string& p, void* user) {
+    const auto* ctx = static_cast<const FsContext*>(user);
+    const std::string prefix = ctx->base.string() + "/";
+    if (p.size() > prefix.size() && p.compare(0, prefix.size(), prefix) == 0 && p[prefix.size()] == '/')
+        return p.substr(prefix.size());
+    return p;
+}
 
 bool inside_base(const fs::path& base, const fs::path& file) {
     std::error_code ec;
@@ -438,6 +493,9 @@ std::vector<double> read_accessor(const std::string& path, const tinygltf::Model
     std::vector<double> out;
     *count_out = count;
     if (acc.bufferView < 0) { // all zeros by the spec
+        if (count > kMaxZeroAccessorValues / static_cast<std::size_t>(comps))
+            fail(path, "accessor " + std::to_string(index) + " claims " + std::to_string(count) +
+                           " elements without any data (refused)");
         out.assign(count * static_cast<std::size_t>(comps), 0.0);
         return out;
     }
@@ -450,6 +508,11 @@ std::vector<double> read_accessor(const std::string& path, const tinygltf::Model
     const std::size_t elem = static_cast<std::size_t>(comps) * static_cast<std::size_t>(csize);
     const std::size_t stride = view.byteStride ? view.byteStride : elem;
     const std::size_t start = view.byteOffset + acc.byteOffset;
+    // Every element takes at least one byte, so this bounds count before any product
+    // of it can overflow.
+    if (count > buf.size() || start > buf.size() || view.byteOffset > buf.size() || stride > 4096)
+        fail(path, "accessor " + std::to_string(index) + " (count " + std::to_string(count) +
+                       ") reaches past the end of its buffer");
     if (count > 0) {
         const unsigned long long last = static_cast<unsigned long long>(start) +
                                         static_cast<unsigned long long>(stride) * (count - 1) + elem;
@@ -484,9 +547,16 @@ std::vector<double> read_accessor(const std::string& path, const tinygltf::Model
 }
 
 Mesh load_gltf(const std::string& path, const std::string& ext, const LoadOptions& options) {
-    const std::string data = read_file(path);
+    const std::string data = read_file(path, kMaxMeshBytes);
     if (data.empty()) fail(path, "empty file");
-    if (ext == "glb") check_glb_header(path, data);
+    if (ext == "glb") {
+        check_glb_header(path, data);
+        std::uint32_t json_len;
+        std::memcpy(&json_len, data.data() + 12, 4);
+        check_json_nesting(path, data.data() + 20, json_len);
+    } else {
+        check_json_nesting(path, data.data(), data.size());
+    }
     FsContext ctx;
     ctx.base = fs::absolute(fs::path(path)).parent_path();
     ctx.allow_external = options.allow_external_uris;

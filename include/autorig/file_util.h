@@ -1,5 +1,6 @@
 #pragma once
 // Safe output: files appear whole or not at all.
+#include <cstddef>
 #include <functional>
 #include <string>
 
@@ -20,5 +21,11 @@ void check_output_not_input(const std::string& input, const std::string& output)
 /// Whole file as bytes; InputError naming the file when it cannot be read.
 /// max_bytes guards memory (0 = no limit).
 std::string read_file(const std::string& path, std::size_t max_bytes = 0);
+
+/// Throws InputError naming `source` when the JSON text nests arrays/objects deeper
+/// than max_depth. tinygltf converts "extras" and "extensions" recursively, so this
+/// must run before handing untrusted JSON to it (a 10^5-deep file overflows the stack).
+/// Strings are skipped; the text need not be valid JSON.
+void check_json_nesting(const std::string& source, const char* text, std::size_t size, int max_depth = 256);
 
 } // namespace autorig
