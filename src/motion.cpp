@@ -5,6 +5,7 @@
 #include "autorig/errors.h"
 #include "autorig/file_util.h"
 
+#include <algorithm>
 #include <cctype>
 #include <charconv>
 #include <cmath>
@@ -136,6 +137,8 @@ private:
     bool in_motion_ = false;
     std::size_t motion_line_ = 0;
     std::vector<BvhJoint> bvh_;
+    static constexpr int kMaxDepth = 1000;
+    int depth_ = 0;
 
     Token next() {
         if (pos_ >= tokens_.size())
@@ -154,6 +157,11 @@ private:
     }
 
     void parse_joint(MotionClip& clip, int parent, bool end_site) {
+        // The hierarchy is parsed recursively: bound the nesting so a hostile file
+        // cannot exhaust the stack (real skeletons nest a few dozen levels).
+        if (++depth_ > kMaxDepth)
+            fail(path_, pos_ < tokens_.size() ? tokens_[pos_].line : 0,
+                 "hierarchy nested more than " + std::to_string(kMaxDepth) + " levels deep");
         MotionJoint j;
         j.parent = parent;
         j.end_site = end_site;
@@ -216,6 +224,7 @@ private:
                 fail(path_, t.line, "expected JOINT, End Site or }, found '" + std::string(t.text) + "'");
             }
         }
+        --depth_;
     }
 
     void parse_motion(MotionClip& clip) {
@@ -238,8 +247,9 @@ private:
         if (!parse_number(t[2], clip.frame_time) || !(clip.frame_time > 0))
             fail(path_, l, "bad frame time '" + std::string(t[2]) + "'");
         const std::size_t frames = std::size_t(nf);
-        clip.rotations.reserve(frames);
-        clip.translations.reserve(frames);
+        // The declared count is untrusted: reserve no more than the lines that are left.
+        clip.rotations.reserve(std::min(frames, lines_.size() - std::min(l, lines_.size())));
+        clip.translations.reserve(clip.rotations.capacity());
         std::vector<double> values(nchannels);
         for (; l < lines_.size(); ++l) {
             const auto toks = split_ws(lines_[l]);

@@ -10,6 +10,7 @@
 #include <cctype>
 #include <cmath>
 #include <sstream>
+#include <unordered_map>
 
 namespace autorig {
 
@@ -173,26 +174,45 @@ Skeleton parse_pinocchio_skeleton(const std::string& text, const std::string& so
         specs.push_back(s);
     }
     if (!original) {
-        // Offsets accumulate from the root down; resolve parents by name first.
+        // Offsets accumulate from the root down. Each joint walks up to a resolved joint
+        // (or the root) once, then the chain is filled in top-down: linear time, so a
+        // hostile file listing 10^4 joints leaf first cannot stall the parser.
+        std::unordered_map<std::string, std::size_t> index;
+        for (std::size_t i = 0; i < specs.size(); ++i) index.emplace(specs[i].name, i);
         std::vector<Vec3> absolute(specs.size());
         std::vector<bool> done(specs.size(), false);
-        for (std::size_t pass = 0; pass <= specs.size(); ++pass) {
-            bool progress = false;
-            for (std::size_t i = 0; i < specs.size(); ++i) {
-                if (done[i]) continue;
-                if (specs[i].parent.empty()) {
-                    absolute[i] = specs[i].position;
-                    done[i] = progress = true;
+        std::vector<char> state(specs.size(), 0); // 0 new, 1 on the current walk, 2 resolved, 3 unresolvable
+        std::vector<std::size_t> chain;
+        for (std::size_t i = 0; i < specs.size(); ++i) {
+            if (state[i]) continue;
+            chain.clear();
+            bool ok = true;
+            for (std::size_t c = i;;) {
+                if (state[c] == 2) break;
+                if (state[c] != 0) { // a cycle, or a chain already found unresolvable
+                    ok = false;
+                    break;
+                }
+                state[c] = 1;
+                chain.push_back(c);
+                if (specs[c].parent.empty()) break;
+                const auto it = index.find(specs[c].parent);
+                if (it == index.end()) {
+                    ok = false;
+                    break;
+                }
+                c = it->second;
+            }
+            for (auto k = chain.rbegin(); k != chain.rend(); ++k) {
+                if (!ok) {
+                    state[*k] = 3;
                     continue;
                 }
-                for (std::size_t k = 0; k < specs.size(); ++k)
-                    if (specs[k].name == specs[i].parent && done[k]) {
-                        absolute[i] = absolute[k] + specs[i].position;
-                        done[i] = progress = true;
-                        break;
-                    }
+                const JointSpec& sj = specs[*k];
+                absolute[*k] = sj.parent.empty() ? sj.position : absolute[index.at(sj.parent)] + sj.position;
+                state[*k] = 2;
+                done[*k] = true;
             }
-            if (!progress) break;
         }
         // Unresolved joints (missing parent, cycle) are reported by build_skeleton.
         for (std::size_t i = 0; i < specs.size(); ++i)
