@@ -55,3 +55,25 @@ set_tests_properties(js:cli_rig_walk PROPERTIES
   FIXTURES_REQUIRED autorig_npm
   ENVIRONMENT "AUTORIG_NODE_PREFIX=${AUTORIG_JS_PREFIX}"
   TIMEOUT 900)
+
+# Blender's glTF importer (optional: only when a `blender` executable exists).
+find_program(AUTORIG_BLENDER blender)
+if(AUTORIG_BLENDER)
+  add_test(NAME blender:import
+    COMMAND ${AUTORIG_BLENDER} -b --factory-startup --python ${CMAKE_CURRENT_SOURCE_DIR}/../blender_check.py --
+            ${AUTORIG_JS_OUT}/cesiumman.glb ${AUTORIG_JS_OUT}/fox.glb ${AUTORIG_JS_OUT}/cesiumman_animated.glb
+            ${AUTORIG_JS_OUT}/riggedfigure.gltf)
+  set_tests_properties(blender:import PROPERTIES FIXTURES_REQUIRED autorig_gltf_files TIMEOUT 600)
+else()
+  message(STATUS "blender not found: skipping the Blender import check (tests/blender_check.py)")
+endif()
+
+# The CLI with broken motion files: exit 2, no output file (issue 6).
+add_test(NAME js:cli_rig_bad_motion
+  COMMAND ${CMAKE_COMMAND}
+          -DCLI=$<TARGET_FILE:autorig_cli>
+          -DMESH=${PROJECT_SOURCE_DIR}/data/pinocchio/meshes/test.obj
+          -DBVH=${PROJECT_SOURCE_DIR}/data/motion/cmu1_jumping_jacks.bvh
+          -DWORK=${AUTORIG_JS_OUT}/bad_motion
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/cli_rig_bad_motion.cmake)
+set_tests_properties(js:cli_rig_bad_motion PROPERTIES TIMEOUT 600)
