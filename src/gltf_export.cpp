@@ -582,7 +582,15 @@ const tinygltf::Value* member(const tinygltf::Value& v, const char* key) {
 } // namespace
 
 Rig load_rigged_gltf(const std::string& path) {
-    const std::string bytes = read_file(path);
+    // tinygltf takes 32-bit sizes and converts extras recursively: bound both first.
+    const std::string bytes = read_file(path, (std::size_t(1) << 31) - 1);
+    if (bytes.size() >= 20 && bytes.compare(0, 4, "glTF") == 0) {
+        std::uint32_t json_len = 0;
+        std::memcpy(&json_len, bytes.data() + 12, 4);
+        check_json_nesting(path, bytes.data() + 20, std::min<std::size_t>(json_len, bytes.size() - 20));
+    } else {
+        check_json_nesting(path, bytes.data(), bytes.size());
+    }
     tinygltf::TinyGLTF loader;
     loader.SetImageLoader(keep_image_bytes, nullptr);
     loader.SetFsCallbacks(tinygltf::FsCallbacks{no_file_exists, keep_path, no_read, no_write, nullptr});
