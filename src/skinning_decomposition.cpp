@@ -150,6 +150,22 @@ std::vector<int> even_sample(int count, int max_count) {
     return s;
 }
 
+/// About max_count distinct indices of [0, count) spread by the golden-ratio sequence:
+/// unlike a fixed stride it does not alias with regular vertex layouts (rings of a tube).
+std::vector<int> spread_sample(int count, int max_count) {
+    if (count <= max_count) return even_sample(count, max_count);
+    std::vector<int> s;
+    s.reserve(max_count);
+    const double phi = 0.6180339887498949;
+    for (int k = 0; k < max_count; ++k) {
+        const double f = k * phi - std::floor(k * phi);
+        s.push_back(std::min(count - 1, static_cast<int>(f * count)));
+    }
+    std::sort(s.begin(), s.end());
+    s.erase(std::unique(s.begin(), s.end()), s.end());
+    return s;
+}
+
 void build_adjacency(Work& w, const Triangles& F) {
     std::vector<std::vector<int>> nb(w.n);
     for (int f = 0; f < F.rows(); ++f)
@@ -222,7 +238,7 @@ std::vector<int> rigid_clustering(const Work& w, int B, const Progress* progress
     const std::vector<int>& fr = w.frame_sample;
     const int nfs = static_cast<int>(fr.size());
     // Sampled vertices bound the cost of the growing phase.
-    std::vector<int> S = even_sample(w.n, 4000);
+    std::vector<int> S = spread_sample(w.n, 4000);
     const int ns = static_cast<int>(S.size());
     std::vector<Mat3> R(nfs, Mat3::Identity());
     std::vector<Vec3> T(nfs, Vec3::Zero());
