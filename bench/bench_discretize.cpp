@@ -14,6 +14,7 @@
 #include <sys/resource.h>
 
 #include <chrono>
+#include <ctime>
 #include <cstdio>
 #include <cstdlib>
 #include <map>
@@ -78,12 +79,19 @@ int run_one(long target, int threads) {
     StageTimes times;
     DiscretizeOptions o;
     o.threads = threads;
+    auto cpu_now = [] {
+        timespec ts{};
+        clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+        return ts.tv_sec + 1e-9 * ts.tv_nsec;
+    };
+    const double c0 = cpu_now();
     const auto t0 = std::chrono::steady_clock::now();
     const Discretization d = discretize(U, F, o, nullptr, &times);
     const double total = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const double cpu = cpu_now() - c0;
     rusage ru{};
     getrusage(RUSAGE_SELF, &ru);
-    std::printf("%-10s %9ld %8.3f", base.c_str(), static_cast<long>(F.rows()), total);
+    std::printf("%-10s %9ld %8.3f %8.3f", base.c_str(), static_cast<long>(F.rows()), total, cpu);
     for (const char* phase : {"bvh", "winding_number", "distance_field", "medial", "sphere_packing", "graph"}) {
         double s = 0;
         for (const auto& e : times.entries)
@@ -110,7 +118,8 @@ int main(int argc, char** argv) {
     if (sizes.empty()) sizes = {1000, 10000, 100000, 400000};
     if (child) return run_one(sizes.front(), threads);
     std::printf("# discretization (distance field + medial + packing + graph), threads=%d (0 = all cores)\n", threads);
-    std::printf("%-10s %9s %8s %8s %8s %8s %8s %8s %8s %8s %8s %8s %6s %6s\n", "mesh", "triangles", "total_s", "bvh",
+    std::printf("# wall seconds per phase; cpu_s = CPU seconds of all threads for the whole stage\n");
+    std::printf("%-10s %9s %8s %8s %8s %8s %8s %8s %8s %8s %8s %8s %8s %6s %6s\n", "mesh", "triangles", "total_s", "cpu_s", "bvh",
                 "winding", "field", "medial", "packing", "graph", "peak_MB", "cells", "evals", "spheres", "comps");
     std::fflush(stdout);
     for (long n : sizes) {

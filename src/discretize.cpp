@@ -2,26 +2,79 @@
 
 #include "autorig/bvh.h"
 #include "autorig/errors.h"
+#include "autorig/parallel.h"
 #include "autorig/winding_number.h"
 
+#include <algorithm>
 #include <string>
+#include <vector>
 
 namespace autorig {
+
+namespace {
+
+/// Edge-connected pieces, by union-find over the faces' vertices.
+std::size_t count_pieces(int vertices, const Triangles& F) {
+    std::vector<int> parent(vertices);
+    for (int i = 0; i < vertices; ++i) parent[i] = i;
+    auto find = [&](int x) {
+        while (parent[x] != x) x = parent[x] = parent[parent[x]];
+        return x;
+    };
+    for (int f = 0; f < F.rows(); ++f)
+        for (int k = 1; k < 3; ++k) {
+            const int a = find(F(f, 0)), b = find(F(f, k));
+            if (a != b) parent[std::max(a, b)] = std::min(a, b);
+        }
+    std::vector<char> used(vertices, 0);
+    for (int f = 0; f < F.rows(); ++f)
+        for (int k = 0; k < 3; ++k) used[F(f, k)] = 1;
+    std::size_t pieces = 0;
+    for (int i = 0; i < vertices; ++i) pieces += used[i] && find(i) == i;
+    return pieces;
+}
+
+} // namespace
 
 Discretization discretize(const Points& V, const Triangles& F, const DiscretizeOptions& options,
                           const Progress* progress, StageTimes* times) {
     const std::string name = options.source.empty() ? std::string("mesh") : options.source;
     if (F.rows() == 0) throw InputError(name + ": no triangles to discretize");
     Discretization d;
-    TriangleBVH bvh;
-    {
-        ScopedTimer t(times, "bvh");
-        bvh = TriangleBVH(V, F);
-    }
     WindingNumber winding;
     {
         ScopedTimer t(times, "winding_number");
         winding = WindingNumber(V, F);
+    }
+    d.report.mesh_pieces = count_pieces(static_cast<int>(V.rows()), F);
+    Triangles boundary_faces;
+    const Triangles* distance_faces = &F;
+    if (options.drop_interior_faces && d.report.mesh_pieces > 1) {
+        ScopedTimer t(times, "interior_faces");
+        // A face is interior when the union is still inside just in front of it.
+        const double eps = 1e-4;
+        std::vector<char> keep(F.rows(), 1);
+        parallel_for(static_cast<std::size_t>(F.rows()), options.threads, [&](std::size_t f) {
+            const Vec3 a = V.row(F(f, 0)), b = V.row(F(f, 1)), c = V.row(F(f, 2));
+            const Vec3 n = (b - a).cross(c - a);
+            if (!(n.norm() > 0.0)) return;
+            keep[f] = winding((a + b + c) / 3.0 + eps * n.normalized()) < 0.6;
+        });
+        std::vector<int> kept;
+        for (int f = 0; f < F.rows(); ++f)
+            if (keep[f]) kept.push_back(f);
+        // Keep everything if the test would leave nothing (e.g. every piece inside out).
+        if (!kept.empty() && kept.size() < static_cast<std::size_t>(F.rows())) {
+            boundary_faces.resize(static_cast<Eigen::Index>(kept.size()), 3);
+            for (std::size_t k = 0; k < kept.size(); ++k) boundary_faces.row(static_cast<Eigen::Index>(k)) = F.row(kept[k]);
+            distance_faces = &boundary_faces;
+            d.report.interior_faces = static_cast<std::size_t>(F.rows()) - kept.size();
+        }
+    }
+    TriangleBVH bvh;
+    {
+        ScopedTimer t(times, "bvh");
+        bvh = TriangleBVH(V, *distance_faces);
     }
     {
         ScopedTimer t(times, "distance_field");

@@ -48,8 +48,12 @@ MedialSamples pack_spheres(const MedialSamples& samples, const SpherePackingOpti
     std::vector<int> order;
     order.reserve(n);
     for (int i = 0; i < n; ++i)
-        if (samples.radii[i] > 0.0 && samples.radii[i] >= options.min_radius) order.push_back(i);
+        if (samples.radii[i] > 0.0) order.push_back(i);
     std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return samples.radii[a] > samples.radii[b]; });
+    // Thin meshes: keep the largest sample so that there is something to embed into.
+    std::size_t usable = 0;
+    while (usable < order.size() && samples.radii[order[usable]] >= options.min_radius) ++usable;
+    order.resize(std::max<std::size_t>(usable, std::min<std::size_t>(1, order.size())));
 
     MedialSamples out;
     if (order.empty()) {
@@ -73,6 +77,7 @@ MedialSamples pack_spheres(const MedialSamples& samples, const SpherePackingOpti
         }
         if (covered) continue;
         kept.push_back(i);
+        if (static_cast<int>(kept.size()) >= options.max_spheres) break;
         grid.insert(i, p, samples.radii[i]);
     }
     out.points.resize(static_cast<Eigen::Index>(kept.size()), 3);

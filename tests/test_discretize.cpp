@@ -280,7 +280,8 @@ TEST_CASE("discretization does not depend on the thread count", "[discretize]") 
     // Every phase was timed.
     std::vector<std::string> names;
     for (const auto& e : times.entries) names.push_back(e.first);
-    CHECK(names == std::vector<std::string>{"bvh", "winding_number", "distance_field", "medial", "sphere_packing", "graph"});
+    CHECK(names ==
+          std::vector<std::string>{"winding_number", "bvh", "distance_field", "medial", "sphere_packing", "graph"});
 }
 
 TEST_CASE("small separate pieces are reported, not fatal; bad options are InputErrors", "[discretize]") {
@@ -313,4 +314,34 @@ TEST_CASE("small separate pieces are reported, not fatal; bad options are InputE
     bad.max_depth = 0;
     CHECK_THROWS_AS(build_distance_field(body.V, body.F, bad), InputError);
     CHECK_THROWS_AS(discretize(body.V, Triangles(0, 3)), InputError);
+}
+
+TEST_CASE("a piece inside another one does not bound the body", "[discretize]") {
+    // A capsule with a ball inside it, around its axis (an eye in a head, a plate in a robot).
+    Shape body = test::capsule(Vec3(0.5, 0.5, 0.5), 0.3, 0.12);
+    const Shape inner = test::sphere(Vec3(0.5, 0.5, 0.5), 0.05, 16, 32);
+    const int nv = static_cast<int>(body.V.rows()), nf = static_cast<int>(body.F.rows());
+    body.V.conservativeResize(nv + inner.V.rows(), 3);
+    body.V.bottomRows(inner.V.rows()) = inner.V;
+    body.F.conservativeResize(nf + inner.F.rows(), 3);
+    body.F.bottomRows(inner.F.rows()) = inner.F.array() + nv;
+
+    const Discretization d = discretize(body.V, body.F);
+    CHECK(d.report.mesh_pieces == 2);
+    CHECK(d.report.interior_faces == static_cast<std::size_t>(inner.F.rows()));
+    CHECK(d.report.components == 1);
+    // Largest sphere centred near the inner ball: with the ball's faces dropped it is as
+    // thick as the capsule; with them kept, the ball's surface limits it.
+    auto largest_near_centre = [](const SphereGraph& g) {
+        double r = 0;
+        for (int i = 0; i < g.centers.rows(); ++i)
+            if ((g.centers.row(i).transpose() - Vec3(0.5, 0.5, 0.5)).norm() < 0.06) r = std::max(r, g.radii[i]);
+        return r;
+    };
+    CHECK(largest_near_centre(d.graph) == Approx(0.12).margin(0.012));
+    DiscretizeOptions keep;
+    keep.drop_interior_faces = false;
+    const Discretization k = discretize(body.V, body.F, keep);
+    CHECK(k.report.interior_faces == 0);
+    CHECK(largest_near_centre(k.graph) < 0.06);
 }

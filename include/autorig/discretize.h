@@ -16,6 +16,10 @@ struct DiscretizeOptions {
     MedialOptions medial;
     SpherePackingOptions packing;
     SphereGraphOptions graph;
+    /// Multi-piece meshes: faces lying inside another piece (eyes in a head, a robot's
+    /// overlapping plates) do not bound the body; they are left out of the distances
+    /// (not of inside/outside), so spheres and edges can cross them.
+    bool drop_interior_faces = true;
     /// Thread count for every phase (overrides the phases' own); 0 = all cores.
     int threads = 0;
     /// Names the mesh in messages (usually its file path).
@@ -23,6 +27,8 @@ struct DiscretizeOptions {
 };
 
 struct DiscretizeReport {
+    std::size_t mesh_pieces = 0;     ///< edge-connected pieces of the input
+    std::size_t interior_faces = 0;  ///< faces inside another piece, left out of the distances
     std::size_t cells = 0;           ///< octree cells
     std::size_t finest_cells = 0;    ///< leaves at the finest level
     std::size_t evaluations = 0;     ///< exact distance evaluations
@@ -43,7 +49,8 @@ struct Discretization {
 };
 
 /// V  #V by 3 positions in the unit box (Frame::to_unit of the repaired mesh), F  #F by 3.
-/// Phases are added to `times` as "bvh", "winding_number", "distance_field", "medial",
+/// Phases are added to `times` as "winding_number", "interior_faces" (multi-piece meshes
+/// only), "bvh", "distance_field", "medial",
 /// "sphere_packing", "graph". Small pieces are reported through `progress` (a warning),
 /// not fatal. Throws InputError when F is empty, RigError when no sphere fits inside the
 /// mesh (nothing encloses a volume).
