@@ -13,8 +13,8 @@ namespace autorig {
 
 namespace {
 
-/// Edge-connected pieces, by union-find over the faces' vertices.
-std::size_t count_pieces(int vertices, const Triangles& F) {
+/// Edge-connected piece of every face, by union-find over the faces' vertices.
+std::vector<int> face_pieces(int vertices, const Triangles& F, std::size_t* count) {
     std::vector<int> parent(vertices);
     for (int i = 0; i < vertices; ++i) parent[i] = i;
     auto find = [&](int x) {
@@ -26,12 +26,16 @@ std::size_t count_pieces(int vertices, const Triangles& F) {
             const int a = find(F(f, 0)), b = find(F(f, k));
             if (a != b) parent[std::max(a, b)] = std::min(a, b);
         }
-    std::vector<char> used(vertices, 0);
-    for (int f = 0; f < F.rows(); ++f)
-        for (int k = 0; k < 3; ++k) used[F(f, k)] = 1;
-    std::size_t pieces = 0;
-    for (int i = 0; i < vertices; ++i) pieces += used[i] && find(i) == i;
-    return pieces;
+    std::vector<int> label(vertices, -1);
+    std::vector<int> piece(F.rows());
+    int n = 0;
+    for (int f = 0; f < F.rows(); ++f) {
+        const int root = find(F(f, 0));
+        if (label[root] < 0) label[root] = n++;
+        piece[f] = label[root];
+    }
+    *count = static_cast<std::size_t>(n);
+    return piece;
 }
 
 } // namespace
@@ -46,19 +50,30 @@ Discretization discretize(const Points& V, const Triangles& F, const DiscretizeO
         ScopedTimer t(times, "winding_number");
         winding = WindingNumber(V, F);
     }
-    d.report.mesh_pieces = count_pieces(static_cast<int>(V.rows()), F);
+    const std::vector<int> piece = face_pieces(static_cast<int>(V.rows()), F, &d.report.mesh_pieces);
     Triangles boundary_faces;
     const Triangles* distance_faces = &F;
     if (options.drop_interior_faces && d.report.mesh_pieces > 1) {
         ScopedTimer t(times, "interior_faces");
-        // A face is interior when the union is still inside just in front of it.
+        // Only pieces whose box overlaps another piece's box can have faces inside another.
+        std::vector<Eigen::AlignedBox3d> box(d.report.mesh_pieces);
+        for (int f = 0; f < F.rows(); ++f)
+            for (int k = 0; k < 3; ++k) box[piece[f]].extend(Vec3(V.row(F(f, k)).transpose()));
+        std::vector<char> overlapping(box.size(), 0);
+        for (std::size_t a = 0; a < box.size(); ++a)
+            for (std::size_t b = a + 1; b < box.size(); ++b)
+                if (box[a].intersects(box[b])) overlapping[a] = overlapping[b] = 1;
+        // A face is interior when the union is still inside just in front of it. A coarse
+        // far field suffices for a threshold this far from both 0 and 1.
+        const WindingNumber coarse(V, F, 1.25);
         const double eps = 1e-4;
         std::vector<char> keep(F.rows(), 1);
         parallel_for(static_cast<std::size_t>(F.rows()), options.threads, [&](std::size_t f) {
+            if (!overlapping[piece[f]]) return;
             const Vec3 a = V.row(F(f, 0)), b = V.row(F(f, 1)), c = V.row(F(f, 2));
             const Vec3 n = (b - a).cross(c - a);
             if (!(n.norm() > 0.0)) return;
-            keep[f] = winding((a + b + c) / 3.0 + eps * n.normalized()) < 0.6;
+            keep[f] = coarse((a + b + c) / 3.0 + eps * n.normalized()) < 0.6;
         });
         std::vector<int> kept;
         for (int f = 0; f < F.rows(); ++f)
