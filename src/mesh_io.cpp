@@ -179,6 +179,39 @@ void check_ascii_finite(const std::string& path, const std::string& data, std::s
     }
 }
 
+// ASCII OFF holds nothing but numbers after its magic word (and # comments); anything
+// else can send OpenMesh's reader into an endless loop (found by fuzzing).
+void check_ascii_numbers(const std::string& path, const std::string& data, std::size_t from) {
+    const std::size_t size = data.size();
+    from = std::min(from, size);
+    std::size_t line = 1 + static_cast<std::size_t>(std::count(data.begin(), data.begin() + static_cast<std::ptrdiff_t>(from), '\n'));
+    std::size_t i = from;
+    while (i < size) {
+        const char c = data[i];
+        if (c == '\n') ++line;
+        if (std::isspace(static_cast<unsigned char>(c))) {
+            ++i;
+            continue;
+        }
+        if (c == '#') {
+            while (i < size && data[i] != '\n') ++i;
+            continue;
+        }
+        std::size_t j = i;
+        while (j < size && !std::isspace(static_cast<unsigned char>(data[j]))) ++j;
+        std::string tok = data.substr(i, std::min<std::size_t>(j - i, 64));
+        char* end = nullptr;
+        const double v = std::strtod(tok.c_str(), &end);
+        if (j - i > 64 || end != tok.c_str() + tok.size()) {
+            for (char& ch : tok)
+                if (!std::isprint(static_cast<unsigned char>(ch))) ch = '?';
+            fail(path, "line " + std::to_string(line) + ": '" + tok.substr(0, 20) + "' is not a number");
+        }
+        if (!std::isfinite(v)) fail(path, "line " + std::to_string(line) + ": non-finite number '" + tok + "'");
+        i = j;
+    }
+}
+
 HeaderCounts check_counts_against_size(const std::string& path, const std::string& ext, const std::string& data) {
     HeaderCounts counts;
     const std::size_t size = data.size();
@@ -198,32 +231,69 @@ HeaderCounts check_counts_against_size(const std::string& path, const std::strin
         }
     } else if (ext == "ply") {
         if (data.compare(0, 3, "ply") != 0) fail(path, "not a PLY file (missing 'ply' magic)");
-        const auto end = data.find("end_header");
-        if (end == std::string::npos) fail(path, "PLY header has no end_header");
-        std::istringstream header(data.substr(0, end));
-        std::string line;
-        bool binary = false;
-        while (std::getline(header, line)) {
+        // The header is checked line by line, strictly: OpenMesh's reader crashes on a
+        // property before any element and loops on some malformed lines (found by fuzzing).
+        static const char* const types[] = {"char",  "uchar",  "short", "ushort", "int",   "uint",
+                                            "float", "double", "int8",  "uint8",  "int16", "uint16",
+                                            "int32", "uint32", "float32", "float64"};
+        auto is_type = [&](const std::string& t) {
+            return std::any_of(std::begin(types), std::end(types), [&](const char* k) { return t == k; });
+        };
+        std::size_t pos = 0, line_no = 0, body = std::string::npos;
+        bool binary = false, have_format = false, in_element = false;
+        while (pos < size && body == std::string::npos) {
+            std::size_t end = data.find('\n', pos);
+            if (end == std::string::npos) break;
+            std::string line = data.substr(pos, std::min<std::size_t>(end - pos, 1024));
+            pos = end + 1;
+            ++line_no;
             std::istringstream ls(line);
-            std::string w, kind;
-            ls >> w;
-            if (w == "format") {
-                ls >> kind;
-                binary = kind != "ascii";
-            } else if (w == "element") {
-                double count = -1;
-                ls >> kind >> count;
-                if (!(count >= 0)) fail(path, "PLY header has a bad element count: '" + line + "'");
+            std::vector<std::string> w;
+            for (std::string t; ls >> t;) w.push_back(t);
+            auto bad = [&]() {
+                std::string shown = line.substr(0, 60);
+                for (char& c : shown)
+                    if (!std::isprint(static_cast<unsigned char>(c))) c = '?';
+                fail(path, "PLY header line " + std::to_string(line_no) + " is not valid: '" + shown + "'");
+            };
+            if (line_no == 1) {
+                if (w.size() != 1 || w[0] != "ply") bad();
+            } else if (w.empty()) {
+                bad();
+            } else if (w[0] == "comment" || w[0] == "obj_info") {
+            } else if (w[0] == "end_header") {
+                if (w.size() != 1 || !have_format) bad();
+                body = pos;
+            } else if (w[0] == "format") {
+                if (w.size() != 3 || have_format ||
+                    (w[1] != "ascii" && w[1] != "binary_little_endian" && w[1] != "binary_big_endian"))
+                    bad();
+                binary = w[1] != "ascii";
+                have_format = true;
+            } else if (w[0] == "element") {
+                if (w.size() != 3 || !have_format) bad();
+                const std::string& kind = w[1];
+                const std::string& n = w[2];
+                if (n.empty() || n.size() > 18 || !std::all_of(n.begin(), n.end(), [](char c) { return c >= '0' && c <= '9'; }))
+                    fail(path, "PLY header has a bad element count: '" + line.substr(0, 60) + "'");
+                const double count = std::stod(n);
                 // Every element takes at least one byte in binary and two characters in ASCII.
                 const double min_bytes = count * (binary ? 1.0 : 2.0);
                 if (min_bytes > static_cast<double>(size))
-                    fail(path, "PLY header claims " + std::to_string(static_cast<long long>(count)) + " " + kind +
-                                   " elements, more than the file can hold");
+                    fail(path, "PLY header claims " + n + " " + kind + " elements, more than the file can hold");
                 if (kind == "vertex") counts.vertices = static_cast<long long>(count);
                 if (kind == "face") counts.faces = static_cast<long long>(count);
+                in_element = true;
+            } else if (w[0] == "property") {
+                const bool scalar = w.size() == 3 && is_type(w[1]);
+                const bool list = w.size() == 5 && w[1] == "list" && is_type(w[2]) && is_type(w[3]);
+                if (!in_element || !(scalar || list)) bad();
+            } else {
+                bad();
             }
         }
-        if (!binary) check_ascii_finite(path, data, end);
+        if (body == std::string::npos) fail(path, "PLY header has no end_header");
+        if (!binary) check_ascii_finite(path, data, body);
     } else if (ext == "obj") {
         // OpenMesh silently skips vertices it cannot parse (nan, inf) and wraps huge face
         // indices; check both here so the message names the real problem and line.
@@ -278,13 +348,14 @@ HeaderCounts check_counts_against_size(const std::string& path, const std::strin
                 in >> nf;
                 break;
             }
-            if (!(nv >= 0) || !(nf >= 0)) fail(path, "OFF header has no vertex/face counts");
+            if (!(nv >= 0) || !(nf >= 0) || nv != std::floor(nv) || nf != std::floor(nf))
+                fail(path, "OFF header has no vertex/face counts");
             if ((nv + nf) * 2.0 > static_cast<double>(size))
                 fail(path, "OFF header claims " + std::to_string(static_cast<long long>(nv)) + " vertices and " +
                                std::to_string(static_cast<long long>(nf)) + " faces, more than the file can hold");
             counts.vertices = static_cast<long long>(nv);
             counts.faces = static_cast<long long>(nf);
-            check_ascii_finite(path, data, 0);
+            check_ascii_numbers(path, data, data.find(magic) + magic.size());
         }
     }
     return counts;
