@@ -351,3 +351,20 @@ TEST_CASE("retarget_to_rig works in canonical space whatever the input frame", "
         }
     CHECK(worst < 1e-9);
 }
+
+TEST_CASE("Captures that travel move the rig the way it faces", "[retarget]") {
+    // A run and the start of Pinocchio's walk go straight ahead; after facing the rig's
+    // forward (+Z) in the first frame, the hips must travel along +Z. A left/right mix-up
+    // would make the character face backwards and move along -Z.
+    const Rig rig = autorig_test::character_rig(kData, "cesiumman", true);
+    for (const auto& [file, seconds] : {std::pair<std::string, double>{"motion/cmu_02_03_run_dazfriendly.bvh", 1.4},
+                                        {"pinocchio/motions/walk.txt", 2.0}}) {
+        INFO(file);
+        const AnimationClip c = retarget_to_rig(load_motion(kData + "/" + file), rig);
+        std::size_t f = 0;
+        while (f + 1 < c.times.size() && c.times[f] < seconds) ++f;
+        const Vec3 d = c.translations[f][0] - c.translations[0][0];
+        CHECK(d.z() > 0.3);
+        CHECK(d.z() > 3 * std::abs(d.x()));
+    }
+}

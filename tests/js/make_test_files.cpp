@@ -86,6 +86,30 @@ int main(int argc, char** argv) {
             save_gltf(out + "/cesiumman_7influences.glb", rig, o);
         }
 
+        // More than 256 joints: UNSIGNED_SHORT joint indices. 300 extra joints hang
+        // under the root; every vertex gives 20% of its weight to one of them.
+        {
+            Rig rig = autorig_test::character_rig(data, "riggedfigure");
+            const int base = int(rig.skeleton.joints.size());
+            for (int k = 0; k < 300; ++k) {
+                Joint j;
+                j.name = "extra" + std::to_string(k);
+                j.parent = 0;
+                j.position = rig.skeleton.joints[0].position + Vec3(0.001 * (k % 10), 0.001 * (k / 10), 0.0);
+                rig.skeleton.joints.push_back(j);
+            }
+            std::vector<Eigen::Triplet<double>> t;
+            for (Eigen::Index v = 0; v < rig.weights.rows(); ++v) {
+                for (Weights::InnerIterator it(rig.weights, v); it; ++it) t.emplace_back(int(v), int(it.col()), 0.8 * it.value());
+                t.emplace_back(int(v), base + int(v % 300), 0.2);
+            }
+            rig.weights.resize(rig.weights.rows(), Eigen::Index(rig.skeleton.joints.size()));
+            rig.weights.setFromTriplets(t.begin(), t.end());
+            GltfExportOptions o;
+            o.max_influences = 5;
+            save_gltf(out + "/riggedfigure_319joints.glb", rig, o);
+        }
+
         // Materials, UVs and a texture: two primitives sharing one vertex buffer.
         {
             Rig rig = autorig_test::character_rig(data, "riggedfigure");
