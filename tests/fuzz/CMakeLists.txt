@@ -22,7 +22,7 @@ autorig_fuzz_lib(autorig_fuzz_core ${src}/file_util.cpp)
 autorig_fuzz_lib(autorig_fuzz_skeleton ${src}/skeleton_io.cpp ${src}/skeleton.cpp)
 autorig_fuzz_lib(autorig_fuzz_motion ${src}/motion.cpp)
 autorig_fuzz_lib(autorig_fuzz_mesh ${src}/mesh_io.cpp)
-autorig_fuzz_lib(autorig_fuzz_gltf ${src}/gltf_export.cpp)
+autorig_fuzz_lib(autorig_fuzz_gltf ${src}/gltf_export.cpp ${src}/normalize.cpp ${src}/types.cpp)
 
 function(autorig_fuzz_target name)
   add_executable(${name} ${name}.cpp)
