@@ -55,5 +55,6 @@ Command add_from_animation_command(CLI::App& app);
 Command add_rig_command(CLI::App& app);
 Command add_batch_command(CLI::App& app);
 Command add_report_command(CLI::App& app);
+Command add_preview_command(CLI::App& app);
 
 } // namespace autorig::cli
