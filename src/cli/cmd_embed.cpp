@@ -1,0 +1,169 @@
+// autorig embed MESH --skeleton T -o joints.json: stages 1-3 only, the joints as an
+// editable skeleton file (space "mesh") that `autorig rig --joints` reads.
+#include "cli_common.h"
+
+#include "autorig/discretize.h"
+#include "autorig/embedding.h"
+#include "autorig/errors.h"
+#include "autorig/file_util.h"
+#include "autorig/mesh_io.h"
+#include "autorig/normalize.h"
+#include "autorig/refinement.h"
+#include "autorig/repair.h"
+#include "autorig/skeleton.h"
+#include "autorig/skeleton_io.h"
+
+#include <cstdio>
+#include <sstream>
+
+namespace autorig::cli {
+
+namespace {
+
+// "JOINT=x,y,z" -> pin in the input's frame.
+JointPin parse_pin(const std::string& text) {
+    const auto eq = text.find('=');
+    if (eq == std::string::npos || eq == 0)
+        throw InputError("--pin '" + text + "': expected JOINT=x,y,z");
+    JointPin pin;
+    pin.joint = text.substr(0, eq);
+    std::string rest = text.substr(eq + 1);
+    for (char& c : rest)
+        if (c == ',') c = ' ';
+    std::istringstream in(rest);
+    double v[3];
+    std::string extra;
+    if (!(in >> v[0] >> v[1] >> v[2]) || (in >> extra))
+        throw InputError("--pin '" + text + "': expected three numbers after '='");
+    pin.position = Vec3(v[0], v[1], v[2]);
+    if (!pin.position.allFinite()) throw InputError("--pin '" + text + "': non-finite position");
+    return pin;
+}
+
+nlohmann::json vec_json(const Vec3& v) { return nlohmann::json::array({v.x(), v.y(), v.z()}); }
+
+} // namespace
+
+Command add_embed_command(CLI::App& app) {
+    struct Opts {
+        std::string mesh, skeleton = "human", output;
+        std::string up = "y", forward = "z";
+        std::vector<std::string> pins;
+        bool allow_external = false;
+        CommonFlags common;
+    };
+    auto opts = std::make_shared<Opts>();
+    CLI::App* sub = app.add_subcommand("embed", "Place a skeleton's joints inside the character (no weights)");
+    sub->add_option("mesh", opts->mesh, "Mesh file (.obj .off .ply .stl .gltf .glb)")->required();
+    sub->add_option("--skeleton,-s", opts->skeleton, "human|quadruped|horse|centaur or a skeleton file")
+        ->capture_default_str();
+    sub->add_option("-o,--output", opts->output, "Joints file to write (JSON skeleton, space \"mesh\")")->required();
+    sub->add_option("--pin", opts->pins, "Fix a joint: JOINT=x,y,z in the mesh's units and frame (repeatable)");
+    sub->add_option("--up", opts->up, "Up axis of the input: x|y|z|-x|-y|-z")->capture_default_str();
+    sub->add_option("--forward", opts->forward, "Facing direction of the input")->capture_default_str();
+    sub->add_flag("--allow-external-uris", opts->allow_external, "Let glTF files read buffers outside their folder");
+    add_common_flags(sub, opts->common);
+
+    Command cmd;
+    cmd.app = sub;
+    cmd.run = [opts]() -> int {
+        Console console(opts->common);
+        StageTimes times;
+        NormalizeOptions no;
+        no.up = parse_axis(opts->up);
+        no.forward = parse_axis(opts->forward);
+        std::vector<JointPin> pins;
+        for (const std::string& p : opts->pins) pins.push_back(parse_pin(p));
+        check_output_not_input(opts->mesh, opts->output);
+        Skeleton templ = skeleton_from_argument(opts->skeleton);
+        if (templ.space == SkeletonSpace::Mesh)
+            console.info("note: " + opts->skeleton + " is in mesh space; only its directions and proportions are used");
+
+        LoadOptions lo;
+        lo.allow_external_uris = opts->allow_external;
+        Mesh mesh;
+        {
+            ScopedTimer t(&times, "load");
+            mesh = load_mesh(opts->mesh, lo);
+        }
+        RepairedMesh rm;
+        {
+            ScopedTimer t(&times, "repair");
+            rm = repair(mesh, {}, console.progress());
+        }
+        const Frame frame = normalize(rm.V, no);
+        const Points U = frame.to_unit(rm.V);
+        DiscretizeOptions dopt;
+        dopt.threads = opts->common.threads;
+        dopt.source = opts->mesh;
+        const Discretization disc = discretize(U, rm.F, dopt, console.progress(), &times);
+        const Eigen::AlignedBox3d bounds(U.colwise().minCoeff().transpose(), U.colwise().maxCoeff().transpose());
+
+        EmbeddingOptions eopt;
+        eopt.threads = opts->common.threads;
+        for (JointPin p : pins) {
+            p.position = frame.to_unit(p.position);
+            eopt.pins.push_back(p);
+        }
+        Embedding emb;
+        {
+            ScopedTimer t(&times, "embedding");
+            emb = embed_skeleton(disc, templ, bounds, eopt, console.progress());
+        }
+        Points joints;
+        {
+            ScopedTimer t(&times, "refinement");
+            joints = refine_embedding(disc, templ, emb, {}, console.progress());
+        }
+        console.finish_bar();
+
+        Skeleton out = templ;
+        out.space = SkeletonSpace::Mesh;
+        for (std::size_t j = 0; j < out.joints.size(); ++j)
+            out.joints[j].position = frame.to_input(joints.row(static_cast<Eigen::Index>(j)).transpose());
+        {
+            ScopedTimer t(&times, "write");
+            try {
+                save_skeleton(opts->output, out);
+            } catch (const OutputError&) {
+                throw;
+            } catch (const Error& e) {
+                throw OutputError(opts->output + ": " + e.what());
+            }
+        }
+
+        if (opts->common.json) {
+            nlohmann::json j;
+            j["version"] = AUTORIG_VERSION;
+            j["file"] = opts->mesh;
+            j["skeleton"] = out.name;
+            j["output"] = opts->output;
+            j["up"] = to_string(frame.up);
+            j["forward"] = to_string(frame.forward);
+            j["joints"] = out.joints.size();
+            j["spheres"] = disc.report.spheres;
+            j["expansions"] = emb.expansions;
+            j["exhaustive"] = emb.exhaustive;
+            j["penalty"] = emb.penalty;
+            nlohmann::json terms;
+            for (int k = 0; k < kPenaltyTermCount; ++k) terms[penalty_term_names()[k]] = emb.terms[k];
+            j["penalty_terms"] = terms;
+            nlohmann::json positions = nlohmann::json::object();
+            for (const Joint& jt : out.joints) positions[jt.name] = vec_json(jt.position);
+            j["positions"] = positions;
+            nlohmann::json tj = nlohmann::json::object();
+            for (const auto& e : times.entries) tj[e.first] = e.second;
+            j["times"] = tj;
+            j["total_seconds"] = times.total();
+            j["warnings"] = console.warnings();
+            print_json(j);
+        } else if (!opts->common.quiet) {
+            std::printf("%s: %zu joints of '%s' -> %s (penalty %.3f, %.2f s)\n", opts->mesh.c_str(), out.joints.size(),
+                        out.name.c_str(), opts->output.c_str(), emb.penalty, times.total());
+        }
+        return 0;
+    };
+    return cmd;
+}
+
+} // namespace autorig::cli
