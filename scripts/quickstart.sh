@@ -5,9 +5,5 @@ cd "$(dirname "$0")/.."
 bash scripts/install-deps.sh
 cmake -S . -B build -DCMAKE_BUILD_TYPE=Release >/dev/null
 cmake --build build -j"$(nproc)" --target autorig_cli
-if ./build/autorig --help | grep -q '^  rig'; then
-  ./build/autorig rig data/characters/cesiumman.obj -o cesiumman.rigged.glb
-  echo "wrote cesiumman.rigged.glb"
-else
-  ./build/autorig info data/characters/cesiumman.obj
-fi
+./build/autorig rig data/characters/cesiumman.obj -o cesiumman.rigged.glb
+echo "wrote cesiumman.rigged.glb"

@@ -1,12 +1,18 @@
 #include "autorig/pipeline.h"
 
 #include "autorig/discretize.h"
+#include "autorig/embedding.h"
+#include "autorig/refinement.h"
 #include "autorig/errors.h"
 #include "autorig/file_util.h"
 #include "autorig/gltf_export.h"
 #include "autorig/heat_weights.h"
 #include "autorig/mesh_io.h"
+#include "autorig/motion.h"
+#include "autorig/pinocchio_export.h"
+#include "autorig/retarget.h"
 #include "autorig/normalize.h"
+#include "autorig/orientation.h"
 #include "autorig/repair.h"
 #include "autorig/skeleton.h"
 #include "autorig/skeleton_io.h"
@@ -91,23 +97,110 @@ RigOptions rig_options_from_json(const std::string& text, const RigOptions& base
             o.pins.push_back({it.key(), Vec3(v[0].get<double>(), v[1].get<double>(), v[2].get<double>())});
         }
     }
-    (void)parse_axis(o.up);
-    (void)parse_axis(o.forward);
+    if (o.up != "auto") (void)parse_axis(o.up);
+    if (o.forward != "auto") (void)parse_axis(o.forward);
     if (o.format != "gltf" && o.format != "pinocchio") throw InputError(source + ": \"format\" must be gltf or pinocchio");
     return o;
 }
 
-Rig rig_mesh(const Mesh& mesh, const RigOptions& options, const Progress* progress, RigStats* stats) {
+OrientationReport resolve_orientation(const Points& V, const Triangles& F, const std::string& up,
+                                      const std::string& forward, const Progress* progress) {
+    OrientationReport rep;
+    const bool auto_up = up == "auto", auto_fwd = forward == "auto";
+    if (!auto_up && !auto_fwd) {
+        rep.up = to_string(parse_axis(up));
+        rep.forward = to_string(parse_axis(forward));
+        return rep;
+    }
+    OrientationOptions oo;
+    if (!auto_up) {
+        oo.fixed_up = true;
+        oo.up = parse_axis(up);
+    }
+    if (!auto_fwd) {
+        oo.fixed_forward = true;
+        oo.forward = parse_axis(forward);
+    }
+    const OrientationResult o = detect_orientation(V, F, oo);
+    rep.detected = true;
+    rep.confidence = o.confidence;
+    rep.notes = o.notes;
+    rep.up = to_string(o.up);
+    rep.forward = to_string(o.forward);
+    if (o.confidence < OrientationResult::kConfident) {
+        // Unsure: the file's most likely convention is glTF's, unless the user fixed one axis.
+        const Axis fallback_up = auto_up ? Axis::PosY : parse_axis(up);
+        Axis fallback_fwd = auto_fwd ? Axis::PosZ : parse_axis(forward);
+        if (std::abs(axis_vector(fallback_up).dot(axis_vector(fallback_fwd))) > 0.5)
+            fallback_fwd = std::abs(axis_vector(fallback_up).z()) > 0.5 ? Axis::NegY : Axis::PosZ;
+        log_warning(progress, "orientation unsure (confidence " + std::to_string(o.confidence).substr(0, 4) +
+                                  "; best guess up " + rep.up + ", forward " + rep.forward + "): using up " +
+                                  to_string(fallback_up) + ", forward " + to_string(fallback_fwd) +
+                                  "; pass --up/--forward to choose");
+        rep.up = to_string(fallback_up);
+        rep.forward = to_string(fallback_fwd);
+        rep.fell_back = true;
+    }
+    return rep;
+}
+
+EmbedResult embed_repaired(const RepairedMesh& rm, const Frame& frame, const Skeleton& templ,
+                           const std::vector<Pin>& pins, int threads, const Progress* progress, StageTimes* times,
+                           const std::string& source) {
+    const Points U = frame.to_unit(rm.V);
+    DiscretizeOptions dopt;
+    dopt.threads = threads;
+    dopt.source = source;
+    const Discretization disc = discretize(U, rm.F, dopt, progress, times);
+    check_cancel(progress);
+    const Eigen::AlignedBox3d bounds(U.colwise().minCoeff().transpose(), U.colwise().maxCoeff().transpose());
+    EmbeddingOptions eopt;
+    eopt.threads = threads;
+    for (const Pin& p : pins) {
+        if (templ.find(p.joint) < 0)
+            throw InputError("--pin " + p.joint + ": no such joint in skeleton '" + templ.name + "'");
+        eopt.pins.push_back({p.joint, frame.to_unit(p.position)});
+    }
+    EmbedResult res;
+    res.discretization = disc.report;
+    {
+        ScopedTimer t(times, "embedding");
+        res.embedding = embed_skeleton(disc, templ, bounds, eopt, progress);
+    }
+    check_cancel(progress);
+    Points joints;
+    {
+        ScopedTimer t(times, "refinement");
+        joints = refine_embedding(disc, templ, res.embedding, {}, progress);
+    }
+    res.skeleton = templ;
+    res.skeleton.space = SkeletonSpace::Mesh;
+    for (std::size_t j = 0; j < res.skeleton.joints.size(); ++j)
+        res.skeleton.joints[j].position = frame.to_input(joints.row(static_cast<Eigen::Index>(j)).transpose());
+    return res;
+}
+
+Rig rig_mesh(const Mesh& mesh, const RigOptions& options, const Progress* caller, RigStats* stats) {
     RigStats local;
     RigStats& st = stats ? *stats : local;
+    // Forward everything to the caller, and keep warnings for the report.
+    Progress forward;
+    if (caller) forward = *caller;
+    forward.on_log = [caller, &st](LogLevel level, const std::string& msg) {
+        if (level == LogLevel::Warning) st.warnings.push_back(msg);
+        if (caller && caller->on_log) caller->on_log(level, msg);
+    };
+    const Progress* progress = &forward;
     st.vertices = static_cast<std::size_t>(mesh.V.rows());
     st.triangles = static_cast<std::size_t>(mesh.F.rows());
     if (options.max_influences < 1 || options.max_influences > 8)
         throw InputError("max influences must be 1..8 (got " + std::to_string(options.max_influences) + ")");
-    NormalizeOptions no;
-    no.up = parse_axis(options.up);
-    no.forward = parse_axis(options.forward);
-
+    // A bad motion file is an input error: read it before the expensive stages.
+    MotionClip motion;
+    if (!options.motion.empty()) {
+        ScopedTimer t(&st.times, "motion");
+        motion = load_motion(options.motion);
+    }
     RepairedMesh rm;
     {
         ScopedTimer t(&st.times, "repair");
@@ -115,6 +208,13 @@ Rig rig_mesh(const Mesh& mesh, const RigOptions& options, const Progress* progre
     }
     st.components = rm.report.components;
     if (rm.F.rows() == 0) throw InputError(mesh.source + ": no usable faces after repair (all degenerate)");
+    {
+        ScopedTimer t(&st.times, "orientation");
+        st.orientation = resolve_orientation(rm.V, rm.F, options.up, options.forward, progress);
+    }
+    NormalizeOptions no;
+    no.up = parse_axis(st.orientation.up);
+    no.forward = parse_axis(st.orientation.forward);
     const Frame frame = normalize(rm.V, no);
     check_cancel(progress);
 
@@ -126,7 +226,10 @@ Rig rig_mesh(const Mesh& mesh, const RigOptions& options, const Progress* progre
         if (rig.skeleton.space != SkeletonSpace::Mesh)
             throw InputError(options.joints + ": --joints needs positions in the mesh's frame (\"space\": \"mesh\")");
     } else {
-        throw RigError(mesh.source + ": embedding is not wired in yet");
+        const Skeleton templ = skeleton_from_argument(options.skeleton);
+        EmbedResult er = embed_repaired(rm, frame, templ, options.pins, options.threads, progress, &st.times, mesh.source);
+        st.spheres = er.discretization.spheres;
+        rig.skeleton = std::move(er.skeleton);
     }
     st.joints = rig.skeleton.joints.size();
     check_cancel(progress);
@@ -141,6 +244,11 @@ Rig rig_mesh(const Mesh& mesh, const RigOptions& options, const Progress* progre
     }
     rig.weights = weights_to_input(W, rm, mesh.V, rig.skeleton);
     rig.mesh = mesh;
+    if (!motion.joints.empty()) {
+        ScopedTimer t(&st.times, "motion");
+        rig.clips.push_back(retarget_to_rig(motion, rig));
+        st.frames = rig.clips.back().times.size();
+    }
     return rig;
 }
 
@@ -157,8 +265,12 @@ RigStats rig_file(const std::string& input, const std::string& output, const Rig
     }
     Rig rig = rig_mesh(mesh, options, progress, &st);
     check_cancel(progress);
-    {
-        ScopedTimer t(&st.times, "write");
+    ScopedTimer t(&st.times, "write");
+    if (options.format == "pinocchio") {
+        save_pinocchio(output, rig);
+        st.outputs.push_back((fs::path(output) / "skeleton.out").string());
+        st.outputs.push_back((fs::path(output) / "attachment.out").string());
+    } else {
         GltfExportOptions go;
         go.max_influences = options.max_influences;
         go.generator = std::string("autorig ") + AUTORIG_VERSION;

@@ -1,7 +1,9 @@
 #pragma once
 // The whole job as one call: mesh file + skeleton -> rigged file. The CLI's `rig`
 // and `batch` both go through here, so a batch rigs exactly as `autorig rig` does.
+#include "autorig/embedding.h"
 #include "autorig/progress.h"
+#include "autorig/repair.h"
 #include "autorig/rig.h"
 #include "autorig/types.h"
 #include <string>
@@ -20,16 +22,31 @@ struct RigOptions {
     std::string joints;             ///< joint positions file: weights only, no embedding
     std::vector<Pin> pins;
     std::string motion;             ///< BVH or Pinocchio motion file, empty for none
-    std::string up = "y";           ///< input up axis (x|y|z|-x|-y|-z)
-    std::string forward = "z";      ///< input facing direction
+    std::string up = "auto";        ///< input up axis (x|y|z|-x|-y|-z) or auto (detect_orientation)
+    std::string forward = "auto";   ///< input facing direction, or auto
     int max_influences = 4;         ///< 1..8
     std::string format = "gltf";    ///< "gltf" (.glb/.gltf by extension) or "pinocchio"
     bool allow_external_uris = false;
     int threads = 0;                ///< 0 = all cores; outputs do not depend on it
 };
 
+/// The orientation used and how it was found.
+struct OrientationReport {
+    std::string up = "+y", forward = "+z";
+    bool detected = false;   ///< found by detect_orientation (else given)
+    double confidence = 1.0; ///< of the detection
+    bool fell_back = false;  ///< detection unsure: the glTF convention (+y up, +z forward) was used
+    std::vector<std::string> notes;
+};
+
+/// Resolves options.up/forward ("auto" or an axis) for this mesh. Below
+/// OrientationResult::kConfident it falls back to +Y up, +Z forward and warns through progress.
+OrientationReport resolve_orientation(const Points& V, const Triangles& F, const std::string& up,
+                                      const std::string& forward, const Progress* progress = nullptr);
+
 /// What one rig run did, for reports.
 struct RigStats {
+    OrientationReport orientation;
     std::size_t vertices = 0, triangles = 0, components = 0, joints = 0, spheres = 0;
     std::size_t frames = 0; ///< animation frames written
     StageTimes times;
@@ -42,6 +59,19 @@ std::string rig_options_to_json(const RigOptions& options);
 /// Overlays the keys present in a JSON object on `base`. Unknown keys or wrong types ->
 /// InputError naming `source`.
 RigOptions rig_options_from_json(const std::string& json, const RigOptions& base, const std::string& source);
+
+/// The joints found for one mesh: skeleton in the input's units and frame, and the search's record.
+struct EmbedResult {
+    Skeleton skeleton;        ///< space == SkeletonSpace::Mesh
+    Embedding embedding;      ///< unit-box joints before refinement, penalty terms
+    DiscretizeReport discretization;
+};
+
+/// Discretize + embed + refine a repaired mesh in `frame` (templ in template space; pins
+/// in the input's units and frame). Phases are added to `times`.
+EmbedResult embed_repaired(const RepairedMesh& mesh, const Frame& frame, const Skeleton& templ,
+                           const std::vector<Pin>& pins, int threads, const Progress* progress = nullptr,
+                           StageTimes* times = nullptr, const std::string& source = "");
 
 /// Rigs a loaded mesh: repair, normalize, discretize, embed + refine (or read `joints`),
 /// heat weights, motion retargeting. Returns the rig in the input's units and frame.

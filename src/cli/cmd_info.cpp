@@ -3,6 +3,7 @@
 
 #include "autorig/mesh_io.h"
 #include "autorig/normalize.h"
+#include "autorig/pipeline.h"
 #include "autorig/repair.h"
 
 #include <cstdio>
@@ -18,15 +19,15 @@ nlohmann::json vec_json(const Vec3& v) { return nlohmann::json::array({v.x(), v.
 Command add_info_command(CLI::App& app) {
     struct Opts {
         std::string mesh;
-        std::string up = "y", forward = "z";
+        std::string up = "auto", forward = "auto";
         bool allow_external = false;
         CommonFlags common;
     };
     auto opts = std::make_shared<Opts>();
     CLI::App* sub = app.add_subcommand("info", "Print vertices, triangles, bounding box, topology and planned repairs");
     sub->add_option("mesh", opts->mesh, "Mesh file (.obj .off .ply .stl .gltf .glb)")->required();
-    sub->add_option("--up", opts->up, "Up axis of the input: x|y|z|-x|-y|-z")->capture_default_str();
-    sub->add_option("--forward", opts->forward, "Facing direction of the input")->capture_default_str();
+    sub->add_option("--up", opts->up, "Up axis of the input: auto|x|y|z|-x|-y|-z")->capture_default_str();
+    sub->add_option("--forward", opts->forward, "Facing direction of the input: auto|x|y|z|-x|-y|-z")->capture_default_str();
     sub->add_flag("--allow-external-uris", opts->allow_external, "Let glTF files read buffers outside their folder");
     add_common_flags(sub, opts->common);
 
@@ -36,11 +37,14 @@ Command add_info_command(CLI::App& app) {
         Console console(opts->common);
         LoadOptions lo;
         lo.allow_external_uris = opts->allow_external;
-        NormalizeOptions no;
-        no.up = parse_axis(opts->up);
-        no.forward = parse_axis(opts->forward);
+        if (opts->up != "auto") (void)parse_axis(opts->up);
+        if (opts->forward != "auto") (void)parse_axis(opts->forward);
         const Mesh mesh = load_mesh(opts->mesh, lo);
         const RepairedMesh rm = repair(mesh, {}, console.progress());
+        const OrientationReport orient = resolve_orientation(rm.V, rm.F, opts->up, opts->forward, console.progress());
+        NormalizeOptions no;
+        no.up = parse_axis(orient.up);
+        no.forward = parse_axis(orient.forward);
         const RepairReport& r = rm.report;
         const Frame frame = normalize(rm.V, no);
         const Vec3 lo_c = frame.to_canonical(rm.V).colwise().minCoeff().transpose();
@@ -58,6 +62,8 @@ Command add_info_command(CLI::App& app) {
                      {"max", vec_json(mesh.V.colwise().maxCoeff().transpose())}};
         j["up"] = to_string(frame.up);
         j["forward"] = to_string(frame.forward);
+        j["orientation"] = {{"detected", orient.detected}, {"confidence", orient.confidence},
+                            {"fell_back", orient.fell_back}, {"notes", orient.notes}};
         j["height"] = height;
         j["components"] = r.components;
         j["boundary_edges"] = r.boundary_edges;
@@ -83,6 +89,11 @@ Command add_info_command(CLI::App& app) {
             std::printf("bounding box   [%g %g %g] .. [%g %g %g]\n", bmin.x(), bmin.y(), bmin.z(), bmax.x(), bmax.y(),
                         bmax.z());
             std::printf("height         %g (up %s)\n", height, to_string(frame.up).c_str());
+            const std::string how = !orient.detected ? " (given)"
+                                    : orient.fell_back ? " (unsure: default used)"
+                                                       : " (detected, confidence " + std::to_string(orient.confidence).substr(0, 4) + ")";
+            std::printf("orientation    up %s, forward %s%s\n", to_string(frame.up).c_str(), to_string(frame.forward).c_str(),
+                        how.c_str());
             std::printf("components     %zu\n", r.components);
             std::printf("boundary edges %zu\n", r.boundary_edges);
             std::printf("non-manifold   %zu edges\n", r.nonmanifold_edges);

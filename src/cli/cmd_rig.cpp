@@ -41,6 +41,12 @@ Command add_rig_command(CLI::App& app) {
             j["times"] = times;
             j["total_seconds"] = stats.times.total();
             j["warnings"] = stats.warnings;
+            j["orientation"] = {{"up", stats.orientation.up},
+                                {"forward", stats.orientation.forward},
+                                {"detected", stats.orientation.detected},
+                                {"confidence", stats.orientation.confidence},
+                                {"fell_back", stats.orientation.fell_back},
+                                {"notes", stats.orientation.notes}};
             j["options"] = nlohmann::json::parse(rig_options_to_json(o));
             print_json(j);
         } else {

@@ -13,8 +13,8 @@ void add_rig_flags(CLI::App* app, RigFlags& f, bool batch) {
         app->add_option("--joints", f.joints, "Joint positions (embed output or a skeleton file in mesh space): weights only");
     app->add_option("--pin", f.pins, "JOINT=x,y,z: fix a joint (input units and frame); repeatable");
     app->add_option("--motion", f.motion, "BVH or Pinocchio motion file to retarget and write as an animation");
-    app->add_option("--up", f.up, "Up axis of the input: x|y|z|-x|-y|-z")->capture_default_str();
-    app->add_option("--forward", f.forward, "Facing direction of the input")->capture_default_str();
+    app->add_option("--up", f.up, "Up axis of the input: auto|x|y|z|-x|-y|-z")->capture_default_str();
+    app->add_option("--forward", f.forward, "Facing direction of the input: auto|x|y|z|-x|-y|-z")->capture_default_str();
     app->add_option("--max-influences", f.max_influences, "Joints per vertex, 1..8")
         ->check(CLI::Range(1, 8))
         ->capture_default_str();
@@ -57,8 +57,8 @@ RigOptions rig_options_from_flags(const RigFlags& f) {
         o.pins.push_back(pin);
     }
     // Validate axes early so the message names the option.
-    (void)parse_axis(o.up);
-    (void)parse_axis(o.forward);
+    if (o.up != "auto") (void)parse_axis(o.up);
+    if (o.forward != "auto") (void)parse_axis(o.forward);
     return o;
 }
 

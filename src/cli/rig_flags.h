@@ -12,7 +12,7 @@ struct RigFlags {
     std::string joints;
     std::vector<std::string> pins; ///< JOINT=x,y,z
     std::string motion;
-    std::string up = "y", forward = "z";
+    std::string up = "auto", forward = "auto";
     int max_influences = 4;
     std::string format = "gltf";
     bool allow_external_uris = false;

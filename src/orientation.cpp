@@ -1,0 +1,269 @@
+#include "autorig/orientation.h"
+
+#include "autorig/bvh.h"
+#include "autorig/errors.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <random>
+#include <sstream>
+
+namespace autorig {
+
+namespace {
+
+Axis make_axis(int k, bool positive) {
+    static const Axis pos[3] = {Axis::PosX, Axis::PosY, Axis::PosZ};
+    static const Axis neg[3] = {Axis::NegX, Axis::NegY, Axis::NegZ};
+    return positive ? pos[k] : neg[k];
+}
+
+int axis_index(Axis a) {
+    switch (a) {
+    case Axis::PosX: case Axis::NegX: return 0;
+    case Axis::PosY: case Axis::NegY: return 1;
+    default: return 2;
+    }
+}
+bool axis_positive(Axis a) { return a == Axis::PosX || a == Axis::PosY || a == Axis::PosZ; }
+
+// Area-weighted surface samples with a fixed seed (portable: no std distributions).
+std::vector<Vec3> sample_surface(const Points& V, const Triangles& F, int n, std::vector<Vec3>* normals) {
+    std::vector<double> cdf(static_cast<std::size_t>(F.rows()));
+    double total = 0;
+    for (Eigen::Index f = 0; f < F.rows(); ++f) {
+        const Vec3 a = V.row(F(f, 0)), b = V.row(F(f, 1)), c = V.row(F(f, 2));
+        total += 0.5 * (b - a).cross(c - a).norm();
+        cdf[static_cast<std::size_t>(f)] = total;
+    }
+    std::vector<Vec3> out;
+    if (!(total > 0)) return out;
+    std::mt19937_64 rng(0x5eed);
+    auto uniform = [&] { return static_cast<double>(rng() >> 11) * (1.0 / 9007199254740992.0); };
+    out.reserve(static_cast<std::size_t>(n));
+    for (int i = 0; i < n; ++i) {
+        const double r = uniform() * total;
+        const auto f = static_cast<Eigen::Index>(std::lower_bound(cdf.begin(), cdf.end(), r) - cdf.begin());
+        const Eigen::Index ff = std::min<Eigen::Index>(f, F.rows() - 1);
+        double u = uniform(), v = uniform();
+        if (u + v > 1) {
+            u = 1 - u;
+            v = 1 - v;
+        }
+        const Vec3 a = V.row(F(ff, 0)), b = V.row(F(ff, 1)), c = V.row(F(ff, 2));
+        out.push_back(a + u * (b - a) + v * (c - a));
+        const Vec3 nrm = (b - a).cross(c - a);
+        normals->push_back(nrm.norm() > 0 ? Vec3(nrm.normalized()) : Vec3::Zero());
+    }
+    return out;
+}
+
+double trimmed_mean(std::vector<double> v, double keep) {
+    if (v.empty()) return 0;
+    std::sort(v.begin(), v.end());
+    const std::size_t n = std::max<std::size_t>(1, static_cast<std::size_t>(static_cast<double>(v.size()) * keep));
+    double s = 0;
+    for (std::size_t i = 0; i < n; ++i) s += v[i];
+    return s / static_cast<double>(n);
+}
+
+double clamp01(double x) { return std::max(0.0, std::min(1.0, x)); }
+
+} // namespace
+
+OrientationResult detect_orientation(const Points& V, const Triangles& F, const OrientationOptions& options) {
+    if (F.rows() == 0) throw InputError("orientation: mesh has no faces");
+    OrientationResult res;
+    std::vector<Vec3> SN;
+    const std::vector<Vec3> S = sample_surface(V, F, options.samples, &SN);
+    if (S.empty()) throw InputError("orientation: mesh has no area");
+    Vec3 lo = S[0], hi = S[0], centroid = Vec3::Zero();
+    for (const auto& p : S) {
+        lo = lo.cwiseMin(p);
+        hi = hi.cwiseMax(p);
+        centroid += p;
+    }
+    centroid /= static_cast<double>(S.size());
+    const Vec3 ext = (hi - lo).cwiseMax(1e-12);
+    const double diag = ext.norm();
+    const TriangleBVH bvh(V, F);
+
+    // 1. Symmetry: left-right axis.
+    std::array<double, 3> err{};
+    for (int a = 0; a < 3; ++a) {
+        std::vector<double> d;
+        d.reserve(S.size() / 2 + 1);
+        for (std::size_t i = 0; i < S.size(); i += 2) {
+            Vec3 m = S[i];
+            m[a] = 2 * centroid[a] - m[a];
+            d.push_back(std::sqrt(bvh.closest_point(m).distance_sq) / diag);
+        }
+        err[static_cast<std::size_t>(a)] = trimmed_mean(d, 0.9); // a prop on one side may not mirror
+    }
+    int fixed_axes[2] = {-1, -1};
+    if (options.fixed_up) fixed_axes[0] = axis_index(options.up);
+    if (options.fixed_forward) fixed_axes[1] = axis_index(options.forward);
+    int left = -1;
+    bool tie_broken = false;
+    if (fixed_axes[0] >= 0 && fixed_axes[1] >= 0) {
+        left = 3 - fixed_axes[0] - fixed_axes[1];
+    } else {
+        for (int a = 0; a < 3; ++a) {
+            if (a == fixed_axes[0] || a == fixed_axes[1]) continue;
+            if (left < 0 || err[static_cast<std::size_t>(a)] < err[static_cast<std::size_t>(left)]) left = a;
+        }
+        // A robot or a figure can be almost as symmetric front to back as left to right;
+        // then the wider axis (arms) is the left-right one.
+        for (int a = 0; a < 3; ++a) {
+            if (a == left || a == fixed_axes[0] || a == fixed_axes[1]) continue;
+            if (err[static_cast<std::size_t>(a)] < 1.5 * err[static_cast<std::size_t>(left)] && ext[a] > 1.5 * ext[left]) {
+                res.notes.push_back(std::string("symmetric across ") + "xyz"[left] + " and " + "xyz"[a] +
+                                    " alike; the wider one is left-right");
+                tie_broken = true;
+                left = a;
+                break;
+            }
+        }
+    }
+    res.symmetry_error = err[static_cast<std::size_t>(left)];
+    double second = 1e9;
+    for (int a = 0; a < 3; ++a)
+        if (a != left && a != fixed_axes[0] && a != fixed_axes[1]) second = std::min(second, err[static_cast<std::size_t>(a)]);
+    double sym_conf = second < 1e8 ? clamp01(1.0 - err[static_cast<std::size_t>(left)] / std::max(second, 1e-12)) : 1.0;
+    if (tie_broken) sym_conf = 0.5; // decided by the width, not by the mirror error
+    {
+        std::ostringstream n;
+        n << "symmetry plane across " << "xyz"[left] << " (mirror error " << err[0] << ", " << err[1] << ", " << err[2]
+          << " of the diagonal for x, y, z)";
+        res.notes.push_back(n.str());
+    }
+
+    // 2. Up: the lowest slab should stand on feet, away from the symmetry plane.
+    const double mid_band = 0.06 * ext[left];
+    struct Cand {
+        int axis;
+        bool positive;
+        double midline;   // fraction of bottom-slab samples near the symmetry plane
+        double score;
+    };
+    std::vector<Cand> cands;
+    for (int b = 0; b < 3; ++b) {
+        if (b == left) continue;
+        for (int sgn = 0; sgn < 2; ++sgn) {
+            const bool positive = sgn == 0;
+            if (options.fixed_up && (b != axis_index(options.up) || positive != axis_positive(options.up))) continue;
+            const double h = ext[b];
+            const int w = 3 - left - b; // the other horizontal axis
+            std::size_t n = 0, mid = 0, flat = 0;
+            double gap = 1e300; // distance of the slab's nearest sample to the symmetry plane
+            double lmin = 1e300, lmax = -1e300;
+            std::size_t n_left_side = 0;
+            double wmin = 1e300, wmax = -1e300;
+            for (std::size_t i = 0; i < S.size(); ++i) {
+                const Vec3& p = S[i];
+                const double height = positive ? p[b] - lo[b] : hi[b] - p[b];
+                if (height > options.slab * h) continue;
+                ++n;
+                // soles are flat and face the ground; heads, hands, noses and toes are round
+                if ((positive ? -SN[i][b] : SN[i][b]) > 0.9) ++flat;
+                if (std::abs(p[left] - centroid[left]) < mid_band) ++mid;
+                gap = std::min(gap, std::abs(p[left] - centroid[left]));
+                lmin = std::min(lmin, p[left]);
+                if (p[left] < centroid[left]) ++n_left_side;
+                lmax = std::max(lmax, p[left]);
+                wmin = std::min(wmin, p[w]);
+                wmax = std::max(wmax, p[w]);
+            }
+            const double m = n ? static_cast<double>(mid) / static_cast<double>(n) : 1.0;
+            // A character stands: its centroid is above what it stands on. Standing on the
+            // toes of a lying figure puts the centroid far outside the contact.
+            const double outside = n ? std::max({0.0, wmin - centroid[w], centroid[w] - wmax}) / ext[w] : 1.0;
+            const double stable = clamp01(1.0 - outside / 0.1);
+            const double f = n ? static_cast<double>(flat) / static_cast<double>(n) : 0.0;
+            // Bodies are thin front to back (bipeds: up is the longer of the two axes) or long
+            // and low (quadrupeds: up is the shorter); the ratio tells which kind this is.
+            const double ext_b = ext[b], ext_w = ext[w];
+            const double ratio = std::min(ext_b, ext_w) / std::max(ext_b, ext_w);
+            const bool b_longer = ext_b >= ext_w;
+            const bool prefer_b = ratio < 0.45 ? b_longer : !b_longer;
+            const double strength = clamp01(std::abs(ratio - 0.45) / 0.15);
+            const double prior = prefer_b ? strength : -strength;
+            // Two feet (or four paws) leave a gap at the symmetry plane; a head, a back or a nose does not.
+            // (relative to the slab's own spread: arms make the whole width a poor scale)
+            const double spread = std::max(lmax - lmin, 1e-12);
+            // Feet come in pairs: both sides of the plane hold contact (an antenna does not).
+            const double balance =
+                n ? 2.0 * static_cast<double>(std::min(n_left_side, n - n_left_side)) / static_cast<double>(n) : 0.0;
+            const double gap_score = n ? clamp01(gap / (0.1 * spread)) * balance : 0.0;
+            cands.push_back({b, positive, m, 1.5 * prior + (stable + gap_score + f) / 3.0});
+            continue;
+            cands.push_back({b, positive, m, 1.0 - m});
+        }
+    }
+    std::sort(cands.begin(), cands.end(), [](const Cand& x, const Cand& y) {
+        return x.score > y.score || (x.score == y.score && (x.axis < y.axis || (x.axis == y.axis && x.positive > y.positive)));
+    });
+    const Cand up = cands.front();
+    res.up = make_axis(up.axis, up.positive);
+    res.up_confidence = cands.size() > 1 ? clamp01((up.score - cands[1].score) / 0.5) : 1.0;
+    {
+        std::ostringstream n;
+        n << "up " << to_string(res.up) << ": " << static_cast<int>(100 * up.midline + 0.5)
+          << "% of the lowest slab on the symmetry plane";
+        if (cands.size() > 1)
+            n << " (next best " << to_string(make_axis(cands[1].axis, cands[1].positive)) << ": "
+              << static_cast<int>(100 * cands[1].midline + 0.5) << "%)";
+        res.notes.push_back(n.str());
+    }
+
+    // 3. Forward along the remaining axis.
+    const int fwd = 3 - left - up.axis;
+    auto height_of = [&](const Vec3& p) { return up.positive ? p[up.axis] - lo[up.axis] : hi[up.axis] - p[up.axis]; };
+    const double H = ext[up.axis];
+    const double L = ext[fwd];
+    // (a) toes ahead of the legs above them
+    double foot = 0, shin = 0;
+    std::size_t nf = 0, ns = 0;
+    for (const auto& p : S) {
+        const double h = height_of(p);
+        if (h < options.slab * H) {
+            foot += p[fwd];
+            ++nf;
+        } else if (h > 0.06 * H && h < 0.14 * H) {
+            shin += p[fwd];
+            ++ns;
+        }
+    }
+    double toe_signal = 0;
+    if (nf && ns) toe_signal = (foot / static_cast<double>(nf) - shin / static_cast<double>(ns)) / L;
+    // (b) a long body's head end is higher than its tail end
+    double head_signal = 0;
+    if (L > 0.9 * H) {
+        double top_pos = 0, top_neg = 0;
+        for (const auto& p : S) {
+            const double t = (p[fwd] - lo[fwd]) / L;
+            if (t > 0.8) top_pos = std::max(top_pos, height_of(p));
+            if (t < 0.2) top_neg = std::max(top_neg, height_of(p));
+        }
+        head_signal = (top_pos - top_neg) / H;
+    }
+    // Toes are decisive for upright characters; the head for long ones.
+    const double w_head = L > 0.9 * H ? 1.0 : 0.0;
+    const double s = toe_signal * 4.0 + w_head * head_signal;
+    bool forward_positive = s >= 0;
+    if (options.fixed_forward && axis_index(options.forward) == fwd) forward_positive = axis_positive(options.forward);
+    res.forward = make_axis(fwd, forward_positive);
+    res.forward_confidence = options.fixed_forward ? 1.0 : clamp01(std::abs(s) / 0.15);
+    {
+        std::ostringstream n;
+        n << "forward " << to_string(res.forward) << ": toes " << toe_signal << " of the length ahead of the shins";
+        if (w_head > 0) n << ", head end higher by " << head_signal << " of the height";
+        res.notes.push_back(n.str());
+    }
+    if (options.fixed_up) res.up_confidence = 1.0;
+    res.confidence = std::min({sym_conf, res.up_confidence, res.forward_confidence});
+    return res;
+}
+
+} // namespace autorig
