@@ -499,8 +499,12 @@ struct Reader {
         const auto& acc = accessor(index);
         const int nc = components(acc.type);
         if (nc != expect_components) fail("accessor " + std::to_string(index) + " has the wrong type");
-        std::vector<double> out(acc.count * std::size_t(nc), 0.0);
-        if (acc.bufferView < 0) return out; // all zeros by the spec (sparse not supported)
+        if (acc.bufferView < 0) {
+            // All zeros by the spec (sparse is not supported); bound the count, since
+            // no buffer vouches for it.
+            if (acc.count > (std::size_t(1) << 24)) fail("accessor " + std::to_string(index) + " has no data");
+            return std::vector<double>(acc.count * std::size_t(nc), 0.0);
+        }
         if (std::size_t(acc.bufferView) >= m.bufferViews.size()) fail("bufferView index out of range");
         const auto& view = m.bufferViews[std::size_t(acc.bufferView)];
         if (view.buffer < 0 || std::size_t(view.buffer) >= m.buffers.size()) fail("buffer index out of range");
@@ -509,11 +513,15 @@ struct Reader {
         if (csize <= 0) fail("accessor " + std::to_string(index) + " has an invalid component type");
         const std::size_t elem = std::size_t(csize) * std::size_t(nc);
         const std::size_t stride = view.byteStride ? view.byteStride : elem;
-        const std::size_t start = view.byteOffset + acc.byteOffset;
-        if (acc.count > 0 &&
-            (start + stride * (acc.count - 1) + elem > view.byteOffset + view.byteLength ||
-             view.byteOffset + view.byteLength > data.size()))
+        // Bounds before allocating: counts in a hostile file can be anything.
+        if (stride < elem || view.byteOffset > data.size() || view.byteLength > data.size() - view.byteOffset ||
+            acc.byteOffset > view.byteLength)
             fail("accessor " + std::to_string(index) + " runs past its buffer");
+        const std::size_t room = view.byteLength - acc.byteOffset;
+        if (acc.count > 0 && (room < elem || (acc.count - 1) > (room - elem) / stride))
+            fail("accessor " + std::to_string(index) + " runs past its buffer");
+        const std::size_t start = view.byteOffset + acc.byteOffset;
+        std::vector<double> out(acc.count * std::size_t(nc), 0.0);
         for (std::size_t i = 0; i < acc.count; ++i) {
             const unsigned char* p = data.data() + start + stride * i;
             for (int c = 0; c < nc; ++c) {
@@ -619,13 +627,19 @@ Rig load_rigged_gltf(const std::string& path) {
         }
     std::vector<Eigen::Matrix4d> world(nn, Eigen::Matrix4d::Identity());
     std::vector<int> state(nn, 0);
-    std::function<const Eigen::Matrix4d&(int)> world_of = [&](int i) -> const Eigen::Matrix4d& {
-        if (state[std::size_t(i)] == 1) rd.fail("cycle in the node hierarchy");
-        if (state[std::size_t(i)] == 0) {
-            state[std::size_t(i)] = 1;
-            const Eigen::Matrix4d local = node_local(model.nodes[std::size_t(i)]);
-            world[std::size_t(i)] = parent[std::size_t(i)] < 0 ? local : Eigen::Matrix4d(world_of(parent[std::size_t(i)]) * local);
-            state[std::size_t(i)] = 2;
+    // World matrix of node i, iteratively (deep hierarchies must not overflow the stack).
+    auto world_of = [&](int i) -> const Eigen::Matrix4d& {
+        std::vector<int> chain;
+        for (int n = i; n >= 0 && state[std::size_t(n)] != 2; n = parent[std::size_t(n)]) {
+            if (state[std::size_t(n)] == 1) rd.fail("cycle in the node hierarchy");
+            state[std::size_t(n)] = 1;
+            chain.push_back(n);
+        }
+        for (auto it = chain.rbegin(); it != chain.rend(); ++it) {
+            const int n = *it, p = parent[std::size_t(n)];
+            const Eigen::Matrix4d local = node_local(model.nodes[std::size_t(n)]);
+            world[std::size_t(n)] = p < 0 ? local : Eigen::Matrix4d(world[std::size_t(p)] * local);
+            state[std::size_t(n)] = 2;
         }
         return world[std::size_t(i)];
     };
@@ -652,7 +666,10 @@ Rig load_rigged_gltf(const std::string& path) {
     std::vector<int> jparent(static_cast<std::size_t>(nj), -1), depth(std::size_t(nj), 0);
     for (int j = 0; j < nj; ++j) {
         int p = parent[std::size_t(skin.joints[std::size_t(j)])];
-        while (p >= 0 && skin_index_of[std::size_t(p)] < 0) p = parent[std::size_t(p)];
+        for (std::size_t steps = 0; p >= 0 && skin_index_of[std::size_t(p)] < 0; ++steps) {
+            if (steps > nn) rd.fail("cycle in the node hierarchy");
+            p = parent[std::size_t(p)];
+        }
         jparent[std::size_t(j)] = p >= 0 ? skin_index_of[std::size_t(p)] : -1;
         for (int q = jparent[std::size_t(j)]; q >= 0; q = jparent[std::size_t(q)]) {
             if (++depth[std::size_t(j)] > nj) rd.fail("cycle in the skin joints");
@@ -724,6 +741,7 @@ Rig load_rigged_gltf(const std::string& path) {
         jt.name = model.nodes[std::size_t(skin.joints[std::size_t(j)])].name;
         jt.parent = jparent[std::size_t(j)] < 0 ? -1 : new_index[std::size_t(jparent[std::size_t(j)])];
         const Vec3 c = bind[std::size_t(j)].block<3, 1>(0, 3);
+        if (!c.allFinite()) rd.fail("joint '" + jt.name + "' has a singular or non-finite bind matrix");
         jt.position = Rt * c;
         if (sk_joints) {
             const auto& o = sk_joints->Get(j);
@@ -783,9 +801,11 @@ Rig load_rigged_gltf(const std::string& path) {
                 for (std::size_t v = 0; v < count; ++v)
                     for (int c = 0; c < 4; ++c) {
                         const double w = ws[v * 4 + std::size_t(c)];
-                        const int j = int(js[v * 4 + std::size_t(c)]);
                         if (w == 0) continue;
-                        if (j < 0 || j >= nj || !std::isfinite(w) || w < 0) rd.fail("invalid joint index or weight");
+                        const double jd = js[v * 4 + std::size_t(c)];
+                        if (!(jd >= 0 && jd < double(nj)) || !std::isfinite(w) || w < 0)
+                            rd.fail("invalid joint index or weight");
+                        const int j = int(jd);
                         infl[std::size_t(base) + v].push_back({new_index[std::size_t(j)], w});
                     }
             }
@@ -831,6 +851,8 @@ Rig load_rigged_gltf(const std::string& path) {
     }
     const Eigen::Index nv = Eigen::Index(V.size() / 3);
     if (nv == 0 || F.empty()) rd.fail("skinned mesh has no triangles");
+    if (!std::all_of(V.begin(), V.end(), [](double x) { return std::isfinite(x); }))
+        rd.fail("non-finite vertex position");
     rig.mesh.source = path;
     rig.mesh.V.resize(nv, 3);
     for (Eigen::Index i = 0; i < nv; ++i) rig.mesh.V.row(i) = (Rt * Vec3(V[std::size_t(i) * 3], V[std::size_t(i) * 3 + 1], V[std::size_t(i) * 3 + 2])).transpose();
