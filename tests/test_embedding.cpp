@@ -1,0 +1,347 @@
+// Discrete embedding + refinement on the shared characters and the Pinocchio demo meshes.
+#include "autorig/discretize.h"
+#include "autorig/embedding.h"
+#include "autorig/errors.h"
+#include "autorig/mesh_io.h"
+#include "autorig/normalize.h"
+#include "autorig/refinement.h"
+#include "autorig/repair.h"
+#include "autorig/skeleton.h"
+#include "autorig/skeleton_io.h"
+
+#include <catch2/catch.hpp>
+#include <nlohmann/json.hpp>
+
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <map>
+#include <memory>
+
+using namespace autorig;
+
+namespace {
+
+struct Prepared {
+    RepairedMesh mesh;
+    Frame frame;
+    Points U;
+    Discretization disc;
+    Eigen::AlignedBox3d bounds;
+};
+
+// Discretization is the slow part; each mesh is discretized once per test run.
+const Prepared& prepare(const std::string& path, Axis up = Axis::PosY, Axis forward = Axis::PosZ) {
+    static std::map<std::string, std::unique_ptr<Prepared>> cache;
+    const std::string key = path + to_string(up) + to_string(forward);
+    auto it = cache.find(key);
+    if (it != cache.end()) return *it->second;
+    auto p = std::make_unique<Prepared>();
+    Mesh m = load_mesh(path);
+    p->mesh = repair(m);
+    NormalizeOptions no;
+    no.up = up;
+    no.forward = forward;
+    p->frame = normalize(p->mesh.V, no);
+    p->U = p->frame.to_unit(p->mesh.V);
+    p->disc = discretize(p->U, p->mesh.F);
+    p->bounds = Eigen::AlignedBox3d(p->U.colwise().minCoeff().transpose(), p->U.colwise().maxCoeff().transpose());
+    return *cache.emplace(key, std::move(p)).first->second;
+}
+
+std::string character(const std::string& name) { return std::string(AUTORIG_DATA_DIR) + "/characters/" + name; }
+
+struct Result {
+    Embedding embedding;
+    Points unit;   // refined, unit box
+    Points input;  // refined, input frame
+    double seconds = 0;
+};
+
+Result run(const Prepared& p, const Skeleton& sk, const EmbeddingOptions& eo = {}) {
+    Result r;
+    auto t0 = std::chrono::steady_clock::now();
+    r.embedding = embed_skeleton(p.disc, sk, p.bounds, eo);
+    r.unit = refine_embedding(p.disc, sk, r.embedding);
+    r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    r.input.resize(r.unit.rows(), 3);
+    for (Eigen::Index j = 0; j < r.unit.rows(); ++j) r.input.row(j) = p.frame.to_input(r.unit.row(j).transpose()).transpose();
+    return r;
+}
+
+// Ground truth of a shared character: template joint name -> artist joint position.
+std::map<std::string, Vec3> ground_truth(const std::string& name) {
+    std::ifstream jf(character(name + ".joints.json")), mf(character(name + ".map.json"));
+    REQUIRE(jf.good());
+    REQUIRE(mf.good());
+    nlohmann::json joints = nlohmann::json::parse(jf), map = nlohmann::json::parse(mf);
+    std::map<std::string, Vec3> artist, out;
+    for (const auto& j : joints["joints"])
+        artist[j["name"].get<std::string>()] =
+            Vec3(j["position"][0].get<double>(), j["position"][1].get<double>(), j["position"][2].get<double>());
+    for (auto& [tname, aname] : map["joints"].items()) {
+        if (aname.is_null()) continue;
+        REQUIRE(artist.count(aname.get<std::string>()) == 1);
+        out[tname] = artist[aname.get<std::string>()];
+    }
+    return out;
+}
+
+void check_inside(const Prepared& p, const Result& r, const Skeleton& sk) {
+    for (std::size_t j = 0; j < sk.joints.size(); ++j) {
+        INFO("joint " << sk.joints[j].name);
+        CHECK(p.disc.field.distance(r.unit.row(static_cast<Eigen::Index>(j)).transpose()) < 0.0);
+    }
+}
+
+// Left joints on the character's left (+X canonical) of their partner; pairs mirror
+// each other through the plane of the hips within `tol` (unit box).
+void check_sides(const Result& r, const Skeleton& sk, double tol) {
+    const double cx = r.unit(0, 0);
+    for (std::size_t j = 0; j < sk.joints.size(); ++j) {
+        const Joint& a = sk.joints[j];
+        if (a.name.rfind("left", 0) != 0 || a.symmetric < 0) continue;
+        INFO("pair " << a.name << " / " << sk.joints[a.symmetric].name);
+        Vec3 l = r.unit.row(static_cast<Eigen::Index>(j)).transpose();
+        Vec3 rr = r.unit.row(a.symmetric).transpose();
+        CHECK(l.x() > rr.x());
+        CHECK(l.x() > cx);
+        Vec3 mirrored(2 * cx - rr.x(), rr.y(), rr.z());
+        CHECK((l - mirrored).norm() < tol);
+    }
+}
+
+} // namespace
+
+TEST_CASE("reduced skeleton: one bone per chain") {
+    Skeleton human = template_skeleton("human");
+    ReducedSkeleton red = reduce_skeleton(human);
+    // hips, chest and the five chain ends.
+    REQUIRE(red.joint.size() == 7);
+    CHECK(human.joints[red.joint[0]].name == "hips");
+    std::vector<std::string> names;
+    for (int j : red.joint) names.push_back(human.joints[j].name);
+    for (const char* n : {"chest", "headTop", "leftHandTip", "rightHandTip", "leftToesTip", "rightToesTip"})
+        CHECK(std::find(names.begin(), names.end(), n) != names.end());
+    std::size_t covered = 1;
+    for (std::size_t r = 1; r < red.joint.size(); ++r) {
+        covered += red.chain[r].size();
+        CHECK(red.chain[r].back() == red.joint[r]);
+        CHECK(red.parent[r] < static_cast<int>(r));
+    }
+    CHECK(covered == human.joints.size());
+    // Pinned joints stay in the reduced skeleton.
+    ReducedSkeleton pinned = reduce_skeleton(human, {human.find("leftLowerArm")});
+    CHECK(pinned.joint.size() == 8);
+    CHECK(pinned.reduced_of[human.find("leftLowerArm")] >= 0);
+}
+
+void check_human(const std::vector<const char*>& names) {
+    const Skeleton sk = template_skeleton("human");
+    double sum = 0, worst = 0;
+    int count = 0;
+    for (const char* name : names) {
+        INFO(name);
+        const Prepared& p = prepare(character(std::string(name) + ".obj"));
+        const double height = p.mesh.V.col(1).maxCoeff() - p.mesh.V.col(1).minCoeff();
+        Result r = run(p, sk);
+        std::printf("embed %s: %.3f s (penalty %.3f, %zu expansions)\n", name, r.seconds, r.embedding.penalty,
+                    r.embedding.expansions);
+        for (const auto& [joint, gt] : ground_truth(name)) {
+            int j = sk.find(joint);
+            REQUIRE(j >= 0);
+            double err = (r.input.row(j).transpose() - gt).norm() / height;
+            INFO(joint << " error " << err << " of the height");
+            CHECK(err < 0.10);
+            sum += err;
+            worst = std::max(worst, err);
+            ++count;
+        }
+        check_inside(p, r, sk);
+        check_sides(r, sk, 0.05);
+    }
+    std::printf("human joint error / height: mean %.3f, worst %.3f over %d joints\n", sum / count, worst, count);
+}
+
+TEST_CASE("human template on the shared human characters: joints near the artist's, inside, mirrored") {
+    check_human({"cesiumman", "riggedfigure"});
+}
+
+// BrainStem is 391 separate pieces: the sphere graph's main component does not yet
+// reach the limbs (discretization), so this is a known failure for now.
+TEST_CASE("human template on brainstem (multi-piece robot)", "[!mayfail]") { check_human({"brainstem"}); }
+
+TEST_CASE("quadruped template on the fox") {
+    const Skeleton sk = template_skeleton("quadruped");
+    const Prepared& p = prepare(character("fox.obj"));
+    const double height = p.mesh.V.col(1).maxCoeff() - p.mesh.V.col(1).minCoeff();
+    Result r = run(p, sk);
+    std::printf("embed fox: %.3f s (penalty %.3f)\n", r.seconds, r.embedding.penalty);
+    double sum = 0, worst = 0;
+    int count = 0;
+    for (const auto& [joint, gt] : ground_truth("fox")) {
+        int j = sk.find(joint);
+        REQUIRE(j >= 0);
+        double err = (r.input.row(j).transpose() - gt).norm() / height;
+        INFO(joint << " error " << err << " of the height");
+        CHECK(err < 0.10);
+        sum += err;
+        worst = std::max(worst, err);
+        ++count;
+    }
+    std::printf("fox joint error / height: mean %.3f, worst %.3f\n", sum / count, worst);
+    check_inside(p, r, sk);
+    check_sides(r, sk, 0.05);
+    // Head forward, tail behind, feet on the ground.
+    CHECK(r.unit(sk.find("head"), 2) > r.unit(sk.find("hips"), 2));
+    CHECK(r.unit(sk.find("tail"), 2) < r.unit(sk.find("hips"), 2));
+}
+
+TEST_CASE("a pinned joint stays where pinned and the rest still embeds") {
+    const Skeleton sk = template_skeleton("human");
+    const Prepared& p = prepare(character("cesiumman.obj"));
+    Result free = run(p, sk);
+    const int elbow = sk.find("leftLowerArm");
+    // Pin the left elbow a little off its free position, still inside the arm.
+    Vec3 target = free.unit.row(elbow).transpose() + Vec3(0.0, 0.01, 0.0);
+    REQUIRE(p.disc.field.distance(target) < 0);
+    EmbeddingOptions eo;
+    eo.pins.push_back({"leftLowerArm", target});
+    Result pinned = run(p, sk, eo);
+    CHECK((pinned.unit.row(elbow).transpose() - target).norm() < 1e-12);
+    CHECK(pinned.embedding.pinned[elbow]);
+    check_inside(p, pinned, sk);
+    // The hand stays further out along the arm than the pinned elbow.
+    CHECK(pinned.unit(sk.find("leftHand"), 0) > target.x());
+    EmbeddingOptions bad;
+    bad.pins.push_back({"tentacle", target});
+    CHECK_THROWS_AS(embed_skeleton(p.disc, sk, p.bounds, bad), InputError);
+}
+
+TEST_CASE("a custom skeleton from a file embeds") {
+    // A simpler biped: no toes, no spine joint, written in Pinocchio's original format.
+    const std::string path = std::string(AUTORIG_TEST_OUT) + "/custom_biped.txt";
+    {
+        std::ofstream f(path);
+        f << "hips 0 0.47 0 -1\n"
+             "chest 0 0.72 0 hips\n"
+             "head 0 0.82 0 chest\n"
+             "crown 0 1.0 0 head\n"
+             "lthigh 0.06 0.43 0 hips\n"
+             "lknee 0.065 0.25 0.015 lthigh\n"
+             "lfoot 0.065 0.0 0.06 lknee\n"
+             "rthigh -0.06 0.43 0 hips\n"
+             "rknee -0.065 0.25 0.015 rthigh\n"
+             "rfoot -0.065 0.0 0.06 rknee\n"
+             "larm 0.1 0.72 0 chest\n"
+             "lhand 0.4 0.55 0 larm\n"
+             "rarm -0.1 0.72 0 chest\n"
+             "rhand -0.4 0.55 0 rarm\n";
+    }
+    Skeleton sk = load_skeleton(path);
+    REQUIRE(sk.joints[sk.find("lfoot")].foot);
+    const Prepared& p = prepare(character("riggedfigure.obj"));
+    Result r = run(p, sk);
+    check_inside(p, r, sk);
+    const double height = p.bounds.sizes().y();
+    // Feet at the bottom, the crown at the top, hands on their sides.
+    CHECK(r.unit(sk.find("lfoot"), 1) < p.bounds.min().y() + 0.15 * height);
+    CHECK(r.unit(sk.find("crown"), 1) > p.bounds.min().y() + 0.8 * height);
+    CHECK(r.unit(sk.find("lhand"), 0) > r.unit(0, 0) + 0.15);
+    CHECK(r.unit(sk.find("rhand"), 0) < r.unit(0, 0) - 0.15);
+}
+
+TEST_CASE("Z-up input embeds the same character") {
+    // cesiumman rotated so that its up is +Z and it faces -Y.
+    const Prepared& y = prepare(character("cesiumman.obj"));
+    Mesh m = load_mesh(character("cesiumman.obj"));
+    for (Eigen::Index i = 0; i < m.V.rows(); ++i) {
+        Vec3 v = m.V.row(i).transpose();
+        m.V.row(i) = Vec3(v.x(), -v.z(), v.y()).transpose(); // (x, y, z) -> (x, -z, y): Y-up becomes Z-up
+    }
+    const std::string path = std::string(AUTORIG_TEST_OUT) + "/cesiumman_zup.obj";
+    {
+        std::ofstream f(path);
+        for (Eigen::Index i = 0; i < m.V.rows(); ++i) f << "v " << m.V(i, 0) << " " << m.V(i, 1) << " " << m.V(i, 2) << "\n";
+        for (Eigen::Index i = 0; i < m.F.rows(); ++i)
+            f << "f " << m.F(i, 0) + 1 << " " << m.F(i, 1) + 1 << " " << m.F(i, 2) + 1 << "\n";
+    }
+    const Prepared& z = prepare(path, Axis::PosZ, Axis::NegY);
+    const Skeleton sk = template_skeleton("human");
+    Result ry = run(y, sk), rz = run(z, sk);
+    const double height = y.mesh.V.col(1).maxCoeff() - y.mesh.V.col(1).minCoeff();
+    for (std::size_t j = 0; j < sk.joints.size(); ++j) {
+        Vec3 a = ry.input.row(static_cast<Eigen::Index>(j)).transpose();
+        Vec3 b = rz.input.row(static_cast<Eigen::Index>(j)).transpose();
+        Vec3 b_as_y(b.x(), b.z(), -b.y()); // back to the Y-up frame
+        INFO(sk.joints[j].name);
+        CHECK((a - b_as_y).norm() < 0.05 * height);
+    }
+    // In the Z-up file, the head is above the feet along +Z.
+    CHECK(rz.input(sk.find("head"), 2) > rz.input(sk.find("leftFoot"), 2));
+}
+
+TEST_CASE("Pinocchio demo meshes: joints inside, feet at the bottom") {
+    const Skeleton sk = template_skeleton("human");
+    for (const char* name : {"test.obj", "human_male.obj", "human_female.obj", "anime_male.obj", "anime_female.obj"}) {
+        INFO(name);
+        const Prepared& p = prepare(std::string(AUTORIG_DATA_DIR) + "/pinocchio/meshes/" + name);
+        Result r = run(p, sk);
+        check_inside(p, r, sk);
+        const double height = p.bounds.sizes().y();
+        for (const char* foot : {"leftToesTip", "rightToesTip"})
+            CHECK(r.unit(sk.find(foot), 1) < p.bounds.min().y() + 0.10 * height);
+        for (const char* ankle : {"leftFoot", "rightFoot"})
+            CHECK(r.unit(sk.find(ankle), 1) < p.bounds.min().y() + 0.20 * height);
+        CHECK(r.unit(sk.find("headTop"), 1) > p.bounds.min().y() + 0.8 * height);
+    }
+}
+
+TEST_CASE("penalty_vector is the search's own measure and is deterministic") {
+    const Skeleton sk = template_skeleton("human");
+    const Prepared& p = prepare(character("riggedfigure.obj"));
+    EmbeddingProblem problem(p.disc.graph, sk, p.bounds);
+    std::vector<int> best = problem.search();
+    PenaltyVector pv = problem.penalty_vector(best);
+    for (double t : pv) CHECK(t >= 0.0);
+    // Swapping the hands gives a worse embedding by the penalty.
+    std::vector<int> swapped = best;
+    const ReducedSkeleton& red = problem.reduced();
+    int lh = red.reduced_of[sk.find("leftHandTip")], rh = red.reduced_of[sk.find("rightHandTip")];
+    std::swap(swapped[lh], swapped[rh]);
+    CHECK(problem.weighted(problem.penalty_vector(swapped)) > problem.weighted(pv));
+    // Same input, same result, whatever the thread count.
+    EmbeddingOptions one;
+    one.threads = 1;
+    Embedding a = embed_skeleton(p.disc, sk, p.bounds, one);
+    EmbeddingOptions two;
+    two.threads = 2;
+    Embedding b = embed_skeleton(p.disc, sk, p.bounds, two);
+    CHECK(a.spheres == b.spheres);
+    CHECK((a.joints - b.joints).norm() == 0.0);
+}
+
+TEST_CASE("autorig embed writes a mesh-space skeleton; bad skeletons exit 2") {
+    const std::string out = std::string(AUTORIG_TEST_OUT) + "/embed_cli.json";
+    std::remove(out.c_str());
+    const std::string cli = AUTORIG_CLI;
+    std::string cmd = cli + " embed " + character("riggedfigure.obj") + " --skeleton human -o " + out + " -q";
+    REQUIRE(std::system(cmd.c_str()) == 0);
+    Skeleton sk = load_skeleton(out);
+    CHECK(sk.space == SkeletonSpace::Mesh);
+    CHECK(sk.joints.size() == template_skeleton("human").joints.size());
+    // In the OBJ's units: the head is above the hips by a good part of 1.45 m.
+    CHECK(sk.joints[sk.find("head")].position.y() - sk.joints[sk.find("hips")].position.y() > 0.3);
+
+    const std::string bad = std::string(AUTORIG_TEST_OUT) + "/cycle.json";
+    {
+        std::ofstream f(bad);
+        f << R"({"joints": [{"name": "r", "parent": null, "position": [0,0,0]},
+                 {"name": "a", "parent": "b", "position": [0,1,0]},
+                 {"name": "b", "parent": "a", "position": [0,2,0]}]})";
+    }
+    std::string c2 = cli + " embed " + character("riggedfigure.obj") + " --skeleton " + bad + " -o " + out + "2 -q 2>/dev/null";
+    int rc = std::system(c2.c_str());
+    CHECK(WEXITSTATUS(rc) == 2);
+}
