@@ -51,6 +51,7 @@ void print_json(const nlohmann::json& j);
 
 // One registration function per subcommand (defined in cmd_<name>.cpp).
 Command add_info_command(CLI::App& app);
+Command add_embed_command(CLI::App& app);
 Command add_from_animation_command(CLI::App& app);
 Command add_rig_command(CLI::App& app);
 Command add_batch_command(CLI::App& app);

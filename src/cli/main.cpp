@@ -14,6 +14,7 @@ int main(int argc, char** argv) {
     app.require_subcommand(1);
     std::vector<Command> commands;
     commands.push_back(add_info_command(app));
+    commands.push_back(add_embed_command(app));
     commands.push_back(add_from_animation_command(app));
     commands.push_back(add_rig_command(app));
     commands.push_back(add_batch_command(app));
