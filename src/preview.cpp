@@ -474,6 +474,18 @@ Image render_preview(const Rig& rig, const PreviewOptions& options) {
             for (Eigen::Index j = 0; j < J.rows(); ++j) vp.joints[std::size_t(j)] = vp.project(J.row(j).transpose()).head<2>();
             const double w = std::max(1.5, S / 220.0), r = std::max(2.0, S / 120.0);
             const int x1 = vp.x0 + S;
+            // Side by name; joints without a left/right name but with a mirror partner
+            // go by the side of the body they sit on in the rest pose (+X = left).
+            std::vector<Color> side(rig.skeleton.joints.size());
+            for (std::size_t j = 0; j < side.size(); ++j) {
+                const Joint& jt = rig.skeleton.joints[j];
+                side[j] = side_color(jt.name);
+                if (side[j] == kCentre && jt.symmetric >= 0) {
+                    const double x = rig.frame.to_canonical(jt.position).x();
+                    const double xm = rig.frame.to_canonical(rig.skeleton.joints[std::size_t(jt.symmetric)].position).x();
+                    if (x != xm) side[j] = x > xm ? kLeft : kRight;
+                }
+            }
             for (std::size_t j = 0; j < rig.skeleton.joints.size(); ++j) {
                 const int par = rig.skeleton.joints[j].parent;
                 if (par < 0) continue;
@@ -482,12 +494,11 @@ Image render_preview(const Rig& rig, const PreviewOptions& options) {
             for (std::size_t j = 0; j < rig.skeleton.joints.size(); ++j) {
                 const int par = rig.skeleton.joints[j].parent;
                 if (par < 0) continue;
-                canvas.line(vp.joints[std::size_t(par)], vp.joints[j], w, side_color(rig.skeleton.joints[j].name), vp.x0,
-                            x1);
+                canvas.line(vp.joints[std::size_t(par)], vp.joints[j], w, side[j], vp.x0, x1);
             }
             for (std::size_t j = 0; j < rig.skeleton.joints.size(); ++j) {
                 canvas.disc(vp.joints[j], r + 1, kOutline, vp.x0, x1);
-                canvas.disc(vp.joints[j], r, side_color(rig.skeleton.joints[j].name), vp.x0, x1);
+                canvas.disc(vp.joints[j], r, side[j], vp.x0, x1);
             }
         }
     });
