@@ -1,5 +1,7 @@
 #include "autorig/animation_io.h"
 
+#include "autorig/file_util.h"
+
 #include "autorig/errors.h"
 #include "autorig/mesh_io.h"
 
@@ -215,13 +217,31 @@ AnimatedMesh load_frame_sequence(const std::vector<std::string>& files, const st
 }
 
 AnimatedMesh load_animated_gltf(const std::string& path) {
+    // Untrusted input: bounded size and nesting, and no file access beyond this file
+    // (tinygltf's default callbacks would shell-expand paths and read any URI).
+    const std::string bytes = read_file(path, (std::size_t(1) << 31) - 1);
+    const bool binary = bytes.size() >= 20 && bytes.compare(0, 4, "glTF") == 0;
+    if (binary) {
+        std::uint32_t json_len = 0;
+        std::memcpy(&json_len, bytes.data() + 12, 4);
+        check_json_nesting(path, bytes.data() + 20, std::min<std::size_t>(json_len, bytes.size() - 20));
+    } else {
+        check_json_nesting(path, bytes.data(), bytes.size());
+    }
     tinygltf::TinyGLTF loader;
+    loader.SetFsCallbacks(tinygltf::FsCallbacks{
+        [](const std::string&, void*) { return false; }, [](const std::string& p, void*) { return p; },
+        [](std::vector<unsigned char>*, std::string* err, const std::string& p, void*) {
+            if (err) *err += "external file '" + p + "' not read (embed buffers in the .glb or as data: URIs)";
+            return false;
+        },
+        [](std::string*, const std::string&, const std::vector<unsigned char>&, void*) { return false; }, nullptr});
     tinygltf::Model model;
     std::string err, warn;
-    std::string ext = std::filesystem::path(path).extension().string();
-    std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
-    const bool ok = ext == ".glb" ? loader.LoadBinaryFromFile(&model, &err, &warn, path)
-                                  : loader.LoadASCIIFromFile(&model, &err, &warn, path);
+    const bool ok =
+        binary ? loader.LoadBinaryFromMemory(&model, &err, &warn, reinterpret_cast<const unsigned char*>(bytes.data()),
+                                             static_cast<unsigned int>(bytes.size()), "")
+               : loader.LoadASCIIFromString(&model, &err, &warn, bytes.data(), static_cast<unsigned int>(bytes.size()), "");
     if (!ok) fail(path, "cannot read glTF: " + (err.empty() ? std::string("unknown error") : err.substr(0, err.find('\n'))));
     AnimatedMesh a;
     int morph_mesh = -1;

@@ -52,6 +52,20 @@ void write_atomically(const std::string& path, const std::function<void(const st
     }
 }
 
+void check_output_writable(const std::string& path) {
+    const fs::path p(path);
+    const fs::path dir = p.parent_path().empty() ? fs::path(".") : p.parent_path();
+    std::error_code ec;
+    if (!fs::is_directory(dir, ec))
+        throw OutputError(path + ": cannot write: folder '" + dir.string() + "' does not exist");
+    if (fs::is_directory(p, ec)) throw OutputError(path + ": cannot write: it is a folder");
+    const std::string tmp = temp_name_for(path);
+    std::FILE* f = std::fopen(tmp.c_str(), "wb");
+    if (!f) throw OutputError(path + ": cannot write: " + std::strerror(errno));
+    std::fclose(f);
+    std::remove(tmp.c_str());
+}
+
 void write_file_atomically(const std::string& path, const std::string& bytes) {
     write_atomically(path, [&](const std::string& tmp) {
         std::ofstream out(tmp, std::ios::binary | std::ios::trunc);

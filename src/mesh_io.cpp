@@ -420,7 +420,10 @@ Mesh load_with_openmesh(const std::string& path, const std::string& ext, const L
         nv > 0 && std::all_of(importer.has_texcoord.begin(), importer.has_texcoord.end(), [](char c) { return c; });
     if (all_uv) {
         mesh.UV.resize(nv, 2);
-        for (Eigen::Index i = 0; i < nv; ++i) mesh.UV.row(i) = importer.texcoords[i].transpose();
+        // OBJ/PLY/OFF put the texture origin bottom-left; Mesh::UV uses glTF's top-left.
+        for (Eigen::Index i = 0; i < nv; ++i)
+            mesh.UV.row(i) = Eigen::RowVector2d(importer.texcoords[static_cast<std::size_t>(i)].x(),
+                                                1.0 - importer.texcoords[static_cast<std::size_t>(i)].y());
     }
     return mesh;
 }
@@ -438,10 +441,12 @@ bool inside_base(const fs::path& base, const fs::path& file);
 
 // tinygltf asks whether a file exists before reading it: refuse here already, so that
 // the message says "outside the input's folder" rather than "not found".
-bool fs_exists(const std::string& abs, void* user) {
+bool fs_exists(const std::string& name, void* user) {
     auto* ctx = static_cast<FsContext*>(user);
+    // tinygltf also probes the bare URI; a relative one means relative to the input's folder.
+    const fs::path abs = fs::path(name).is_relative() ? ctx->base / name : fs::path(name);
     if (!ctx->allow_external && !inside_base(ctx->base, abs)) {
-        if (ctx->refused.empty()) ctx->refused = abs;
+        if (ctx->refused.empty()) ctx->refused = name;
         return false;
     }
     std::error_code ec;
@@ -469,8 +474,9 @@ bool inside_base(const fs::path& base, const fs::path& file) {
     return true;
 }
 
-bool fs_read(std::vector<unsigned char>* out, std::string* err, const std::string& path, void* user) {
+bool fs_read(std::vector<unsigned char>* out, std::string* err, const std::string& name, void* user) {
     auto* ctx = static_cast<FsContext*>(user);
+    const std::string path = fs::path(name).is_relative() ? (ctx->base / name).string() : name;
     if (!ctx->allow_external && !inside_base(ctx->base, path)) {
         ctx->refused = path;
         if (err) *err += "refused to read '" + path + "' outside the input's folder (use --allow-external-uris)";

@@ -195,7 +195,15 @@ Rig rig_mesh(const Mesh& mesh, const RigOptions& options, const Progress* caller
     st.triangles = static_cast<std::size_t>(mesh.F.rows());
     if (options.max_influences < 1 || options.max_influences > 8)
         throw InputError("max influences must be 1..8 (got " + std::to_string(options.max_influences) + ")");
-    // A bad motion file is an input error: read it before the expensive stages.
+    // Bad skeleton or motion files are input errors: read them before the expensive stages.
+    Skeleton given_joints, templ;
+    if (!options.joints.empty()) {
+        given_joints = load_skeleton(options.joints);
+        if (given_joints.space != SkeletonSpace::Mesh)
+            throw InputError(options.joints + ": --joints needs positions in the mesh's frame (\"space\": \"mesh\")");
+    } else {
+        templ = skeleton_from_argument(options.skeleton);
+    }
     MotionClip motion;
     if (!options.motion.empty()) {
         ScopedTimer t(&st.times, "motion");
@@ -222,11 +230,8 @@ Rig rig_mesh(const Mesh& mesh, const RigOptions& options, const Progress* caller
     rig.frame = frame;
     if (!options.joints.empty()) {
         // Weights only: the joints are given in the mesh's own units and frame.
-        rig.skeleton = load_skeleton(options.joints);
-        if (rig.skeleton.space != SkeletonSpace::Mesh)
-            throw InputError(options.joints + ": --joints needs positions in the mesh's frame (\"space\": \"mesh\")");
+        rig.skeleton = std::move(given_joints);
     } else {
-        const Skeleton templ = skeleton_from_argument(options.skeleton);
         EmbedResult er = embed_repaired(rm, frame, templ, options.pins, options.threads, progress, &st.times, mesh.source);
         st.spheres = er.discretization.spheres;
         rig.skeleton = std::move(er.skeleton);
@@ -258,6 +263,14 @@ RigStats rig_file(const std::string& input, const std::string& output, const Rig
     LoadOptions lo;
     lo.allow_external_uris = options.allow_external_uris;
     check_output_not_input(input, output);
+    // Fail before the work when the output cannot be written (a folder for pinocchio).
+    if (options.format == "pinocchio") {
+        std::error_code ec;
+        if (fs::exists(output, ec) && !fs::is_directory(output, ec))
+            throw OutputError(output + ": --format pinocchio needs a folder, and this is a file");
+    } else {
+        check_output_writable(output);
+    }
     Mesh mesh;
     {
         ScopedTimer t(&st.times, "load");

@@ -1,7 +1,7 @@
 find_package(Catch2 2 REQUIRED)
 include(Catch)
 
-add_library(autorig_test_main OBJECT test_main.cpp)
+add_library(autorig_test_main OBJECT catch_main.cpp)
 target_link_libraries(autorig_test_main PUBLIC Catch2::Catch2 autorig::autorig)
 
 # Paths the tests read from and write to.
@@ -12,6 +12,10 @@ set(AUTORIG_TEST_DEFS
   AUTORIG_CLI="$<TARGET_FILE:autorig_cli>")
 file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/out)
 
+# Tests that rig many whole files through the CLI: labelled "slow" so the sanitizer run
+# (scripts/test-asan.sh, -LE slow) leaves them out; the Release run has them all.
+set(AUTORIG_SLOW_TESTS test_batch test_rig_cli)
+
 # Every tests/test_<name>.cpp is one executable; each TEST_CASE is one ctest entry.
 file(GLOB AUTORIG_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
 foreach(src ${AUTORIG_TEST_SOURCES})
@@ -21,7 +25,11 @@ foreach(src ${AUTORIG_TEST_SOURCES})
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_definitions(${name} PRIVATE ${AUTORIG_TEST_DEFS})
   add_dependencies(${name} autorig_cli)
-  catch_discover_tests(${name} TEST_PREFIX "${name}:" PROPERTIES TIMEOUT 300)
+  if(name IN_LIST AUTORIG_SLOW_TESTS)
+    catch_discover_tests(${name} TEST_PREFIX "${name}:" PROPERTIES TIMEOUT 600 LABELS slow)
+  else()
+    catch_discover_tests(${name} TEST_PREFIX "${name}:" PROPERTIES TIMEOUT 300)
+  endif()
 endforeach()
 
 # JavaScript checks of written glTF files (Khronos validator, three.js), when node exists.

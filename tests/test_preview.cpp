@@ -166,7 +166,7 @@ TEST_CASE("every joint of a rigged character is drawn inside its silhouette", "[
     }
 }
 
-TEST_CASE("--weights JOINT colours exactly the vertices weighted to that joint", "[preview]") {
+TEST_CASE("weights=JOINT colours exactly the vertices weighted to that joint", "[preview]") {
     const Rig rig = rig_of("cesiumman");
     for (const std::string joint : {"leftLowerArm", "hips", "rightUpperLeg"}) {
         INFO(joint);

@@ -14,6 +14,10 @@ void write_atomically(const std::string& path, const std::function<void(const st
 /// Writes bytes to path through write_atomically.
 void write_file_atomically(const std::string& path, const std::string& bytes);
 
+/// Throws OutputError unless a file can be created beside `path` (probed with a temporary
+/// file that is removed again), so long work is not done for an output that cannot be written.
+void check_output_writable(const std::string& path);
+
 /// Throws OutputError when output names the same file as input (same path after
 /// normalization, or the same existing inode).
 void check_output_not_input(const std::string& input, const std::string& output);

@@ -16,7 +16,8 @@ struct LoadOptions {
 
 /// Reads OBJ, OFF, PLY, STL (OpenMesh IO) or glTF/GLB (tinygltf: every triangle
 /// primitive of the default scene, node transforms applied, UVs/normals/materials kept).
-/// Polygons are fan-triangulated.
+/// Polygons are fan-triangulated. Texture coordinates follow glTF (origin top-left):
+/// OBJ/PLY/OFF coordinates are flipped vertically on reading.
 /// Throws InputError naming the file and the reason for an unknown extension,
 /// unreadable content, zero faces, out-of-range indices or non-finite coordinates.
 Mesh load_mesh(const std::string& path, const LoadOptions& options = {});

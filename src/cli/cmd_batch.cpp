@@ -3,6 +3,7 @@
 #include "rig_flags.h"
 
 #include "autorig/batch.h"
+#include "autorig/batch_report_html.h"
 #include "autorig/errors.h"
 #include "autorig/file_util.h"
 
@@ -52,7 +53,7 @@ Command add_batch_command(CLI::App& app) {
     sub->add_option("inputs", opts->inputs, "Mesh files, folders (recursive) or glob patterns (quote them)")->required();
     sub->add_option("-o,--output", opts->output_dir, "Output folder")->required();
     sub->add_option("--config", opts->config, "JSON file mapping glob patterns to options (docs/batch.md)");
-    sub->add_option("--report", opts->report, "Write a report: FILE.json or FILE.csv");
+    sub->add_option("--report", opts->report, "Write a report: FILE.json, FILE.csv or FILE.html (page with thumbnails)");
     sub->add_flag("--force", opts->force, "Redo files whose output is up to date");
     sub->add_option("--shard", opts->shard, "K/N: take every N-th file starting at the K-th (1-based)");
     sub->add_flag("--dump-config", opts->dump_config, "Print the effective options of each file and exit");
@@ -80,8 +81,8 @@ Command add_batch_command(CLI::App& app) {
         }
         if (!opts->report.empty()) {
             const std::string e = ends_lower(opts->report);
-            if (e != ".json" && e != ".csv")
-                throw InputError("--report '" + opts->report + "': must end in .json or .csv");
+            if (e != ".json" && e != ".csv" && e != ".html")
+                throw InputError("--report '" + opts->report + "': must end in .json, .csv or .html");
         }
         const std::vector<BatchItem> items = plan_batch(opts->inputs, bo);
         if (opts->dump_config) {
@@ -146,8 +147,17 @@ Command add_batch_command(CLI::App& app) {
         std::size_t cancelled = 0;
         for (const auto& r : results) cancelled += r.status == BatchStatus::Cancelled;
         if (!opts->report.empty()) {
-            const std::string text =
-                ends_lower(opts->report) == ".csv" ? batch_report_csv(results) : batch_report_json(results, wall);
+            const std::string e = ends_lower(opts->report);
+            std::string text;
+            if (e == ".csv") {
+                text = batch_report_csv(results);
+            } else if (e == ".html") {
+                BatchReportHtmlOptions ho;
+                ho.threads = opts->common.threads;
+                text = batch_report_html(results, wall, "", ho);
+            } else {
+                text = batch_report_json(results, wall);
+            }
             write_file_atomically(opts->report, text);
         }
         if (json_lines) {

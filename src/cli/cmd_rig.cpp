@@ -2,13 +2,16 @@
 #include "cli_common.h"
 #include "rig_flags.h"
 
+#include "autorig/errors.h"
 #include "autorig/file_util.h"
+#include "autorig/gltf_export.h"
+#include "autorig/preview.h"
 
 namespace autorig::cli {
 
 Command add_rig_command(CLI::App& app) {
     struct Opts {
-        std::string mesh, output;
+        std::string mesh, output, preview;
         RigFlags rig;
         CommonFlags common;
     };
@@ -16,6 +19,7 @@ Command add_rig_command(CLI::App& app) {
     CLI::App* sub = app.add_subcommand("rig", "Rig and skin a character: mesh + skeleton -> rigged glTF");
     sub->add_option("mesh", opts->mesh, "Mesh file (.obj .off .ply .stl .gltf .glb)")->required();
     sub->add_option("-o,--output", opts->output, "Output .glb or .gltf (a folder for --format pinocchio)")->required();
+    sub->add_option("--preview", opts->preview, "Also write a PNG preview of the rig (docs/preview.md)");
     add_rig_flags(sub, opts->rig, /*batch=*/false);
     add_common_flags(sub, opts->common);
 
@@ -26,7 +30,16 @@ Command add_rig_command(CLI::App& app) {
         RigOptions o = rig_options_from_flags(opts->rig);
         o.threads = opts->common.threads;
         check_output_not_input(opts->mesh, opts->output);
-        const RigStats stats = rig_file(opts->mesh, opts->output, o, console.progress());
+        if (!opts->preview.empty() && o.format != "gltf")
+            throw InputError("--preview needs glTF output (not --format " + o.format + ")");
+        RigStats stats = rig_file(opts->mesh, opts->output, o, console.progress());
+        if (!opts->preview.empty()) {
+            ScopedTimer t(&stats.times, "preview");
+            PreviewOptions po;
+            po.threads = o.threads;
+            write_preview(load_rigged_gltf(opts->output), opts->preview, po);
+            stats.outputs.push_back(opts->preview);
+        }
         console.finish_bar();
         if (opts->common.json) {
             nlohmann::json j;
