@@ -253,12 +253,25 @@ bool batch_up_to_date(const BatchItem& item) {
 std::vector<BatchResult> run_batch(const std::vector<BatchItem>& items, const BatchOptions& options,
                                    const BatchCallback& on_done, const std::atomic<bool>* cancel) {
     std::vector<BatchResult> results(items.size());
-    const int jobs = std::max(1, std::min<int>(resolve_threads(options.jobs), static_cast<int>(std::max<std::size_t>(1, items.size()))));
-    // Threads inside one file: what the jobs leave free (outputs do not depend on it).
-    const int inner = std::max(1, resolve_threads(0) / jobs);
+    // -j is the total thread budget: that many files at once, and any threads left over
+    // (fewer files than -j) go to the stages inside each file. -j1 is fully serial.
+    const int total = resolve_threads(options.jobs);
+    const int jobs = std::max(1, std::min<int>(total, static_cast<int>(std::max<std::size_t>(1, items.size()))));
+    const int inner = std::max(1, total / jobs); // outputs do not depend on it
     std::mutex mutex;
     std::size_t done = 0;
-    parallel_for(items.size(), jobs, [&](std::size_t i) {
+    // Largest inputs first, so no big file starts last and runs alone (results stay in plan order).
+    std::vector<std::size_t> order(items.size());
+    std::vector<std::uintmax_t> size(items.size(), 0);
+    for (std::size_t i = 0; i < items.size(); ++i) {
+        order[i] = i;
+        std::error_code ec;
+        size[i] = fs::file_size(items[i].input, ec);
+        if (ec) size[i] = 0;
+    }
+    std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return size[a] > size[b]; });
+    parallel_for(items.size(), jobs, [&](std::size_t k) {
+        const std::size_t i = order[k];
         BatchResult& r = results[i];
         r.item = items[i];
         const auto start = std::chrono::steady_clock::now();

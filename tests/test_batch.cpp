@@ -127,7 +127,8 @@ TEST_CASE("batch: -j1 and -j2 outputs are byte-identical; shards cover every fil
         run_cli("batch " + quote(in.string()) + " -o " + quote(out("batch_shard").c_str()) + " --shard " +
                     std::to_string(k) + "/3 -q --force --report " + quote(rep),
                 300);
-        for (const auto& f : nlohmann::json::parse(slurp(rep))["files"]) seen.insert(f["input"].get<std::string>());
+        const auto report = nlohmann::json::parse(slurp(rep)); // keep it alive for the loop
+        for (const auto& f : report["files"]) seen.insert(f["input"].get<std::string>());
         reports.push_back(quote(rep));
     }
     CHECK(seen.size() == 4);
