@@ -28,15 +28,21 @@ std::string temp_name_for(const std::string& path) {
     return (p.parent_path() / name.str()).string();
 }
 
-} // namespace
-
-void write_atomically(const std::string& path, const std::function<void(const std::string&)>& writer) {
+// The destination's folder must exist and the path must not be a folder.
+void check_destination(const std::string& path) {
     const fs::path p(path);
     const fs::path dir = p.parent_path().empty() ? fs::path(".") : p.parent_path();
     std::error_code ec;
     if (!fs::is_directory(dir, ec))
         throw OutputError(path + ": cannot write: folder '" + dir.string() + "' does not exist");
     if (fs::is_directory(p, ec)) throw OutputError(path + ": cannot write: it is a folder");
+}
+
+} // namespace
+
+void write_atomically(const std::string& path, const std::function<void(const std::string&)>& writer) {
+    check_destination(path);
+    std::error_code ec;
     const std::string tmp = temp_name_for(path);
     try {
         writer(tmp);
@@ -53,12 +59,7 @@ void write_atomically(const std::string& path, const std::function<void(const st
 }
 
 void check_output_writable(const std::string& path) {
-    const fs::path p(path);
-    const fs::path dir = p.parent_path().empty() ? fs::path(".") : p.parent_path();
-    std::error_code ec;
-    if (!fs::is_directory(dir, ec))
-        throw OutputError(path + ": cannot write: folder '" + dir.string() + "' does not exist");
-    if (fs::is_directory(p, ec)) throw OutputError(path + ": cannot write: it is a folder");
+    check_destination(path);
     const std::string tmp = temp_name_for(path);
     std::FILE* f = std::fopen(tmp.c_str(), "wb");
     if (!f) throw OutputError(path + ": cannot write: " + std::strerror(errno));
