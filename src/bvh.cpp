@@ -95,6 +95,13 @@ TriangleBVH::TriangleBVH(const Points& V, const Triangles& F) : V_(V), F_(F) {
     for (int i = 0; i < n; ++i)
         for (int k = 0; k < 3; ++k)
             for (int c = 0; c < 3; ++c) packed_[9 * std::size_t(i) + 3 * k + c] = V_(F_(order_[i], k), c);
+    box_lo_.resize(3 * std::size_t(n));
+    box_hi_.resize(3 * std::size_t(n));
+    for (int i = 0; i < n; ++i)
+        for (int c = 0; c < 3; ++c) {
+            box_lo_[3 * std::size_t(i) + c] = tri_box_[order_[i]].min()[c];
+            box_hi_[3 * std::size_t(i) + c] = tri_box_[order_[i]].max()[c];
+        }
 }
 
 int TriangleBVH::build(int begin, int end, int depth) {
@@ -126,29 +133,53 @@ int TriangleBVH::build(int begin, int end, int depth) {
     return id;
 }
 
-void TriangleBVH::closest_rec(int node_id, const Vec3& p, Closest& best) const {
-    const Node& node = nodes_[node_id];
-    if (node.left < 0) {
-        for (int i = node.begin; i < node.end; ++i) {
-            const int f = order_[i];
-            const double* t = &packed_[9 * std::size_t(i)];
-            const Vec3 q = closest_on_triangle(p, Vec3(t[0], t[1], t[2]), Vec3(t[3], t[4], t[5]), Vec3(t[6], t[7], t[8]));
-            const double d2 = (q - p).squaredNorm();
-            if (d2 < best.distance_sq || (d2 == best.distance_sq && f < best.face)) {
-                best.distance_sq = d2;
-                best.face = f;
-                best.point = q;
+void TriangleBVH::closest_search(const Vec3& p, Closest& best) const {
+    // Depth first, nearer child first; a node is entered while its box is no farther
+    // than the best distance so far (ties entered, so the lowest face index wins ties).
+    struct Entry {
+        int node;
+        double distance_sq;
+    };
+    Entry stack[128];
+    int top = 0;
+    stack[top++] = {0, nodes_[0].box.squaredExteriorDistance(p)};
+    while (top > 0) {
+        const Entry e = stack[--top];
+        if (e.distance_sq > best.distance_sq) continue;
+        const Node& node = nodes_[e.node];
+        if (node.left < 0) {
+            for (int i = node.begin; i < node.end; ++i) {
+                // The triangle's own box first: a few instructions rule most of a leaf out.
+                const double* lo = &box_lo_[3 * std::size_t(i)];
+                const double* hi = &box_hi_[3 * std::size_t(i)];
+                double gap = 0.0;
+                for (int k = 0; k < 3; ++k) {
+                    const double g = std::max(0.0, std::max(lo[k] - p[k], p[k] - hi[k]));
+                    gap += g * g;
+                }
+                if (gap > best.distance_sq) continue;
+                const int f = order_[i];
+                const double* t = &packed_[9 * std::size_t(i)];
+                const Vec3 q =
+                    closest_on_triangle(p, Vec3(t[0], t[1], t[2]), Vec3(t[3], t[4], t[5]), Vec3(t[6], t[7], t[8]));
+                const double d2 = (q - p).squaredNorm();
+                if (d2 < best.distance_sq || (d2 == best.distance_sq && f < best.face)) {
+                    best.distance_sq = d2;
+                    best.face = f;
+                    best.point = q;
+                }
             }
+            continue;
         }
-        return;
+        const double dl = nodes_[node.left].box.squaredExteriorDistance(p);
+        const double dr = nodes_[node.right].box.squaredExteriorDistance(p);
+        const bool left_first = dl <= dr;
+        const Entry near{left_first ? node.left : node.right, left_first ? dl : dr};
+        const Entry far{left_first ? node.right : node.left, left_first ? dr : dl};
+        // The tree is at most 62 levels deep (build stops at 60): two entries per level fit.
+        if (far.distance_sq <= best.distance_sq) stack[top++] = far;
+        if (near.distance_sq <= best.distance_sq) stack[top++] = near;
     }
-    const double dl = nodes_[node.left].box.squaredExteriorDistance(p);
-    const double dr = nodes_[node.right].box.squaredExteriorDistance(p);
-    const int first = dl <= dr ? node.left : node.right;
-    const int second = dl <= dr ? node.right : node.left;
-    const double d_first = std::min(dl, dr), d_second = std::max(dl, dr);
-    if (d_first <= best.distance_sq) closest_rec(first, p, best);
-    if (d_second <= best.distance_sq) closest_rec(second, p, best);
 }
 
 TriangleBVH::Closest TriangleBVH::closest_point(const Vec3& p) const {
@@ -158,7 +189,7 @@ TriangleBVH::Closest TriangleBVH::closest_point(const Vec3& p) const {
 TriangleBVH::Closest TriangleBVH::closest_point(const Vec3& p, double max_distance_sq) const {
     Closest best;
     best.distance_sq = max_distance_sq;
-    if (!nodes_.empty()) closest_rec(0, p, best);
+    if (!nodes_.empty()) closest_search(p, best);
     return best;
 }
 
@@ -234,9 +265,9 @@ int TriangleBVH::ray_count_hits(const Vec3& o, const Vec3& d) const {
         if (!ray_box(o, inv_d, node.box, 0.0, inf)) continue;
         if (node.left < 0) {
             for (int i = node.begin; i < node.end; ++i) {
-                const int f = order_[i];
-                const double t = ray_triangle(o, d, V_.row(F_(f, 0)).transpose(), V_.row(F_(f, 1)).transpose(),
-                                              V_.row(F_(f, 2)).transpose());
+                const double* c = &packed_[9 * std::size_t(i)];
+                const double t =
+                    ray_triangle(o, d, Vec3(c[0], c[1], c[2]), Vec3(c[3], c[4], c[5]), Vec3(c[6], c[7], c[8]));
                 if (t > 0) ++count;
             }
         } else if (top + 2 <= 128) {

@@ -42,7 +42,7 @@ private:
         int begin = 0, end = 0;    ///< leaf: range in order_
     };
     int build(int begin, int end, int depth);
-    void closest_rec(int node, const Vec3& p, Closest& best) const;
+    void closest_search(const Vec3& p, Closest& best) const;
 
     Points V_;
     Triangles F_;
@@ -50,6 +50,7 @@ private:
     /// Corners of triangle order_[i] at 9 i .. 9 i + 8: queries read leaves contiguously
     /// instead of gathering rows of the column-major V_ through F_.
     std::vector<double> packed_;
+    std::vector<double> box_lo_, box_hi_; ///< bounding box of triangle order_[i] at 3 i .. 3 i + 2
     std::vector<Eigen::AlignedBox3d> tri_box_;
     std::vector<Node> nodes_;
 };
