@@ -17,52 +17,46 @@ namespace {
 
 /// Open-addressing map from lattice keys to point ids. The octree evaluates each
 /// lattice point once; neighbouring cells share their corners and midpoints.
+/// Keys fit 32 bits ((2^10 + 1)^3 < 2^32 - 1 for max_depth <= 10); a slot holds key and
+/// id together, so a probe touches one cache line.
 class LatticeIndex {
 public:
     LatticeIndex() { rehash(1u << 16); }
-    /// Id of key, or -1.
-    int find(std::uint64_t key) const {
-        std::size_t h = slot(key);
-        while (keys_[h] != kEmpty) {
-            if (keys_[h] == key) return ids_[h];
-            h = (h + 1) & mask_;
-        }
-        return -1;
-    }
     /// Inserts key with id when absent; returns the id stored for key.
-    int insert(std::uint64_t key, int id) {
-        if (2 * (size_ + 1) > keys_.size()) rehash(keys_.size() * 2);
+    int insert(std::uint32_t key, int id) {
+        if (2 * (size_ + 1) > slots_.size()) rehash(slots_.size() * 2);
         std::size_t h = slot(key);
-        while (keys_[h] != kEmpty) {
-            if (keys_[h] == key) return ids_[h];
+        while (slots_[h].key != kEmpty) {
+            if (slots_[h].key == key) return slots_[h].id;
             h = (h + 1) & mask_;
         }
-        keys_[h] = key;
-        ids_[h] = id;
+        slots_[h] = {key, id};
         ++size_;
         return id;
     }
 
 private:
-    static constexpr std::uint64_t kEmpty = ~std::uint64_t(0);
-    std::size_t slot(std::uint64_t key) const {
-        key ^= key >> 33;
-        key *= 0xff51afd7ed558ccdULL;
-        key ^= key >> 33;
-        return static_cast<std::size_t>(key) & mask_;
+    struct Slot {
+        std::uint32_t key;
+        int id;
+    };
+    static constexpr std::uint32_t kEmpty = ~std::uint32_t(0);
+    std::size_t slot(std::uint32_t key) const {
+        std::uint64_t x = key;
+        x ^= x >> 33;
+        x *= 0xff51afd7ed558ccdULL;
+        x ^= x >> 33;
+        return static_cast<std::size_t>(x) & mask_;
     }
     void rehash(std::size_t capacity) {
-        std::vector<std::uint64_t> old_keys = std::move(keys_);
-        std::vector<int> old_ids = std::move(ids_);
-        keys_.assign(capacity, kEmpty);
-        ids_.assign(capacity, -1);
+        std::vector<Slot> old = std::move(slots_);
+        slots_.assign(capacity, Slot{kEmpty, -1});
         mask_ = capacity - 1;
         size_ = 0;
-        for (std::size_t i = 0; i < old_keys.size(); ++i)
-            if (old_keys[i] != kEmpty) insert(old_keys[i], old_ids[i]);
+        for (const Slot& e : old)
+            if (e.key != kEmpty) insert(e.key, e.id);
     }
-    std::vector<std::uint64_t> keys_;
-    std::vector<int> ids_;
+    std::vector<Slot> slots_;
     std::size_t mask_ = 0, size_ = 0;
 };
 
@@ -84,22 +78,27 @@ struct Builder {
     const TriangleBVH& bvh;
     const WindingNumber& winding;
     int n = 0;                // lattice resolution 2^max_depth
-    std::uint64_t stride = 0; // n + 1
+    std::uint32_t stride = 0; // n + 1
     LatticeIndex index;
     std::vector<std::array<int, 3>> coord; // per point: lattice coordinates
     std::vector<double> value;             // per point: signed distance
     std::vector<Vec3> closest;             // per point: closest surface point
 
     Builder(const TriangleBVH& b, const WindingNumber& w, int max_depth)
-        : bvh(b), winding(w), n(1 << max_depth), stride(std::uint64_t(n) + 1) {}
+        : bvh(b), winding(w), n(1 << max_depth), stride(std::uint32_t(n) + 1) {}
 
+    void reserve(std::size_t points) {
+        coord.reserve(points);
+        value.reserve(points);
+        closest.reserve(points);
+    }
     Vec3 position(int id) const {
         const auto& c = coord[id];
         return kRootMin + Vec3(c[0], c[1], c[2]) * (kRootSide / n);
     }
     /// Id of lattice point (i, j, k), adding an unevaluated point when new.
     int point(int i, int j, int k, bool* added) {
-        const std::uint64_t key = (std::uint64_t(i) * stride + std::uint64_t(j)) * stride + std::uint64_t(k);
+        const std::uint32_t key = (std::uint32_t(i) * stride + std::uint32_t(j)) * stride + std::uint32_t(k);
         const int id = index.insert(key, static_cast<int>(coord.size()));
         *added = id == static_cast<int>(coord.size());
         if (*added) {
@@ -191,7 +190,10 @@ DistanceField build_distance_field(const TriangleBVH& bvh, const WindingNumber& 
         DistanceField::Cell root;
         root.box = Eigen::AlignedBox3d(kRootMin, kRootMin + Vec3::Constant(kRootSide));
         root.depth = 0;
-        for (int k = 0; k < 8; ++k) root.corner[k] = b.value[ids[k]];
+        for (int k = 0; k < 8; ++k) {
+            root.corner[k] = b.value[ids[k]];
+            root.point[k] = ids[k];
+        }
         cells.push_back(root);
         origin.push_back({0, 0, 0, n});
     }
@@ -209,6 +211,7 @@ DistanceField build_distance_field(const TriangleBVH& bvh, const WindingNumber& 
         std::vector<std::array<int, 27>> grid(m);
         std::vector<int> asker; // per new point: index into frontier
         int first_new = static_cast<int>(b.coord.size());
+        b.reserve(b.coord.size() + 19 * m); // at most a centre and 18 other new points per cell
         for (std::size_t c = 0; c < m; ++c) {
             const auto& o = origin[frontier[c]];
             const int h = o[3] / 2;
@@ -273,8 +276,13 @@ DistanceField build_distance_field(const TriangleBVH& bvh, const WindingNumber& 
                     }
         });
         // 4. Children, in frontier order (deterministic).
+        const std::size_t children = 8 * static_cast<std::size_t>(std::count(split.begin(), split.end(), 1));
+        cells.reserve(cells.size() + children); // one exact growth per level, not doubling
+        origin.reserve(origin.size() + children);
         std::vector<int> next;
         std::vector<std::array<int, 8>> next_corners;
+        next.reserve(children);
+        next_corners.reserve(children);
         for (std::size_t c = 0; c < m; ++c) {
             if (!split[c]) continue;
             const int parent = frontier[c];
@@ -291,6 +299,7 @@ DistanceField build_distance_field(const TriangleBVH& bvh, const WindingNumber& 
                 for (int k = 0; k < 8; ++k) {
                     ids[k] = grid[c][grid_id(cx + (k & 1), cy + ((k >> 1) & 1), cz + ((k >> 2) & 1))];
                     cell.corner[k] = b.value[ids[k]];
+                    cell.point[k] = ids[k];
                 }
                 next.push_back(static_cast<int>(cells.size()));
                 next_corners.push_back(ids);
@@ -303,6 +312,7 @@ DistanceField build_distance_field(const TriangleBVH& bvh, const WindingNumber& 
         report_progress(progress, "distance_field", double(depth + 1) / max_depth);
     }
     field.evaluations_ = b.coord.size();
+    field.closest_ = std::move(b.closest);
     return field;
 }
 

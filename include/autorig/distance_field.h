@@ -30,6 +30,7 @@ public:
         int depth = 0;
         int first_child = -1;   ///< index of the first of 8 children, -1 for a leaf
         std::array<double, 8> corner; ///< signed distance at the 8 corners, corner k = (k&1, k>>1&1, k>>2&1)
+        std::array<int, 8> point;     ///< lattice point of each corner (index into closest_points())
     };
 
     /// Signed distance at p (trilinear in the leaf holding p; outside the root box,
@@ -43,11 +44,16 @@ public:
     /// Indices of the leaves at the finest level (depth == max_depth).
     std::vector<int> finest_leaves() const;
     int max_depth() const { return max_depth_; }
+    /// Closest surface point of each lattice point where the distance was evaluated
+    /// (every cell corner, see Cell::point): the medial stage's gradients need no new
+    /// queries.
+    const std::vector<Vec3>& closest_points() const { return closest_; }
 
     // Built by build_distance_field.
     std::vector<Cell> cells_;
     int max_depth_ = 0;
     std::size_t evaluations_ = 0; ///< distinct points where the true distance was computed
+    std::vector<Vec3> closest_;   ///< per lattice point: the closest surface point
 
 private:
     int leaf_at(const Vec3& p) const;
