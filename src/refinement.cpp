@@ -41,11 +41,13 @@ public:
         for (int ring = 0; ring <= max_ring; ++ring) {
             // Points in ring k are at least (k - 1) h away (q may lie outside the grid).
             if (best_i >= 0 && (ring - 1) * h_ > std::sqrt(best)) break;
-            for (int x = c[0] - ring; x <= c[0] + ring; ++x)
-                for (int y = c[1] - ring; y <= c[1] + ring; ++y)
-                    for (int z = c[2] - ring; z <= c[2] + ring; ++z) {
-                        if (std::max({std::abs(x - c[0]), std::abs(y - c[1]), std::abs(z - c[2])}) != ring) continue;
-                        if (x < 0 || y < 0 || z < 0 || x >= dims_[0] || y >= dims_[1] || z >= dims_[2]) continue;
+            for (int x = std::max(0, c[0] - ring); x <= std::min(dims_[0] - 1, c[0] + ring); ++x)
+                for (int y = std::max(0, c[1] - ring); y <= std::min(dims_[1] - 1, c[1] + ring); ++y) {
+                    // Only the ring's shell: inside the x-y shell every z, else its two z caps.
+                    const bool shell = std::abs(x - c[0]) == ring || std::abs(y - c[1]) == ring;
+                    const int step = shell || ring == 0 ? 1 : 2 * ring;
+                    for (int z = c[2] - ring; z <= c[2] + ring; z += step) {
+                        if (z < 0 || z >= dims_[2]) continue;
                         for (int i : cells_[index({x, y, z})]) {
                             double d = (P_.row(i).transpose() - q).squaredNorm();
                             if (d < best || (d == best && i < best_i)) {
@@ -54,6 +56,7 @@ public:
                             }
                         }
                     }
+                }
         }
         return best_i >= 0 ? Vec3(P_.row(best_i).transpose()) : q;
     }
