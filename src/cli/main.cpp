@@ -6,8 +6,19 @@
 #include <cstdio>
 #include <exception>
 #include <new>
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
 
 int main(int argc, char** argv) {
+#if defined(__GLIBC__)
+    // The stages allocate and free many large arrays; by default glibc maps each block of
+    // 128 KiB or more afresh and returns freed memory at once, and on virtual machines the
+    // page faults of that churn cost up to a quarter of a small mesh's run. Keep freed
+    // memory in the heap for reuse instead (peak memory is unchanged).
+    mallopt(M_MMAP_THRESHOLD, 256 << 20);
+    mallopt(M_TRIM_THRESHOLD, 512 << 20);
+#endif
     using namespace autorig::cli;
     CLI::App app{"autorig: automatic rigging of 3D characters (mesh + skeleton template -> rigged glTF)"};
     app.set_version_flag("--version", std::string("autorig ") + AUTORIG_VERSION);
