@@ -114,7 +114,7 @@ Discretization discretize(const Points& V, const Triangles& F, const DiscretizeO
         ScopedTimer t(times, "graph");
         SphereGraphOptions o = options.graph;
         o.threads = options.threads;
-        d.graph = build_sphere_graph(packed, d.field, bvh, o, progress, &winding);
+        d.graph = build_sphere_graph(packed, d.field, bvh, o, progress);
     }
 
     DiscretizeReport& r = d.report;

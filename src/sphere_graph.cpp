@@ -3,7 +3,6 @@
 #include "autorig/bvh.h"
 #include "autorig/distance_field.h"
 #include "autorig/parallel.h"
-#include "autorig/winding_number.h"
 
 #include <algorithm>
 #include <array>
@@ -54,33 +53,10 @@ private:
     std::vector<std::vector<int>> lists_;
 };
 
-/// True when the segment a-b crosses no triangle, or only triangles with the inside on
-/// both sides (by the winding number, a little before and after each crossing).
-bool segment_inside(const Vec3& a, const Vec3& b, const TriangleBVH& bvh, const WindingNumber* winding) {
-    if (!bvh.segment_hits(a, b, 0.0, 1.0)) return true;
-    if (!winding) return false;
-    const Vec3 d = b - a;
-    const double len = d.norm();
-    if (!(len > 0.0)) return false;
-    // Probe offset: far enough from the wall for the winding number to settle on a side,
-    // well below the finest cell of the field (1/512 of the unit box).
-    const double dt = 2e-4 / len;
-    double t = 0.0;
-    for (int crossings = 0; crossings < 64; ++crossings) {
-        t = bvh.ray_first_hit(a, d, t);
-        if (t < 0.0 || t > 1.0) return true;
-        if ((*winding)(a + d * std::max(0.0, t - dt)) <= 0.5 || (*winding)(a + d * std::min(1.0, t + dt)) <= 0.5)
-            return false;
-        t += dt;
-    }
-    return false; // a wall of walls: treat as cut
-}
-
 } // namespace
 
 SphereGraph build_sphere_graph(const MedialSamples& spheres, const DistanceField& field, const TriangleBVH& bvh,
-                               const SphereGraphOptions& options, const Progress* progress,
-                               const WindingNumber* winding) {
+                               const SphereGraphOptions& options, const Progress* progress) {
     const int n = static_cast<int>(spheres.points.rows());
     SphereGraph g;
     g.centers = spheres.points;
@@ -103,7 +79,7 @@ SphereGraph build_sphere_graph(const MedialSamples& spheres, const DistanceField
             const double reach = g.radii[i] + g.radii[j];
             const double len2 = (ci - cj).squaredNorm();
             if (len2 < reach * reach) {
-                if (segment_inside(ci, cj, bvh, winding)) forward[i].push_back(j);
+                if (!bvh.segment_hits(ci, cj, 0.0, 1.0)) forward[i].push_back(j);
                 continue;
             }
             if (!options.gabriel_edges) continue;
@@ -114,7 +90,7 @@ SphereGraph build_sphere_graph(const MedialSamples& spheres, const DistanceField
             bool inside = true;
             for (int k = 0; k <= samples && inside; ++k)
                 inside = field.distance(ci + (cj - ci) * (double(k) / samples)) <= deepest_allowed;
-            if (inside && segment_inside(ci, cj, bvh, winding)) forward[i].push_back(j);
+            if (inside && !bvh.segment_hits(ci, cj, 0.0, 1.0)) forward[i].push_back(j);
         }
     });
     for (int i = 0; i < n; ++i)
@@ -159,7 +135,7 @@ SphereGraph build_sphere_graph(const MedialSamples& spheres, const DistanceField
 
     // 2b. Bridges between components: sphere pairs whose segment is outside the mesh
     //     for at most bridge_gap.
-    if (winding && options.bridge_gap > 0.0 && components > 1) {
+    if (options.bridge_gap > 0.0 && components > 1) {
         struct Candidate {
             int i, j;
             double outside, length;

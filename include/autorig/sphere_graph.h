@@ -20,7 +20,6 @@ struct SphereGraph {
 
 class TriangleBVH;
 class DistanceField;
-class WindingNumber;
 
 struct SphereGraphOptions {
     /// Also connect non-overlapping spheres as in Pinocchio: when no other centre lies in
@@ -43,16 +42,12 @@ struct SphereGraphOptions {
 };
 
 /// Stage 1d: edges between overlapping spheres (|ci - cj| < ri + rj) whose connecting
-/// segment stays inside the mesh, plus the Gabriel edges above. A segment may cross a
-/// triangle of `bvh` only where `winding` (when given) says inside on both sides: walls
-/// inside the body (overlapping open pieces, a robot's plates) do not cut it, but the
-/// outside between two touching legs does. Without `winding`, no crossing is allowed
-/// and no bridge is built. Then bridges between components (see bridge_gap); all-pairs
-/// shortest paths along the edges (Euclidean edge lengths, Dijkstra from every sphere);
-/// components ranked by volume (sum of r^3), so component 0 is the main body.
+/// segment crosses no triangle of `bvh`, plus the Gabriel edges above. Then bridges
+/// between components (see bridge_gap); all-pairs shortest paths along the edges
+/// (Euclidean edge lengths, Dijkstra from every sphere); components ranked by volume
+/// (sum of r^3), so component 0 is the main body.
 /// Precondition: spheres in the unit box of the mesh of `bvh` and `field`, e.g. from pack_spheres.
 SphereGraph build_sphere_graph(const MedialSamples& spheres, const DistanceField& field, const TriangleBVH& bvh,
-                               const SphereGraphOptions& options = {}, const Progress* progress = nullptr,
-                               const WindingNumber* winding = nullptr);
+                               const SphereGraphOptions& options = {}, const Progress* progress = nullptr);
 
 } // namespace autorig
