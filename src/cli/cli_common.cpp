@@ -15,6 +15,16 @@ void add_common_flags(CLI::App* app, CommonFlags& flags) {
     app->add_option("-j,--threads", flags.threads, "Worker threads (0 = all cores)")->check(CLI::NonNegativeNumber);
 }
 
+void add_orientation_flags(CLI::App* app, std::string& up, std::string& forward, const std::string& what) {
+    app->add_option("--up", up, "Up axis of the " + what + ": auto|x|y|z|-x|-y|-z")->capture_default_str();
+    app->add_option("--forward", forward, "Facing direction of the " + what + ": auto|x|y|z|-x|-y|-z")
+        ->capture_default_str();
+}
+
+void add_external_uris_flag(CLI::App* app, bool& allow) {
+    app->add_flag("--allow-external-uris", allow, "Let glTF files read buffers outside their folder");
+}
+
 Console::Console(const CommonFlags& flags) : flags_(flags), tty_(::isatty(STDERR_FILENO) != 0) {
     progress_.on_progress = [this](const std::string& stage, double fraction) {
         if (flags_.quiet || flags_.json || !tty_) return;

@@ -23,6 +23,12 @@ struct CommonFlags {
 
 void add_common_flags(CLI::App* app, CommonFlags& flags);
 
+/// --up and --forward ("auto" or an axis) for commands that read meshes; `what` names
+/// the meshes in the help text ("input", "examples").
+void add_orientation_flags(CLI::App* app, std::string& up, std::string& forward, const std::string& what = "input");
+/// --allow-external-uris for commands that read glTF files.
+void add_external_uris_flag(CLI::App* app, bool& allow);
+
 /// A subcommand: its CLI11 app and what to run once it parsed. run returns the exit code
 /// and may throw autorig::Error (mapped to its exit code by main).
 struct Command {

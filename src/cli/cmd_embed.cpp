@@ -60,9 +60,8 @@ Command add_embed_command(CLI::App& app) {
         ->capture_default_str();
     sub->add_option("-o,--output", opts->output, "Joints file to write (JSON skeleton, space \"mesh\")")->required();
     sub->add_option("--pin", opts->pins, "Fix a joint: JOINT=x,y,z in the mesh's units and frame (repeatable)");
-    sub->add_option("--up", opts->up, "Up axis of the input: x|y|z|-x|-y|-z, or auto (detected)")->capture_default_str();
-    sub->add_option("--forward", opts->forward, "Facing direction of the input, or auto (detected)")->capture_default_str();
-    sub->add_flag("--allow-external-uris", opts->allow_external, "Let glTF files read buffers outside their folder");
+    add_orientation_flags(sub, opts->up, opts->forward);
+    add_external_uris_flag(sub, opts->allow_external);
     sub->add_option("--penalty-weights", opts->penalty_weights, "Embedding penalty weights from `autorig learn` (docs/learning.md)");
     add_common_flags(sub, opts->common);
 

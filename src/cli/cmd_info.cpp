@@ -26,9 +26,8 @@ Command add_info_command(CLI::App& app) {
     auto opts = std::make_shared<Opts>();
     CLI::App* sub = app.add_subcommand("info", "Print vertices, triangles, bounding box, topology and planned repairs");
     sub->add_option("mesh", opts->mesh, "Mesh file (.obj .off .ply .stl .gltf .glb)")->required();
-    sub->add_option("--up", opts->up, "Up axis of the input: auto|x|y|z|-x|-y|-z")->capture_default_str();
-    sub->add_option("--forward", opts->forward, "Facing direction of the input: auto|x|y|z|-x|-y|-z")->capture_default_str();
-    sub->add_flag("--allow-external-uris", opts->allow_external, "Let glTF files read buffers outside their folder");
+    add_orientation_flags(sub, opts->up, opts->forward);
+    add_external_uris_flag(sub, opts->allow_external);
     add_common_flags(sub, opts->common);
 
     Command cmd;

@@ -43,8 +43,7 @@ Command add_learn_command(CLI::App& app) {
     sub->add_option("--margin", opts->margin, "Margin against the best good embedding, or the worst (Pinocchio's)")
         ->check(CLI::IsMember({"best", "worst"}))
         ->capture_default_str();
-    sub->add_option("--up", opts->up, "Up axis of the examples: auto|x|y|z|-x|-y|-z")->capture_default_str();
-    sub->add_option("--forward", opts->forward, "Facing direction of the examples")->capture_default_str();
+    add_orientation_flags(sub, opts->up, opts->forward, "examples");
     add_common_flags(sub, opts->common);
 
     Command cmd;

@@ -39,10 +39,8 @@ Command add_skeletonize_command(CLI::App& app) {
     sub->add_option("--max-joints", opts->sk.max_joints, "At most this many joints, tips included (0: no limit)")
         ->check(CLI::NonNegativeNumber)
         ->capture_default_str();
-    sub->add_option("--up", opts->up, "Up axis of the input: auto|x|y|z|-x|-y|-z")->capture_default_str();
-    sub->add_option("--forward", opts->forward, "Facing direction of the input: auto|x|y|z|-x|-y|-z")
-        ->capture_default_str();
-    sub->add_flag("--allow-external-uris", opts->allow_external, "Let glTF files read buffers outside their folder");
+    add_orientation_flags(sub, opts->up, opts->forward);
+    add_external_uris_flag(sub, opts->allow_external);
     add_common_flags(sub, opts->common);
 
     Command cmd;

@@ -1,5 +1,7 @@
 #include "rig_flags.h"
 
+#include "cli_common.h"
+
 #include "autorig/errors.h"
 #include "autorig/learn.h"
 
@@ -20,8 +22,7 @@ void add_rig_flags(CLI::App* app, RigFlags& f, bool batch) {
     }
     app->add_option("--pin", f.pins, "JOINT=x,y,z: fix a joint (input units and frame); repeatable");
     app->add_option("--motion", f.motion, "BVH or Pinocchio motion file to retarget and write as an animation");
-    app->add_option("--up", f.up, "Up axis of the input: auto|x|y|z|-x|-y|-z")->capture_default_str();
-    app->add_option("--forward", f.forward, "Facing direction of the input: auto|x|y|z|-x|-y|-z")->capture_default_str();
+    add_orientation_flags(app, f.up, f.forward);
     app->add_option("--max-influences", f.max_influences, "Joints per vertex, 1..8")
         ->check(CLI::Range(1, 8))
         ->capture_default_str();
@@ -29,7 +30,7 @@ void add_rig_flags(CLI::App* app, RigFlags& f, bool batch) {
         app->add_option("--format", f.format, "gltf (.glb/.gltf by extension) or pinocchio (skeleton.out + attachment.out)")
             ->check(CLI::IsMember({"gltf", "pinocchio"}))
             ->capture_default_str();
-    app->add_flag("--allow-external-uris", f.allow_external_uris, "Let glTF inputs read files outside their folder");
+    add_external_uris_flag(app, f.allow_external_uris);
     app->add_option("--penalty-weights", f.penalty_weights, "Embedding penalty weights from `autorig learn` (docs/learning.md)");
 }
 
