@@ -9,8 +9,38 @@
 #if defined(__GLIBC__)
 #include <malloc.h>
 #endif
+#if defined(__linux__) && defined(__GLIBC__)
+#include <cstdlib>
+#include <cstring>
+#include <string>
+#include <unistd.h>
+#endif
+
+namespace {
+
+#if defined(__linux__) && defined(__GLIBC__)
+/// Runs the program again, once, with glibc's transparent-huge-page heap
+/// (GLIBC_TUNABLES=glibc.malloc.hugetlb=1, read only at start-up). The field, graph and
+/// solver arrays are touched once each; in 4 KiB pages that is thousands of page faults,
+/// which on virtual machines cost a fifth of a small mesh's run (docs/pipeline.md).
+/// Left alone when the variable already names the tunable (the user's choice, or the
+/// second start); if the exec fails the program simply goes on.
+void reexec_with_huge_pages(char** argv) {
+    const char* tunables = std::getenv("GLIBC_TUNABLES");
+    if (tunables && std::strstr(tunables, "glibc.malloc.hugetlb")) return;
+    const std::string value = tunables && *tunables ? std::string(tunables) + ":glibc.malloc.hugetlb=1"
+                                                    : std::string("glibc.malloc.hugetlb=1");
+    if (::setenv("GLIBC_TUNABLES", value.c_str(), 1) != 0) return;
+    ::execv("/proc/self/exe", argv);
+}
+#endif
+
+} // namespace
 
 int main(int argc, char** argv) {
+#if defined(__linux__) && defined(__GLIBC__)
+    reexec_with_huge_pages(argv);
+#endif
 #if defined(__GLIBC__)
     // The stages allocate and free many large arrays; by default glibc maps each block of
     // 128 KiB or more afresh and returns freed memory at once, and on virtual machines the
