@@ -1,5 +1,7 @@
 #include "autorig/orientation.h"
 
+#include "autorig/parallel.h"
+
 #include "autorig/bvh.h"
 #include "autorig/errors.h"
 
@@ -92,13 +94,12 @@ OrientationResult detect_orientation(const Points& V, const Triangles& F, const 
     // 1. Symmetry: left-right axis.
     std::array<double, 3> err{};
     for (int a = 0; a < 3; ++a) {
-        std::vector<double> d;
-        d.reserve(S.size() / 2 + 1);
-        for (std::size_t i = 0; i < S.size(); i += 2) {
-            Vec3 m = S[i];
+        std::vector<double> d((S.size() + 1) / 2);
+        parallel_for(d.size(), options.threads, [&](std::size_t i) {
+            Vec3 m = S[2 * i];
             m[a] = 2 * centroid[a] - m[a];
-            d.push_back(std::sqrt(bvh.closest_point(m).distance_sq) / diag);
-        }
+            d[i] = std::sqrt(bvh.closest_point(m).distance_sq) / diag;
+        });
         err[static_cast<std::size_t>(a)] = trimmed_mean(d, 0.9); // a prop on one side may not mirror
     }
     int fixed_axes[2] = {-1, -1};

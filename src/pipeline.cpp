@@ -112,7 +112,7 @@ RigOptions rig_options_from_json(const std::string& text, const RigOptions& base
 }
 
 OrientationReport resolve_orientation(const Points& V, const Triangles& F, const std::string& up,
-                                      const std::string& forward, const Progress* progress) {
+                                      const std::string& forward, const Progress* progress, int threads) {
     OrientationReport rep;
     const bool auto_up = up == "auto", auto_fwd = forward == "auto";
     if (!auto_up && !auto_fwd) {
@@ -121,6 +121,7 @@ OrientationReport resolve_orientation(const Points& V, const Triangles& F, const
         return rep;
     }
     OrientationOptions oo;
+    oo.threads = threads;
     if (!auto_up) {
         oo.fixed_up = true;
         oo.up = parse_axis(up);
@@ -242,7 +243,7 @@ Rig rig_mesh(const Mesh& mesh, const RigOptions& options, const Progress* caller
     if (rm.F.rows() == 0) throw InputError(mesh.source + ": no usable faces after repair (all degenerate)");
     {
         ScopedTimer t(&st.times, "orientation");
-        st.orientation = resolve_orientation(rm.V, rm.F, options.up, options.forward, progress);
+        st.orientation = resolve_orientation(rm.V, rm.F, options.up, options.forward, progress, options.threads);
     }
     NormalizeOptions no;
     no.up = parse_axis(st.orientation.up);

@@ -25,6 +25,7 @@ struct OrientationOptions {
     Axis up = Axis::PosY;      ///< used when fixed_up
     bool fixed_forward = false;
     Axis forward = Axis::PosZ; ///< used when fixed_forward
+    int threads = 0;           ///< 0 = all cores; the result does not depend on it
 };
 
 struct OrientationResult {

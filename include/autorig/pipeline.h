@@ -45,8 +45,10 @@ struct OrientationReport {
 
 /// Resolves options.up/forward ("auto" or an axis) for this mesh. Below
 /// OrientationResult::kConfident it falls back to +Y up, +Z forward and warns through progress.
+/// threads: 0 = all cores; the result does not depend on it.
 OrientationReport resolve_orientation(const Points& V, const Triangles& F, const std::string& up,
-                                      const std::string& forward, const Progress* progress = nullptr);
+                                      const std::string& forward, const Progress* progress = nullptr,
+                                      int threads = 0);
 
 /// What one rig run did, for reports.
 struct RigStats {
