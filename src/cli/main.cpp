@@ -26,12 +26,18 @@ namespace {
 /// Left alone when the variable already names the tunable (the user's choice, or the
 /// second start); if the exec fails the program simply goes on.
 void reexec_with_huge_pages(char** argv) {
+    // AUTORIG_REEXEC guards against a loop where the loader drops the tunable (setuid).
+    if (std::getenv("AUTORIG_REEXEC")) {
+        ::unsetenv("AUTORIG_REEXEC");
+        return;
+    }
     const char* tunables = std::getenv("GLIBC_TUNABLES");
     if (tunables && std::strstr(tunables, "glibc.malloc.hugetlb")) return;
     const std::string value = tunables && *tunables ? std::string(tunables) + ":glibc.malloc.hugetlb=1"
                                                     : std::string("glibc.malloc.hugetlb=1");
-    if (::setenv("GLIBC_TUNABLES", value.c_str(), 1) != 0) return;
+    if (::setenv("GLIBC_TUNABLES", value.c_str(), 1) != 0 || ::setenv("AUTORIG_REEXEC", "1", 1) != 0) return;
     ::execv("/proc/self/exe", argv);
+    ::unsetenv("AUTORIG_REEXEC"); // the exec failed: go on in this process
 }
 #endif
 
