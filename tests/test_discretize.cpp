@@ -138,6 +138,36 @@ TEST_CASE("distance field matches brute force on a shared character", "[discreti
                        o.tolerance);
 }
 
+TEST_CASE("the field keeps each corner's closest surface point, at the corner's exact distance", "[discretize]") {
+    // The medial stage takes its gradients from these points instead of new queries.
+    const Shape s = test::torus(Vec3(0.5, 0.5, 0.5), 0.3, 0.12, 48, 24);
+    const DistanceField field = build_distance_field(s.V, s.F, {});
+    const auto& closest = field.closest_points();
+    REQUIRE(closest.size() == field.evaluations_);
+    int checked = 0, off_surface = 0, wrong_distance = 0, wrong_value = 0;
+    for (const auto& cell : field.cells()) {
+        if (cell.first_child >= 0 || cell.depth != field.max_depth()) continue;
+        if (checked >= 4000) break;
+        for (int k = 0; k < 8; ++k) {
+            const Vec3 corner(k & 1 ? cell.box.max().x() : cell.box.min().x(),
+                              k & 2 ? cell.box.max().y() : cell.box.min().y(),
+                              k & 4 ? cell.box.max().z() : cell.box.min().z());
+            REQUIRE(cell.point[k] >= 0);
+            REQUIRE(static_cast<std::size_t>(cell.point[k]) < closest.size());
+            const Vec3& q = closest[static_cast<std::size_t>(cell.point[k])];
+            const double exact = test::brute_distance(s, corner);
+            if (test::brute_distance(s, q) > 1e-9) ++off_surface;
+            if (std::abs((q - corner).norm() - exact) > 1e-9) ++wrong_distance;
+            if (std::abs(std::abs(cell.corner[k]) - exact) > 1e-9) ++wrong_value;
+            ++checked;
+        }
+    }
+    CHECK(checked >= 1000);
+    CHECK(off_surface == 0);
+    CHECK(wrong_distance == 0);
+    CHECK(wrong_value == 0);
+}
+
 TEST_CASE("medial samples of a capsule lie near its axis, of a sphere near its centre", "[discretize]") {
     const Vec3 c(0.5, 0.5, 0.5);
     const double finest = 1.0539 / 128; // the root cube's side over 2^max_depth
