@@ -347,6 +347,9 @@ EmbeddingProblem::EmbeddingProblem(const SphereGraph& graph, const Skeleton& ske
         if (graph.component.empty() || graph.component[s] == 0) m.main.push_back(s);
     if (m.main.empty()) throw RigError("the sphere graph is empty: nothing to embed the skeleton in");
 
+    // The search prunes partial sums, which is only sound for non-negative terms.
+    for (double w : options.weights)
+        if (!(w >= 0.0) || !std::isfinite(w)) throw InputError("embedding: penalty weights must be finite and >= 0");
     m.pin_of.assign(J, -1);
     std::vector<int> keep;
     for (std::size_t k = 0; k < options.pins.size(); ++k) {
@@ -557,7 +560,9 @@ std::vector<int> EmbeddingProblem::search(std::size_t* expansions_out, bool* exh
         Impl::Block& blk = m.block(r, p);
         const std::vector<int>& cs = m.cands[r];
         for (std::size_t k = 0; k < cs.size(); ++k) {
-            if (!std::isfinite(blk.cost[k])) continue;
+            // Context terms only add (weights >= 0): a child over the limit without them is
+            // pruned before they are computed.
+            if (!std::isfinite(blk.cost[k]) || node.g + blk.cost[k] > m.options.max_penalty) continue;
             const int c = cs[k];
             PenaltyVector t;
             if (!m.context_terms(r, c, match, taken, t, &blk.paths[k])) continue;

@@ -39,7 +39,8 @@ struct JointPin {
 };
 
 struct EmbeddingOptions {
-    /// Weights of the nine terms (Pinocchio's relative weights, in PenaltyTerm order).
+    /// Weights of the nine terms (Pinocchio's relative weights, in PenaltyTerm order);
+    /// finite and >= 0 (InputError otherwise).
     PenaltyVector weights{0.27, 0.23, 0.07, 0.46, 0.14, 0.12, 0.72, 0.05, 0.33};
     /// Partial embeddings whose weighted penalty (plus lower bound) exceeds this are
     /// pruned, and so is any candidate one term of which alone exceeds it. Scales with
