@@ -46,6 +46,7 @@ public:
     const std::vector<std::string>& warnings() const { return warnings_; }
     void info(const std::string& line) const; ///< a plain line to stderr unless quiet/json
     void finish_bar();
+    int threads() const { return flags_.threads; } ///< -j
 
 private:
     CommonFlags flags_;

@@ -40,7 +40,8 @@ Command add_info_command(CLI::App& app) {
         if (opts->forward != "auto") (void)parse_axis(opts->forward);
         const Mesh mesh = load_mesh(opts->mesh, lo);
         const RepairedMesh rm = repair(mesh, {}, console.progress());
-        const OrientationReport orient = resolve_orientation(rm.V, rm.F, opts->up, opts->forward, console.progress());
+        const OrientationReport orient = resolve_orientation(rm.V, rm.F, opts->up, opts->forward, console.progress(),
+                                                             console.threads());
         NormalizeOptions no;
         no.up = parse_axis(orient.up);
         no.forward = parse_axis(orient.forward);
