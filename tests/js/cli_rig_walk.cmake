@@ -1,15 +1,6 @@
 # Runs `autorig rig MESH --motion MOTION -o OUT`, then the validator and the three.js
 # check (which requires the animation to play with finite, moving vertices).
+include(${CMAKE_CURRENT_LIST_DIR}/run_checked.cmake)
 file(REMOVE ${OUT})
-execute_process(COMMAND ${CLI} rig ${MESH} --motion ${MOTION} -o ${OUT} -q RESULT_VARIABLE rc)
-if(NOT rc EQUAL 0)
-  message(FATAL_ERROR "autorig rig exited with ${rc}")
-endif()
-execute_process(COMMAND ${NODE} ${SCRIPTS}/validate.mjs ${OUT} RESULT_VARIABLE rc)
-if(NOT rc EQUAL 0)
-  message(FATAL_ERROR "validator failed on ${OUT}")
-endif()
-execute_process(COMMAND ${NODE} ${SCRIPTS}/skin_check.mjs --require-animation ${OUT} RESULT_VARIABLE rc)
-if(NOT rc EQUAL 0)
-  message(FATAL_ERROR "three.js check failed on ${OUT}")
-endif()
+run_checked("autorig rig exited with an error" ${CLI} rig ${MESH} --motion ${MOTION} -o ${OUT} -q)
+check_gltf(${OUT} ANIMATED)
