@@ -9,11 +9,14 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdint>
+#include <cstdio>
 #include <filesystem>
 #include <map>
 #include <mutex>
 #include <set>
 #include <sstream>
+#include <utility>
 
 namespace fs = std::filesystem;
 using nlohmann::json;
@@ -127,10 +130,36 @@ std::string output_dir_of(const BatchItem& item) {
     return out.string();
 }
 
+// FNV-1a, 64 bits, as hex: enough to notice that a file the options name has changed.
+std::string content_hash(const std::string& path) {
+    std::string bytes;
+    try {
+        bytes = read_file(path, std::size_t(1) << 30);
+    } catch (const Error&) {
+        return "unreadable";
+    }
+    std::uint64_t h = 1469598103934665603ULL;
+    for (unsigned char c : bytes) h = (h ^ c) * 1099511628211ULL;
+    char buf[17];
+    std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
+    return buf;
+}
+
 std::string stamp_text(const BatchItem& item) {
     json j;
     j["version"] = AUTORIG_VERSION;
     j["options"] = options_json(item.options);
+    // The files the options name, by content: editing one re-rigs (paths alone would not).
+    const RigOptions& o = item.options;
+    json files = json::object();
+    std::error_code ec;
+    if (!o.skeleton.empty() && fs::is_regular_file(o.skeleton, ec)) files["skeleton"] = content_hash(o.skeleton);
+    for (const auto& [name, path] : {std::pair<const char*, const std::string&>{"joints", o.joints},
+                                     {"reuse", o.reuse},
+                                     {"motion", o.motion},
+                                     {"penalty_weights", o.penalty_weights}})
+        if (!path.empty()) files[name] = content_hash(path);
+    j["files"] = files;
     return j.dump();
 }
 

@@ -108,6 +108,37 @@ TEST_CASE("batch: good files rigged, bad ones reported, exit 3, reruns skip, --f
     CHECK(j2["summary"]["skipped"] == 0);
 }
 
+TEST_CASE("batch: editing a file the options name (penalty weights) re-rigs; an untouched one is skipped") {
+    const fs::path in = fs::path(out("batch_files_in"));
+    fs::remove_all(in);
+    fs::create_directories(in);
+    fs::copy_file(data("pinocchio/meshes/human_half_male.obj"), in / "half.obj");
+    const fs::path outdir = fs::path(out("batch_files_out"));
+    fs::remove_all(outdir);
+    const std::string weights = out("batch_weights.json");
+    auto write_weights = [&](double short_bones) {
+        std::ofstream w(weights);
+        w << "{\"format\": \"autorig-penalty-weights\", \"version\": 1, \"weights\": [" << short_bones
+          << ", 0.23, 0.07, 0.46, 0.14, 0.12, 0.72, 0.05, 0.33]}";
+    };
+    const std::string report = out("batch_files_report.json");
+    const std::string cmd = "batch " + quote(in.string()) + " -o " + quote(outdir.string()) + " -q --penalty-weights " +
+                            quote(weights) + " --report " + quote(report);
+    write_weights(0.27);
+    auto r = run_cli(cmd, 300);
+    REQUIRE(r.exit_code == 0);
+    CHECK(nlohmann::json::parse(slurp(report))["summary"]["ok"] == 1);
+    r = run_cli(cmd, 300);
+    CHECK(nlohmann::json::parse(slurp(report))["summary"]["skipped"] == 1);
+    // Same path, new content: the stamp no longer matches.
+    write_weights(0.30);
+    r = run_cli(cmd, 300);
+    REQUIRE(r.exit_code == 0);
+    const auto j = nlohmann::json::parse(slurp(report));
+    CHECK(j["summary"]["ok"] == 1);
+    CHECK(j["summary"]["skipped"] == 0);
+}
+
 TEST_CASE("batch: -j1 and -j2 outputs are byte-identical; shards cover every file once") {
     const fs::path in = make_input_folder("batch_det_in");
     const fs::path o1 = fs::path(out("batch_j1")), o2 = fs::path(out("batch_j2"));
