@@ -130,16 +130,14 @@ std::string output_dir_of(const BatchItem& item) {
     return out.string();
 }
 
-// FNV-1a, 64 bits, as hex: enough to notice that a file the options name has changed.
+// FNV-1a of the file, as hex: enough to notice that a file the options name has changed.
 std::string content_hash(const std::string& path) {
-    std::string bytes;
+    std::uint64_t h = 0;
     try {
-        bytes = read_file(path, std::size_t(1) << 30);
+        h = fnv1a64(read_file(path, std::size_t(1) << 30));
     } catch (const Error&) {
         return "unreadable";
     }
-    std::uint64_t h = 1469598103934665603ULL;
-    for (unsigned char c : bytes) h = (h ^ c) * 1099511628211ULL;
     char buf[17];
     std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
     return buf;

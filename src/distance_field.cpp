@@ -42,10 +42,8 @@ private:
     };
     static constexpr std::uint32_t kEmpty = ~std::uint32_t(0);
     std::size_t slot(std::uint32_t key) const {
-        std::uint64_t x = key;
-        x ^= x >> 33;
-        x *= 0xff51afd7ed558ccdULL;
-        x ^= x >> 33;
+        std::uint64_t x = std::uint64_t(key) * 0xff51afd7ed558ccdULL; // spreads the key into the high bits
+        x ^= x >> 32;
         return static_cast<std::size_t>(x) & mask_;
     }
     void rehash(std::size_t capacity) {

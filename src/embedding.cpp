@@ -560,9 +560,7 @@ std::vector<int> EmbeddingProblem::search(std::size_t* expansions_out, bool* exh
         Impl::Block& blk = m.block(r, p);
         const std::vector<int>& cs = m.cands[r];
         for (std::size_t k = 0; k < cs.size(); ++k) {
-            // Context terms only add (weights >= 0): a child over the limit without them is
-            // pruned before they are computed.
-            if (!std::isfinite(blk.cost[k]) || node.g + blk.cost[k] > m.options.max_penalty) continue;
+            if (!std::isfinite(blk.cost[k])) continue;
             const int c = cs[k];
             PenaltyVector t;
             if (!m.context_terms(r, c, match, taken, t, &blk.paths[k])) continue;

@@ -120,4 +120,10 @@ void check_json_nesting(const std::string& source, const char* text, std::size_t
     }
 }
 
+std::uint64_t fnv1a64(const std::string& bytes) {
+    std::uint64_t h = 1469598103934665603ULL;
+    for (unsigned char c : bytes) h = (h ^ c) * 1099511628211ULL;
+    return h;
+}
+
 } // namespace autorig

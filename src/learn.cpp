@@ -68,12 +68,6 @@ bool feasible(const PenaltyVector& p) {
     return true;
 }
 
-std::uint64_t name_hash(const std::string& s) {
-    std::uint64_t h = 1469598103934665603ull; // FNV-1a
-    for (unsigned char c : s) h = (h ^ c) * 1099511628211ull;
-    return h;
-}
-
 double number(const json& v, const std::string& what, const std::string& source) {
     if (!v.is_number()) throw InputError(source + ": " + what + " must be a number");
     const double d = v.get<double>();
@@ -516,7 +510,7 @@ LearningExample collect_example(const PreparedExample& ex, const CollectOptions&
         out.bad.push_back(p);
         return true;
     };
-    std::mt19937_64 rng(options.seed ^ name_hash(ex.name));
+    std::mt19937_64 rng(options.seed ^ fnv1a64(ex.name));
 
     std::vector<int> nearest(R);
     for (int r = 0; r < R; ++r) nearest[r] = near[r].front();

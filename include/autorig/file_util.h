@@ -1,6 +1,7 @@
 #pragma once
 // Safe output: files appear whole or not at all.
 #include <cstddef>
+#include <cstdint>
 #include <functional>
 #include <string>
 
@@ -25,6 +26,9 @@ void check_output_not_input(const std::string& input, const std::string& output)
 /// Whole file as bytes; InputError naming the file when it cannot be read.
 /// max_bytes guards memory (0 = no limit).
 std::string read_file(const std::string& path, std::size_t max_bytes = 0);
+
+/// 64-bit FNV-1a of bytes: a cheap, stable fingerprint (not a cryptographic hash).
+std::uint64_t fnv1a64(const std::string& bytes);
 
 /// Throws InputError naming `source` when the JSON text nests arrays/objects deeper
 /// than max_depth. tinygltf converts "extras" and "extensions" recursively, so this

@@ -50,7 +50,7 @@ int main(int argc, char** argv) {
 #if defined(__GLIBC__)
     // The stages allocate and free many large arrays; by default glibc maps each block of
     // 128 KiB or more afresh and returns freed memory at once, and on virtual machines the
-    // page faults of that churn cost up to a quarter of a small mesh's run. Keep freed
+    // page faults of that churn are a large part of a small mesh's run. Keep freed
     // memory in the heap for reuse instead (peak memory is unchanged).
     mallopt(M_MMAP_THRESHOLD, 256 << 20);
     mallopt(M_TRIM_THRESHOLD, 512 << 20);
