@@ -2,6 +2,7 @@
 
 #include "autorig/discretize.h"
 #include "autorig/embedding.h"
+#include "autorig/limb_roots.h"
 #include "autorig/refinement.h"
 #include "autorig/errors.h"
 #include "autorig/file_util.h"
@@ -153,6 +154,65 @@ OrientationReport resolve_orientation(const Points& V, const Triangles& F, const
     return rep;
 }
 
+Points embed_and_refine(const Points& U, const Triangles& F, const Discretization& disc, const Skeleton& templ,
+                        const Eigen::AlignedBox3d& bounds, const EmbeddingOptions& eopt,
+                        const RefinementOptions& ropt, Embedding* embedding, const Progress* progress,
+                        StageTimes* times) {
+    {
+        ScopedTimer t(times, "embedding");
+        *embedding = embed_skeleton(disc, templ, bounds, eopt, progress);
+    }
+    check_cancel(progress);
+    Points joints;
+    {
+        ScopedTimer t(times, "refinement");
+        joints = refine_embedding(disc, templ, *embedding, ropt, progress);
+    }
+    // Second pass with the arm roots the shape shows (limb_roots.h) pinned, when both
+    // arms of a pair show one and the user pinned neither: the arms then start where the
+    // shoulders are, and the chest is found between them. The roots are read off the
+    // refined first pass (off the discrete one BrainStem's worst joint was 0.105 of its
+    // height against 0.087).
+    std::vector<LimbRoot> roots;
+    {
+        ScopedTimer t(times, "limb_roots");
+        roots = find_limb_roots(U, F, templ, joints);
+    }
+    EmbeddingOptions again = eopt;
+    auto found = [&](int joint) {
+        for (const LimbRoot& lr : roots)
+            if (lr.joint == joint) return true;
+        return false;
+    };
+    for (const LimbRoot& lr : roots) {
+        const Joint& jt = templ.joints[static_cast<std::size_t>(lr.joint)];
+        bool user = false;
+        for (const JointPin& p : eopt.pins)
+            user = user || p.joint == jt.name || p.joint == templ.joints[static_cast<std::size_t>(jt.symmetric)].name;
+        if (user || !found(jt.symmetric)) continue;
+        // A root on a hollow or open shell can lie just outside: step in along the field's
+        // gradient (refinement keeps pinned joints where they are).
+        Vec3 p = lr.position;
+        for (int step = 0; step < 32; ++step) {
+            const double d = disc.field.distance(p);
+            const Vec3 g = disc.field.gradient(p);
+            if (d < 0.0 || !(g.norm() > 0.0)) break;
+            p -= g.normalized() * (d + 1e-3);
+        }
+        again.pins.push_back({jt.name, p});
+    }
+    if (again.pins.size() > eopt.pins.size()) {
+        {
+            ScopedTimer t(times, "embedding");
+            *embedding = embed_skeleton(disc, templ, bounds, again, progress);
+        }
+        check_cancel(progress);
+        ScopedTimer t(times, "refinement");
+        joints = refine_embedding(disc, templ, *embedding, ropt, progress);
+    }
+    return joints;
+}
+
 EmbedResult embed_repaired(const RepairedMesh& rm, const Frame& frame, const Skeleton& templ,
                            const std::vector<Pin>& pins, int threads, const Progress* progress, StageTimes* times,
                            const std::string& source, const PenaltyWeights* weights) {
@@ -177,16 +237,7 @@ EmbedResult embed_repaired(const RepairedMesh& rm, const Frame& frame, const Ske
     }
     EmbedResult res;
     res.discretization = disc.report;
-    {
-        ScopedTimer t(times, "embedding");
-        res.embedding = embed_skeleton(disc, templ, bounds, eopt, progress);
-    }
-    check_cancel(progress);
-    Points joints;
-    {
-        ScopedTimer t(times, "refinement");
-        joints = refine_embedding(disc, templ, res.embedding, ropt, progress);
-    }
+    const Points joints = embed_and_refine(U, rm.F, disc, templ, bounds, eopt, ropt, &res.embedding, progress, times);
     res.skeleton = templ;
     res.skeleton.space = SkeletonSpace::Mesh;
     for (std::size_t j = 0; j < res.skeleton.joints.size(); ++j)

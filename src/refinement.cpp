@@ -295,6 +295,25 @@ struct Refiner {
                 if (g.norm() < 1e-12) break;
                 X.row(j) = (p - (d + 0.002) * g.normalized()).transpose();
             }
+            // On thin or hollow shells the gradient can circle without getting in: fall
+            // back to the farthest inside point towards the parent (parents come first, so
+            // it was handled), or the nearest sphere centre for the root.
+            const Vec3 p = X.row(j).transpose();
+            if (disc.field.distance(p) < 0.0) continue;
+            const int parent = sk.joints[static_cast<std::size_t>(j)].parent;
+            const Vec3 q = parent >= 0 ? Vec3(X.row(parent).transpose()) : p;
+            if (parent >= 0 && disc.field.distance(q) < 0.0) {
+                double in = 0.0, out = 1.0; // fractions from q towards p
+                for (int it = 0; it < 30; ++it) {
+                    const double mid = 0.5 * (in + out);
+                    (disc.field.distance(q + (p - q) * mid) < 0.0 ? in : out) = mid;
+                }
+                X.row(j) = (q + (p - q) * in).transpose();
+            } else if (disc.graph.centers.rows() > 0) {
+                Eigen::Index best = 0;
+                (disc.graph.centers.rowwise() - p.transpose()).rowwise().squaredNorm().minCoeff(&best);
+                X.row(j) = disc.graph.centers.row(best);
+            }
         }
     }
 };

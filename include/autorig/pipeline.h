@@ -1,7 +1,9 @@
 #pragma once
 // The whole job as one call: mesh file + skeleton -> rigged file. The CLI's `rig`
 // and `batch` both go through here, so a batch rigs exactly as `autorig rig` does.
+#include "autorig/discretize.h"
 #include "autorig/embedding.h"
+#include "autorig/refinement.h"
 #include "autorig/progress.h"
 #include "autorig/repair.h"
 #include "autorig/rig.h"
@@ -67,6 +69,16 @@ std::string rig_options_to_json(const RigOptions& options);
 RigOptions rig_options_from_json(const std::string& json, const RigOptions& base, const std::string& source);
 
 /// The joints found for one mesh: skeleton in the input's units and frame, and the search's record.
+/// Stages 2 and 3 on a discretized mesh, as `rig` and `embed` run them: discrete embedding
+/// and refinement, then, when the shape shows both roots of an arm pair (limb_roots.h) and
+/// the user pinned neither, both again with those roots pinned. U  #V by 3 unit-box
+/// positions, F  #F by 3, disc: their discretization, bounds: U's box. Returns the refined
+/// joints (#J by 3, unit box); `embedding` receives the final discrete embedding.
+Points embed_and_refine(const Points& U, const Triangles& F, const Discretization& disc, const Skeleton& templ,
+                        const Eigen::AlignedBox3d& bounds, const EmbeddingOptions& eopt,
+                        const RefinementOptions& ropt, Embedding* embedding, const Progress* progress = nullptr,
+                        StageTimes* times = nullptr);
+
 struct EmbedResult {
     Skeleton skeleton;        ///< space == SkeletonSpace::Mesh
     Embedding embedding;      ///< unit-box joints before refinement, penalty terms

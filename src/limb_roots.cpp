@@ -1,0 +1,180 @@
+#include "autorig/limb_roots.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <utility>
+
+namespace autorig {
+
+namespace {
+
+// Intervals along axis `a` covered by the parts of triangles `faces` within the slab
+// b0 <= coordinate b <= b1: each clipped triangle is convex, so its range along `a` is
+// the range of its clipped vertices. Sorted.
+std::vector<std::pair<double, double>> slab_intervals(const Points& V, const Triangles& F,
+                                                      const std::vector<Eigen::Index>& faces, int a, int b, double b0,
+                                                      double b1) {
+    std::vector<std::pair<double, double>> out;
+    for (Eigen::Index f : faces) {
+        const Vec3 p[3] = {V.row(F(f, 0)).transpose(), V.row(F(f, 1)).transpose(), V.row(F(f, 2)).transpose()};
+        double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+        auto take = [&](const Vec3& q) {
+            lo = std::min(lo, q[a]);
+            hi = std::max(hi, q[a]);
+        };
+        for (int e = 0; e < 3; ++e) {
+            const Vec3& u = p[e];
+            const Vec3& w = p[(e + 1) % 3];
+            if (u[b] >= b0 && u[b] <= b1) take(u);
+            // Where the edge crosses either slab plane.
+            for (double t : {b0, b1})
+                if ((u[b] - t) * (w[b] - t) < 0.0) take(u + (w - u) * ((t - u[b]) / (w[b] - u[b])));
+        }
+        if (lo <= hi) out.emplace_back(lo, hi);
+    }
+    std::sort(out.begin(), out.end());
+    return out;
+}
+
+// The covered run through `from` (gaps up to `gap` bridged) as [lo, hi]; false when
+// nothing lies within `gap` of `from`.
+bool run_through(const std::vector<std::pair<double, double>>& iv, double from, double gap, double* lo,
+                 double* hi) {
+    double a = from, b = from;
+    bool any = false;
+    for (bool grew = true; grew;) {
+        grew = false;
+        for (const auto& [l, h] : iv)
+            if (l <= b + gap && h >= a - gap && (!any || l < a || h > b)) {
+                a = std::min(a, l);
+                b = std::max(b, h);
+                any = grew = true;
+            }
+    }
+    *lo = a;
+    *hi = b;
+    return any;
+}
+
+// Triangles by x: bin k holds those whose x-range meets [x0 + k step, x0 + (k+1) step].
+struct XBins {
+    double x0 = 0, step = 1;
+    std::vector<std::vector<Eigen::Index>> bins;
+    XBins(const Points& V, const Triangles& F, double lo, double hi, double width) : x0(lo), step(width) {
+        const auto n = static_cast<std::ptrdiff_t>(std::ceil((hi - lo) / width)) + 1;
+        bins.resize(static_cast<std::size_t>(n));
+        for (Eigen::Index f = 0; f < F.rows(); ++f) {
+            const double a = V(F(f, 0), 0), b = V(F(f, 1), 0), c = V(F(f, 2), 0);
+            const double mn = std::min({a, b, c}), mx = std::max({a, b, c});
+            if (mx < lo || mn > hi) continue;
+            const std::ptrdiff_t k0 = std::max<std::ptrdiff_t>(0, static_cast<std::ptrdiff_t>((mn - lo) / width));
+            const std::ptrdiff_t k1 = std::min<std::ptrdiff_t>(n - 1, static_cast<std::ptrdiff_t>((mx - lo) / width));
+            for (std::ptrdiff_t k = k0; k <= k1; ++k) bins[static_cast<std::size_t>(k)].push_back(f);
+        }
+    }
+    /// Triangles that may meet [a, b] (a column at most one bin wide; repeats possible).
+    std::vector<Eigen::Index> near(double a, double b) const {
+        std::vector<Eigen::Index> out;
+        const auto n = static_cast<std::ptrdiff_t>(bins.size());
+        const std::ptrdiff_t k0 = std::clamp<std::ptrdiff_t>(static_cast<std::ptrdiff_t>(std::floor((a - x0) / step)), 0, n - 1);
+        const std::ptrdiff_t k1 = std::clamp<std::ptrdiff_t>(static_cast<std::ptrdiff_t>(std::floor((b - x0) / step)), 0, n - 1);
+        for (std::ptrdiff_t k = k0; k <= k1; ++k) {
+            const auto& bin = bins[static_cast<std::size_t>(k)];
+            out.insert(out.end(), bin.begin(), bin.end());
+        }
+        return out;
+    }
+};
+
+} // namespace
+
+std::vector<LimbRoot> find_limb_roots(const Points& V, const Triangles& F, const Skeleton& templ,
+                                      const Points& joints, const LimbRootOptions& options) {
+    std::vector<LimbRoot> out;
+    const int J = static_cast<int>(templ.joints.size());
+    if (joints.rows() != J || F.rows() == 0) return out;
+    std::vector<std::vector<int>> children(J);
+    for (int j = 0; j < J; ++j)
+        if (templ.joints[j].parent >= 0) children[templ.joints[j].parent].push_back(j);
+    for (int j = 0; j < J; ++j) {
+        const Joint& jt = templ.joints[j];
+        if (jt.parent < 0 || jt.symmetric < 0 || children[j].size() != 1) continue;
+        const Joint& pt = templ.joints[jt.parent];
+        if (!pt.fat || children[jt.parent].size() < 3) continue;
+        const int c = children[j][0];
+        const Vec3 dir = templ.joints[c].position - jt.position;
+        if (!(dir.norm() > 0.0) || std::abs(dir.normalized().y()) > std::sqrt(0.5)) continue;
+
+        // The path from the chain's last skinned joint (the hand: a chain end the search
+        // placed itself, unlike the middle joints) through the chain to the parent.
+        std::vector<int> chain{j};
+        while (children[chain.back()].size() == 1 && !templ.joints[children[chain.back()][0]].tip)
+            chain.push_back(children[chain.back()][0]);
+        if (chain.size() < 2) continue;
+        std::vector<Vec3> corners;
+        for (auto it = chain.rbegin(); it != chain.rend(); ++it) corners.push_back(joints.row(*it).transpose());
+        corners.push_back(joints.row(jt.parent).transpose());
+        std::vector<Vec3> pts;
+        std::vector<double> arc;
+        double length = 0.0;
+        for (std::size_t e = 0; e + 1 < corners.size(); ++e) {
+            const double len = (corners[e + 1] - corners[e]).norm();
+            const int n = std::max(1, static_cast<int>(std::ceil(len / options.step)));
+            for (int k = 0; k < n; ++k) {
+                pts.push_back(corners[e] + (corners[e + 1] - corners[e]) * (double(k) / n));
+                arc.push_back(length + len * double(k) / n);
+            }
+            length += len;
+        }
+        pts.push_back(corners.back());
+        arc.push_back(length);
+        if (!(length > 0.0)) continue;
+        // Triangles that can meet a column of the path.
+        double x0 = std::numeric_limits<double>::infinity(), x1 = -x0;
+        for (const Vec3& q : pts) {
+            x0 = std::min(x0, q.x() - options.step);
+            x1 = std::max(x1, q.x() + options.step);
+        }
+        const XBins bins(V, F, x0, x1, options.step);
+        // Per sample: how far below the axis the surface covering it reaches without a gap.
+        std::vector<double> below(pts.size(), 0.0);
+        std::vector<bool> covered(pts.size(), false);
+        const double gap = options.step;
+        for (std::size_t k = 0; k < pts.size(); ++k) {
+            double lo = 0, hi = 0;
+            const double c0 = pts[k].x() - 0.5 * options.step, c1 = pts[k].x() + 0.5 * options.step;
+            const auto iv = slab_intervals(V, F, bins.near(c0, c1), 1, 0, c0, c1);
+            if (run_through(iv, pts[k].y(), gap, &lo, &hi)) {
+                covered[k] = true;
+                below[k] = pts[k].y() - lo;
+            }
+        }
+        // The arm's half-thickness: the median depth below the axis from 10 to 50 % of
+        // the way in (past the hand, before the shoulder).
+        std::vector<double> arm;
+        for (std::size_t k = 0; k < pts.size(); ++k)
+            if (covered[k] && arc[k] >= 0.1 * length && arc[k] <= 0.5 * length) arm.push_back(below[k]);
+        if (arm.size() < 3) continue;
+        std::nth_element(arm.begin(), arm.begin() + arm.size() / 2, arm.end());
+        const double r = std::max(arm[arm.size() / 2], options.step);
+        const double limit = std::max(options.depth_ratio * r, r + options.min_gain);
+        // The torso: the first three samples in a row that reach deep (one alone may be a
+        // strap or a fold).
+        std::size_t hit = 0;
+        for (std::size_t k = 1; k + 2 < pts.size() && hit == 0; ++k)
+            if (covered[k] && covered[k + 1] && covered[k + 2] && std::min({below[k], below[k + 1], below[k + 2]}) > limit)
+                hit = k;
+        // The armpit is where the arm's underside meets the torso; the pivot sits over the
+        // humerus's head, a little farther out.
+        if (hit == 0) continue;
+        const double want = arc[hit] - options.pivot_offset * r;
+        std::size_t k = hit;
+        while (k > 0 && arc[k] > want) --k;
+        if (arc[k] < options.min_fraction * length) continue; // the torso reaches the forearm: not an arm in the air
+        out.push_back({j, pts[k]});
+    }
+    return out;
+}
+
+} // namespace autorig
