@@ -511,12 +511,19 @@ std::vector<int> EmbeddingProblem::search(std::size_t* expansions_out, bool* exh
             cand[nodes[k].depth - 1] = nodes[k].cand;
         }
     };
-    // Lower bound of the joints not placed whose parent is placed (placed = 0..depth-1).
+    // Lower bound of the joints not placed whose parent is placed (placed = 0..depth-1), or
+    // has a single candidate (a pin): that parent's sphere is known already.
     auto bound = [&](int depth) {
         double h = 0;
         for (int j = depth; j < R; ++j) {
-            if (m.red.parent[j] < 0 || m.red.parent[j] >= depth) continue;
-            h += m.block(j, match[m.red.parent[j]]).min;
+            const int p = m.red.parent[j];
+            if (p < 0) continue;
+            if (p < depth)
+                h += m.block(j, match[p]).min;
+            else if (m.cands[p].size() == 1)
+                h += m.block(j, m.cands[p][0]).min;
+            else
+                continue;
             if (h > m.options.max_penalty) break;
         }
         return h;

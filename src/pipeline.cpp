@@ -202,13 +202,46 @@ Points embed_and_refine(const Points& U, const Triangles& F, const Discretizatio
         again.pins.push_back({jt.name, p});
     }
     if (again.pins.size() > eopt.pins.size()) {
+        // The template's arms moved out (or in) to the roots' half-width, their chains with
+        // them: the search then scores the pinned arms as the template's own shoulders, not
+        // as bones too long or too short (BrainStem: 8,500 expansions -> a few hundred).
+        Skeleton wide = templ;
+        const Points& scaled = embedding->template_positions;
+        Eigen::Index far = 0;
+        scaled.rowwise().norm().maxCoeff(&far);
+        const double tnorm = templ.joints[static_cast<std::size_t>(far)].position.norm();
+        const double scale = tnorm > 0.0 ? scaled.row(far).norm() / tnorm : 1.0;
+        std::vector<char> moved(templ.joints.size(), 0);
+        for (const JointPin& p : again.pins) {
+            const int j = templ.find(p.joint);
+            const int m = templ.joints[static_cast<std::size_t>(j)].symmetric;
+            if (std::find_if(roots.begin(), roots.end(), [&](const LimbRoot& lr) { return lr.joint == j; }) ==
+                    roots.end() || m < 0 || moved[static_cast<std::size_t>(j)])
+                continue;
+            Vec3 other = Vec3::Zero();
+            for (const JointPin& q : again.pins)
+                if (q.joint == templ.joints[static_cast<std::size_t>(m)].name) other = q.position;
+            const double half = 0.5 * std::abs(p.position.x() - other.x()) / scale;
+            for (int side : {j, m}) {
+                const Vec3& at = templ.joints[static_cast<std::size_t>(side)].position;
+                const double dx = (at.x() >= 0 ? half : -half) - at.x();
+                std::vector<char> below(templ.joints.size(), 0);
+                below[static_cast<std::size_t>(side)] = 1;
+                for (std::size_t k = 0; k < templ.joints.size(); ++k) {
+                    const int parent = templ.joints[k].parent;
+                    if (parent >= 0 && below[static_cast<std::size_t>(parent)]) below[k] = 1;
+                    if (below[k]) wide.joints[k].position.x() += dx;
+                }
+                moved[static_cast<std::size_t>(side)] = 1;
+            }
+        }
         {
             ScopedTimer t(times, "embedding");
-            *embedding = embed_skeleton(disc, templ, bounds, again, progress);
+            *embedding = embed_skeleton(disc, wide, bounds, again, progress);
         }
         check_cancel(progress);
         ScopedTimer t(times, "refinement");
-        joints = refine_embedding(disc, templ, *embedding, ropt, progress);
+        joints = refine_embedding(disc, wide, *embedding, ropt, progress);
     }
     return joints;
 }
