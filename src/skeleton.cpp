@@ -62,7 +62,9 @@ Skeleton human() {
     b.add("hips", "", {0, 0.47, 0}, true);
     b.add("spine", "hips", {0, 0.57, -0.005});
     b.add("chest", "spine", {0, 0.72, -0.01}, true);
-    b.add("head", "chest", {0, 0.81, 0});
+    // The skull base (engines' humanoid "Head"), about chin height: 0.79-0.84 in the shared
+    // artist rigs, ~0.87 anatomically (0.81 put the neck in the head's part).
+    b.add("head", "chest", {0, 0.85, 0});
     b.add("headTop", "head", {0, 1.0, 0}, false, true);
     b.pair("UpperLeg", "hips", {0.06, 0.43, 0});
     b.pair("LowerLeg", "*UpperLeg", {0.065, 0.25, 0.015});
