@@ -73,7 +73,9 @@ RigOptions rig_options_from_json(const std::string& json, const RigOptions& base
 /// and refinement, then, when the shape shows both roots of an arm pair (limb_roots.h) and
 /// the user pinned neither, both again with those roots pinned. U  #V by 3 unit-box
 /// positions, F  #F by 3, disc: their discretization, bounds: U's box. Returns the refined
-/// joints (#J by 3, unit box); `embedding` receives the final discrete embedding.
+/// joints (#J by 3, unit box); `embedding` receives the final discrete embedding (after a
+/// second pass: of the template with its arms moved to the roots' width, so its
+/// template_positions and penalty are that template's, and the roots count as pinned).
 Points embed_and_refine(const Points& U, const Triangles& F, const Discretization& disc, const Skeleton& templ,
                         const Eigen::AlignedBox3d& bounds, const EmbeddingOptions& eopt,
                         const RefinementOptions& ropt, Embedding* embedding, const Progress* progress = nullptr,
