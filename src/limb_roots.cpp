@@ -57,15 +57,16 @@ bool run_through(const std::vector<std::pair<double, double>>& iv, double from, 
     return any;
 }
 
-// Triangles by x: bin k holds those whose x-range meets [x0 + k step, x0 + (k+1) step].
-struct XBins {
+// Triangles by one coordinate: bin k holds those whose range along `axis` meets
+// [x0 + k step, x0 + (k+1) step].
+struct Bins {
     double x0 = 0, step = 1;
     std::vector<std::vector<Eigen::Index>> bins;
-    XBins(const Points& V, const Triangles& F, double lo, double hi, double width) : x0(lo), step(width) {
+    Bins(const Points& V, const Triangles& F, int axis, double lo, double hi, double width) : x0(lo), step(width) {
         const auto n = static_cast<std::ptrdiff_t>(std::ceil((hi - lo) / width)) + 1;
         bins.resize(static_cast<std::size_t>(n));
         for (Eigen::Index f = 0; f < F.rows(); ++f) {
-            const double a = V(F(f, 0), 0), b = V(F(f, 1), 0), c = V(F(f, 2), 0);
+            const double a = V(F(f, 0), axis), b = V(F(f, 1), axis), c = V(F(f, 2), axis);
             const double mn = std::min({a, b, c}), mx = std::max({a, b, c});
             if (mx < lo || mn > hi) continue;
             const std::ptrdiff_t k0 = std::max<std::ptrdiff_t>(0, static_cast<std::ptrdiff_t>((mn - lo) / width));
@@ -97,20 +98,35 @@ std::vector<LimbRoot> find_limb_roots(const Points& V, const Triangles& F, const
     std::vector<std::vector<int>> children(J);
     for (int j = 0; j < J; ++j)
         if (templ.joints[j].parent >= 0) children[templ.joints[j].parent].push_back(j);
+    const double vertical = std::sqrt(0.5); // |cos| of 45 degrees from +Y
+    auto bone = [&](int child) -> Vec3 {
+        const Vec3 d = templ.joints[child].position - templ.joints[templ.joints[child].parent].position;
+        return d.norm() > 0.0 ? Vec3(d.normalized()) : Vec3::Zero();
+    };
     for (int j = 0; j < J; ++j) {
         const Joint& jt = templ.joints[j];
         if (jt.parent < 0 || jt.symmetric < 0 || children[j].size() != 1) continue;
         const Joint& pt = templ.joints[jt.parent];
         if (!pt.fat || children[jt.parent].size() < 3) continue;
-        const int c = children[j][0];
-        const Vec3 dir = templ.joints[c].position - jt.position;
-        if (!(dir.norm() > 0.0) || std::abs(dir.normalized().y()) > std::sqrt(0.5)) continue;
-
-        // The path from the chain's last skinned joint (the hand: a chain end the search
-        // placed itself, unlike the middle joints) through the chain to the parent.
+        const Vec3 dir = bone(children[j][0]);
+        if (dir.isZero()) continue;
+        // An arm leaves the body sideways; a leg goes down from a body that goes up (a
+        // biped's hips, not a quadruped's, whose legs join a horizontal body).
+        const bool arm = std::abs(dir.y()) <= vertical;
+        if (!arm) {
+            if (dir.y() > -vertical) continue;
+            bool upright = false;
+            for (int sib : children[jt.parent]) upright = upright || bone(sib).y() > vertical;
+            if (!upright) continue;
+        }
+        // The path from the chain's last skinned joint of the same kind (the hand; the
+        // ankle, not the toes) through the chain to the parent.
         std::vector<int> chain{j};
-        while (children[chain.back()].size() == 1 && !templ.joints[children[chain.back()][0]].tip)
-            chain.push_back(children[chain.back()][0]);
+        while (children[chain.back()].size() == 1) {
+            const int next = children[chain.back()][0];
+            if (templ.joints[next].tip || (std::abs(bone(next).y()) <= vertical) != arm) break;
+            chain.push_back(next);
+        }
         if (chain.size() < 2) continue;
         std::vector<Vec3> corners;
         for (auto it = chain.rbegin(); it != chain.rend(); ++it) corners.push_back(joints.row(*it).transpose());
@@ -130,48 +146,53 @@ std::vector<LimbRoot> find_limb_roots(const Points& V, const Triangles& F, const
         pts.push_back(corners.back());
         arc.push_back(length);
         if (!(length > 0.0)) continue;
-        // Triangles that can meet a column of the path.
-        double x0 = std::numeric_limits<double>::infinity(), x1 = -x0;
+        // Arms: vertical columns (slabs across x), probed downwards. Legs: horizontal slices
+        // (slabs across y), probed towards the body's middle.
+        const int slab = arm ? 0 : 1, probe = arm ? 1 : 0;
+        const double middle = joints(jt.parent, 0);
+        const double inwards = arm ? -1.0 : (pts.front().x() >= middle ? -1.0 : 1.0);
+        double s0 = std::numeric_limits<double>::infinity(), s1 = -s0;
         for (const Vec3& q : pts) {
-            x0 = std::min(x0, q.x() - options.step);
-            x1 = std::max(x1, q.x() + options.step);
+            s0 = std::min(s0, q[slab] - options.step);
+            s1 = std::max(s1, q[slab] + options.step);
         }
-        const XBins bins(V, F, x0, x1, options.step);
-        // Per sample: how far below the axis the surface covering it reaches without a gap.
-        std::vector<double> below(pts.size(), 0.0);
+        const Bins bins(V, F, slab, s0, s1, options.step);
+        // Per sample: how far the surface covering the axis runs inwards without a gap.
+        std::vector<double> depth(pts.size(), 0.0);
         std::vector<bool> covered(pts.size(), false);
-        const double gap = options.step;
         for (std::size_t k = 0; k < pts.size(); ++k) {
             double lo = 0, hi = 0;
-            const double c0 = pts[k].x() - 0.5 * options.step, c1 = pts[k].x() + 0.5 * options.step;
-            const auto iv = slab_intervals(V, F, bins.near(c0, c1), 1, 0, c0, c1);
-            if (run_through(iv, pts[k].y(), gap, &lo, &hi)) {
+            const double c0 = pts[k][slab] - 0.5 * options.step, c1 = pts[k][slab] + 0.5 * options.step;
+            const auto iv = slab_intervals(V, F, bins.near(c0, c1), probe, slab, c0, c1);
+            if (run_through(iv, pts[k][probe], options.step, &lo, &hi)) {
                 covered[k] = true;
-                below[k] = pts[k].y() - lo;
+                depth[k] = inwards < 0 ? pts[k][probe] - lo : hi - pts[k][probe];
             }
         }
-        // The arm's half-thickness: the median depth below the axis from 10 to 50 % of
-        // the way in (past the hand, before the shoulder).
-        std::vector<double> arm;
+        // The limb's half-thickness: the median depth from 10 to 50 % of the way in.
+        std::vector<double> own;
         for (std::size_t k = 0; k < pts.size(); ++k)
-            if (covered[k] && arc[k] >= 0.1 * length && arc[k] <= 0.5 * length) arm.push_back(below[k]);
-        if (arm.size() < 3) continue;
-        std::nth_element(arm.begin(), arm.begin() + arm.size() / 2, arm.end());
-        const double r = std::max(arm[arm.size() / 2], options.step);
+            if (covered[k] && arc[k] >= 0.1 * length && arc[k] <= 0.5 * length) own.push_back(depth[k]);
+        if (own.size() < 3) continue;
+        std::nth_element(own.begin(), own.begin() + own.size() / 2, own.end());
+        const double r = std::max(own[own.size() / 2], options.step);
         const double limit = std::max(options.depth_ratio * r, r + options.min_gain);
-        // The torso: the first three samples in a row that reach deep (one alone may be a
+        // The body: the first three samples in a row that reach deep (one alone may be a
         // strap or a fold).
         std::size_t hit = 0;
         for (std::size_t k = 1; k + 2 < pts.size() && hit == 0; ++k)
-            if (covered[k] && covered[k + 1] && covered[k + 2] && std::min({below[k], below[k + 1], below[k + 2]}) > limit)
+            if (covered[k] && covered[k + 1] && covered[k + 2] &&
+                std::min({depth[k], depth[k + 1], depth[k + 2]}) > limit)
                 hit = k;
-        // The armpit is where the arm's underside meets the torso; the pivot sits over the
-        // humerus's head, a little farther out.
         if (hit == 0) continue;
-        const double want = arc[hit] - options.pivot_offset * r;
+        // An arm's pivot sits over the humerus's head, out from the armpit; a leg's at the
+        // crotch (artists put it 0.02 of the height either side).
+        const double want = arc[hit] - (arm ? options.pivot_offset * r : 0.0);
         std::size_t k = hit;
         while (k > 0 && arc[k] > want) --k;
-        if (arc[k] < options.min_fraction * length) continue; // the torso reaches the forearm: not an arm in the air
+        // The body reaching the forearm or the knee: not a limb in the air (arms down,
+        // thighs together); left to the template.
+        if (arc[k] < (arm ? options.min_fraction : options.min_fraction_leg) * length) continue;
         out.push_back({j, pts[k]});
     }
     return out;

@@ -168,9 +168,9 @@ Points embed_and_refine(const Points& U, const Triangles& F, const Discretizatio
         ScopedTimer t(times, "refinement");
         joints = refine_embedding(disc, templ, *embedding, ropt, progress);
     }
-    // Second pass with the arm roots the shape shows (limb_roots.h) pinned, when both
-    // arms of a pair show one and the user pinned neither: the arms then start where the
-    // shoulders are, and the chest is found between them. The roots are read off the
+    // Second pass with the limb roots the shape shows (limb_roots.h) pinned, when both
+    // limbs of a pair show one and the user pinned neither: the arms then start where the
+    // shoulders are (and the chest is found between them), the legs at the crotch. The roots are read off the
     // refined first pass (off the discrete one BrainStem's worst joint was 0.105 of its
     // height against 0.087).
     std::vector<LimbRoot> roots;
@@ -202,9 +202,9 @@ Points embed_and_refine(const Points& U, const Triangles& F, const Discretizatio
         again.pins.push_back({jt.name, p});
     }
     if (again.pins.size() > eopt.pins.size()) {
-        // The template's arms moved out (or in) to the roots' half-width, their chains with
-        // them: the search then scores the pinned arms as the template's own shoulders, not
-        // as bones too long or too short (BrainStem: 8,500 expansions -> a few hundred).
+        // The template's limbs moved out (or in) to the roots' half-width, their chains with
+        // them: the search then scores the pinned limbs as the template's own, not as bones
+        // too long or too short (BrainStem's arms: 8,500 expansions -> a few hundred).
         Skeleton wide = templ;
         const Points& scaled = embedding->template_positions;
         Eigen::Index far = 0;
@@ -234,6 +234,41 @@ Points embed_and_refine(const Points& U, const Triangles& F, const Discretizatio
                 }
                 moved[static_cast<std::size_t>(side)] = 1;
             }
+        }
+        // Leg roots also say where the hips are: between them, the template's height above
+        // (the discrete hips otherwise sit in the largest spheres, which may be anywhere in
+        // the belly). Only a parent the user did not pin, of a pair of legs (bones down).
+        const std::size_t n_pins = again.pins.size();
+        for (std::size_t a = eopt.pins.size(); a < n_pins; ++a) {
+            const int j = templ.find(again.pins[a].joint);
+            const Joint& jt = templ.joints[static_cast<std::size_t>(j)];
+            const int m = jt.symmetric;
+            if (m < j) continue; // each pair once
+            const int parent = jt.parent;
+            const int child = [&] {
+                for (std::size_t k = 0; k < templ.joints.size(); ++k)
+                    if (templ.joints[k].parent == j) return static_cast<int>(k);
+                return -1;
+            }();
+            if (child < 0 || parent < 0) continue;
+            const Vec3 down = templ.joints[static_cast<std::size_t>(child)].position - jt.position;
+            if (!(down.y() < -std::sqrt(0.5) * down.norm())) continue;
+            bool taken = false;
+            for (const JointPin& q : again.pins) taken = taken || q.joint == templ.joints[static_cast<std::size_t>(parent)].name;
+            if (taken) continue;
+            Vec3 other = Vec3::Zero();
+            for (const JointPin& q : again.pins)
+                if (q.joint == templ.joints[static_cast<std::size_t>(m)].name) other = q.position;
+            const Vec3 mid = 0.5 * (again.pins[a].position + other);
+            const Vec3 tmid = 0.5 * (templ.joints[static_cast<std::size_t>(j)].position + templ.joints[static_cast<std::size_t>(m)].position);
+            Vec3 at = mid + (templ.joints[static_cast<std::size_t>(parent)].position - tmid) * scale;
+            for (int step = 0; step < 32; ++step) {
+                const double d = disc.field.distance(at);
+                const Vec3 g = disc.field.gradient(at);
+                if (d < 0.0 || !(g.norm() > 0.0)) break;
+                at -= g.normalized() * (d + 1e-3);
+            }
+            again.pins.push_back({templ.joints[static_cast<std::size_t>(parent)].name, at});
         }
         {
             ScopedTimer t(times, "embedding");

@@ -176,7 +176,7 @@ TEST_CASE("human template on the shared human characters: joints near the artist
 // arm-root pass (limb_roots.h).
 TEST_CASE("human template on brainstem (multi-piece robot)") { check_human({"brainstem"}); }
 
-TEST_CASE("arm roots: found on both arms of the human characters, near the artist's shoulders, mirrored") {
+TEST_CASE("limb roots: found on both arms and legs of the human characters, near the artist's joints, mirrored") {
     const Skeleton sk = template_skeleton("human");
     for (const char* name : {"cesiumman", "brainstem", "riggedfigure"}) {
         INFO(name);
@@ -186,21 +186,32 @@ TEST_CASE("arm roots: found on both arms of the human characters, near the artis
         const Embedding e = embed_skeleton(p.disc, sk, p.bounds);
         const Points first = refine_embedding(p.disc, sk, e);
         const std::vector<LimbRoot> roots = find_limb_roots(p.U, p.mesh.F, sk, first);
-        REQUIRE(roots.size() == 2);
+        REQUIRE(roots.size() == 4);
         const auto truth = ground_truth(name);
+        std::map<std::string, Vec3> found;
         for (const LimbRoot& lr : roots) {
             const std::string& joint = sk.joints[static_cast<std::size_t>(lr.joint)].name;
             INFO(joint);
-            CHECK((joint == "leftUpperArm" || joint == "rightUpperArm"));
+            found[joint] = lr.position;
             const Vec3 at = p.frame.to_input(lr.position);
+            // The embedding's tolerance (the artists disagree on the shoulder: neck base to
+            // shoulder ball); a leg's root is the crotch, within 0.03 of the artist's hip
+            // joint in height (its x is the first pass's leg axis).
+            const bool leg = joint.find("Leg") != std::string::npos;
             CHECK((at - truth.at(joint)).norm() / height < 0.10);
-            // Out from the chest towards its own side.
-            const double chest_x = first(sk.find("chest"), 0);
-            CHECK((joint[0] == 'l' ? lr.position.x() - chest_x : chest_x - lr.position.x()) > 0.02);
+            if (leg) CHECK(std::abs(at.y() - truth.at(joint).y()) / height < 0.03);
+            // Out from the body's middle towards its own side.
+            const double mid_x = first(sk.find(leg ? "hips" : "chest"), 0);
+            CHECK((joint[0] == 'l' ? lr.position.x() - mid_x : mid_x - lr.position.x()) > 0.02);
         }
-        const double cx = 0.5 * (roots[0].position.x() + roots[1].position.x());
-        const Vec3 mirrored(2 * cx - roots[1].position.x(), roots[1].position.y(), roots[1].position.z());
-        CHECK((roots[0].position - mirrored).norm() < 0.03);
+        for (const char* limb : {"UpperArm", "UpperLeg"}) {
+            INFO(limb);
+            REQUIRE(found.count(std::string("left") + limb) == 1);
+            REQUIRE(found.count(std::string("right") + limb) == 1);
+            const Vec3 l = found[std::string("left") + limb], r = found[std::string("right") + limb];
+            const double cx = 0.5 * (l.x() + r.x());
+            CHECK((l - Vec3(2 * cx - r.x(), r.y(), r.z())).norm() < 0.03);
+        }
     }
 }
 

@@ -1,11 +1,13 @@
 #pragma once
-// Where an arm leaves the body. The discrete embedding puts a chain's middle joints
-// along the graph path at the template's length fractions, so the upper-arm joint lands
-// wherever the template's shoulder width says, anywhere from the neck base to well out
-// on the arm. The shape itself knows better: along the arm, the mesh below the arm's
-// axis is only the arm's own thickness until the axis reaches the torso, where the
-// body below runs on to the hips. That transition is the armpit; the upper-arm joint
-// (the shoulder pivot, as engines' humanoid rigs name it) sits above it.
+// Where a limb leaves the body. The discrete embedding puts a chain's middle joints
+// along the graph path at the template's length fractions, so the upper-arm and
+// upper-leg joints land wherever the template's proportions say. The shape knows
+// better. Along an arm, the surface below the arm's axis is only the arm's own
+// thickness until the axis reaches the torso, where the body below runs on down: that
+// is the armpit, and the upper-arm joint (the shoulder pivot, as engines' humanoid rigs
+// name it) sits a little out from it. Up a leg, the surface beside the leg's axis on the
+// body's side is the leg's own until the legs meet: the crotch, where artists put the
+// upper-leg joint (within 0.02 of the height).
 #include "autorig/types.h"
 
 #include <vector>
@@ -13,37 +15,45 @@
 namespace autorig {
 
 struct LimbRootOptions {
-    double step = 0.0025;     ///< sampling step along the arm, column width, bridged gap (unit box)
-    /// The torso starts where the surface under the arm's axis reaches this many times as
-    /// far down as the arm's own half-thickness (measured on its outer half) ...
+    double step = 0.0025;     ///< sampling step along the limb, slab width, bridged gap (unit box)
+    /// The body starts where the surface from the limb's axis towards it reaches this many
+    /// times as far as the limb's own half-thickness (measured away from the body) ...
     double depth_ratio = 3.0;
-    /// ... and at least this much farther (unit box), so thin arms need a real torso.
+    /// ... and at least this much farther (unit box), so thin limbs need a real body.
     double min_gain = 0.03;
     /// The pivot lies this many arm half-thicknesses out from the armpit.
     double pivot_offset = 1.0;
-    /// Roots nearer the hand than this fraction of the hand-to-parent path are refused.
+    /// Roots nearer the hand than this fraction of the hand-to-parent path are refused ...
     double min_fraction = 0.4;
+    /// ... and leg roots nearer the ankle than this fraction of the ankle-to-hips path.
+    double min_fraction_leg = 0.6;
 };
 
 struct LimbRoot {
-    int joint = -1;                ///< full-skeleton joint index (an upper arm)
-    Vec3 position{0, 0, 0};        ///< unit box, on the path elbow -> joint -> parent
+    int joint = -1;                ///< full-skeleton joint index (an upper arm or leg)
+    Vec3 position{0, 0, 0};        ///< unit box, on the path through the chain to the parent
 };
 
-/// Arm roots: joints whose parent is a fat branching joint (three or more children),
-/// that have one child, a mirror partner, and a template bone to that child within 45
-/// degrees of horizontal (arms of a human or a centaur, not legs). For each, walks the
-/// path hand -> ... -> joint -> parent through `joints` (the hand is a chain end the
-/// search placed; middle joints only follow the template's proportions) and measures, in
-/// a thin vertical column of the surface at each step, how far down the surface runs
-/// from the axis without a gap. On the arm that is its half-thickness r (the median over
-/// 10-50 % of the way); where three steps in a row reach max(depth_ratio r, r + min_gain),
-/// the torso starts (the armpit), and the root is pivot_offset r back out along the path.
-/// Surface only, so open, hollow and many-piece meshes work. Joints with no torso found,
-/// or with the root within min_fraction of the path from the hand, are left out.
+/// Limb roots: joints whose parent is a fat branching joint (three or more children), that
+/// have one child and a mirror partner, and either
+///  - an arm: a template bone to the child within 45 degrees of horizontal; or
+///  - a leg: a bone within 45 degrees of straight down, from a parent with a child bone
+///    within 45 degrees of straight up (a biped's hips; a quadruped's legs join a
+///    horizontal body and are left alone).
+/// For each, walks the path from the chain's last joint of the same kind (the hand; the
+/// ankle, not the toes) up the chain to the parent through `joints`, and measures at each
+/// step, in a thin slab of the surface across the path (vertical for arms, horizontal for
+/// legs), how far the surface runs from the axis towards the body (down for arms, towards
+/// the parent's x for legs) without a gap. On the limb that is its half-thickness r (the
+/// median over 10-50 % of the way); where three steps in a row reach
+/// max(depth_ratio r, r + min_gain), the body starts. An arm's root is pivot_offset r back
+/// out along the path, a leg's is there. Surface only, so open, hollow and many-piece
+/// meshes work. Roots within min_fraction (legs: min_fraction_leg) of the path from its
+/// start, or with no body found, are left out.
 /// V  #V by 3 unit-box positions (+Y up, the character's left at +X), F  #F by 3;
 /// templ: the skeleton in template space (for directions); joints  #J by 3 unit-box
-/// positions (an embedding's). Deterministic; O(#F) per step along the arm.
+/// positions (an embedding's). Deterministic; O(#F) per limb plus the slab's triangles
+/// per step.
 std::vector<LimbRoot> find_limb_roots(const Points& V, const Triangles& F, const Skeleton& templ,
                                       const Points& joints, const LimbRootOptions& options = {});
 

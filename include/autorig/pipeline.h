@@ -70,12 +70,14 @@ RigOptions rig_options_from_json(const std::string& json, const RigOptions& base
 
 /// The joints found for one mesh: skeleton in the input's units and frame, and the search's record.
 /// Stages 2 and 3 on a discretized mesh, as `rig` and `embed` run them: discrete embedding
-/// and refinement, then, when the shape shows both roots of an arm pair (limb_roots.h) and
-/// the user pinned neither, both again with those roots pinned. U  #V by 3 unit-box
-/// positions, F  #F by 3, disc: their discretization, bounds: U's box. Returns the refined
-/// joints (#J by 3, unit box); `embedding` receives the final discrete embedding (after a
-/// second pass: of the template with its arms moved to the roots' width, so its
-/// template_positions and penalty are that template's, and the roots count as pinned).
+/// and refinement, then, when the shape shows both roots of an arm or leg pair
+/// (limb_roots.h) and the user pinned neither, both again with those roots pinned, the
+/// template's limbs moved to the roots' width, and the hips (unless pinned) between the leg
+/// roots at the template's height above them. U  #V by 3 unit-box positions, F  #F by 3,
+/// disc: their discretization, bounds: U's box. Returns the refined joints (#J by 3, unit
+/// box); `embedding` receives the final discrete embedding (after a second pass: of the
+/// moved template, so its template_positions and penalty are that template's, and the
+/// roots and hips count as pinned).
 Points embed_and_refine(const Points& U, const Triangles& F, const Discretization& disc, const Skeleton& templ,
                         const Eigen::AlignedBox3d& bounds, const EmbeddingOptions& eopt,
                         const RefinementOptions& ropt, Embedding* embedding, const Progress* progress = nullptr,
