@@ -114,7 +114,9 @@ std::vector<LimbRoot> find_limb_roots(const Points& V, const Triangles& F, const
         // biped's hips, not a quadruped's, whose legs join a horizontal body).
         const bool arm = std::abs(dir.y()) <= vertical;
         if (!arm) {
-            if (dir.y() > -vertical) continue;
+            // Legs from the root only: a centaur's front legs hang from a chest that has a
+            // torso above it, but they join a horse's body, not a crotch.
+            if (dir.y() > -vertical || pt.parent >= 0) continue;
             bool upright = false;
             for (int sib : children[jt.parent]) upright = upright || bone(sib).y() > vertical;
             if (!upright) continue;

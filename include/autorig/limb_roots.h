@@ -37,9 +37,9 @@ struct LimbRoot {
 /// Limb roots: joints whose parent is a fat branching joint (three or more children), that
 /// have one child and a mirror partner, and either
 ///  - an arm: a template bone to the child within 45 degrees of horizontal; or
-///  - a leg: a bone within 45 degrees of straight down, from a parent with a child bone
-///    within 45 degrees of straight up (a biped's hips; a quadruped's legs join a
-///    horizontal body and are left alone).
+///  - a leg: a bone within 45 degrees of straight down, from the root joint with a child
+///    bone within 45 degrees of straight up (a biped's hips; a quadruped's legs join a
+///    horizontal body, a centaur's front legs a chest, and are left alone).
 /// For each, walks the path from the chain's last joint of the same kind (the hand; the
 /// ankle, not the toes) up the chain to the parent through `joints`, and measures at each
 /// step, in a thin slab of the surface across the path (vertical for arms, horizontal for
