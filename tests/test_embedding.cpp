@@ -14,6 +14,7 @@
 #include <catch2/catch.hpp>
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -376,6 +377,33 @@ TEST_CASE("autorig embed writes a mesh-space skeleton; bad skeletons exit 2") {
     CHECK(sk.joints.size() == template_skeleton("human").joints.size());
     // In the OBJ's units: the head is above the hips by a good part of 1.45 m.
     CHECK(sk.joints[sk.find("head")].position.y() - sk.joints[sk.find("hips")].position.y() > 0.3);
+
+    // --json names the joints the limb-root pass fixed; a user's pin of one arm keeps that
+    // pair out of it (and stays where pinned).
+    const std::string report = std::string(AUTORIG_TEST_OUT) + "/embed_cli_report.json";
+    std::string cj = cli + " embed " + character("riggedfigure.obj") + " --skeleton human -o " + out + " --json > " +
+                     report;
+    REQUIRE(std::system(cj.c_str()) == 0);
+    {
+        std::ifstream in(report);
+        const nlohmann::json j = nlohmann::json::parse(in);
+        std::vector<std::string> shape = j["placed_from_shape"].get<std::vector<std::string>>();
+        std::sort(shape.begin(), shape.end());
+        CHECK(shape == std::vector<std::string>{"hips", "leftUpperArm", "leftUpperLeg", "rightUpperArm", "rightUpperLeg"});
+    }
+    cj = cli + " embed " + character("riggedfigure.obj") + " --skeleton human --pin leftUpperArm=0.15,1.07,0 -o " +
+         out + " --json > " + report;
+    REQUIRE(std::system(cj.c_str()) == 0);
+    {
+        std::ifstream in(report);
+        const nlohmann::json j = nlohmann::json::parse(in);
+        std::vector<std::string> shape = j["placed_from_shape"].get<std::vector<std::string>>();
+        std::sort(shape.begin(), shape.end());
+        CHECK(shape == std::vector<std::string>{"hips", "leftUpperLeg", "rightUpperLeg"});
+        const auto& p = j["positions"]["leftUpperArm"];
+        CHECK(std::abs(p[0].get<double>() - 0.15) < 1e-9);
+        CHECK(std::abs(p[1].get<double>() - 1.07) < 1e-9);
+    }
 
     const std::string bad = std::string(AUTORIG_TEST_OUT) + "/cycle.json";
     {

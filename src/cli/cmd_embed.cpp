@@ -15,6 +15,7 @@
 #include "autorig/skeleton.h"
 #include "autorig/skeleton_io.h"
 
+#include <algorithm>
 #include <cstdio>
 #include <sstream>
 
@@ -118,6 +119,14 @@ Command add_embed_command(CLI::App& app) {
             j["expansions"] = emb.expansions;
             j["exhaustive"] = emb.exhaustive;
             j["penalty"] = emb.penalty;
+            // Joints the limb-root pass fixed from the shape (pinned, but not by the user).
+            nlohmann::json from_shape = nlohmann::json::array();
+            for (std::size_t k = 0; k < emb.pinned.size(); ++k) {
+                const bool user = std::any_of(pins.begin(), pins.end(),
+                                              [&](const Pin& p) { return p.joint == out.joints[k].name; });
+                if (emb.pinned[k] && !user) from_shape.push_back(out.joints[k].name);
+            }
+            j["placed_from_shape"] = from_shape;
             nlohmann::json terms;
             for (int k = 0; k < kPenaltyTermCount; ++k) terms[penalty_term_names()[k]] = emb.terms[k];
             j["penalty_terms"] = terms;
