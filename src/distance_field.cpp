@@ -364,4 +364,15 @@ std::vector<int> DistanceField::finest_leaves() const {
     return out;
 }
 
+Vec3 step_inside(const DistanceField& field, Vec3 p, double depth, double margin, int max_steps) {
+    for (int it = 0; it < max_steps; ++it) {
+        const double d = field.distance(p);
+        if (d < depth) break;
+        const Vec3 g = field.gradient(p);
+        if (g.norm() < 1e-12) break;
+        p -= (d + margin) * g.normalized();
+    }
+    return p;
+}
+
 } // namespace autorig

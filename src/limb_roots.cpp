@@ -195,7 +195,7 @@ std::vector<LimbRoot> find_limb_roots(const Points& V, const Triangles& F, const
         // The body reaching the forearm or the knee: not a limb in the air (arms down,
         // thighs together); left to the template.
         if (arc[k] < (arm ? options.min_fraction : options.min_fraction_leg) * length) continue;
-        out.push_back({j, pts[k]});
+        out.push_back({j, pts[k], !arm});
     }
     return out;
 }

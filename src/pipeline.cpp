@@ -170,114 +170,82 @@ Points embed_and_refine(const Points& U, const Triangles& F, const Discretizatio
     }
     // Second pass with the limb roots the shape shows (limb_roots.h) pinned, when both
     // limbs of a pair show one and the user pinned neither: the arms then start where the
-    // shoulders are (and the chest is found between them), the legs at the crotch. The roots are read off the
-    // refined first pass (off the discrete one BrainStem's worst joint was 0.105 of its
-    // height against 0.087).
+    // shoulders are (and the chest is found between them), the legs at the crotch. The
+    // roots are read off the refined first pass (off the discrete one BrainStem's worst
+    // joint was 0.105 of its height against 0.087).
     std::vector<LimbRoot> roots;
     {
         ScopedTimer t(times, "limb_roots");
         roots = find_limb_roots(U, F, templ, joints);
     }
-    EmbeddingOptions again = eopt;
-    auto found = [&](int joint) {
-        for (const LimbRoot& lr : roots)
-            if (lr.joint == joint) return true;
-        return false;
+    const auto joint = [&](int j) -> const Joint& { return templ.joints[static_cast<std::size_t>(j)]; };
+    const auto user_pinned = [&](int j) {
+        return std::any_of(eopt.pins.begin(), eopt.pins.end(), [&](const JointPin& p) { return p.joint == joint(j).name; });
     };
-    for (const LimbRoot& lr : roots) {
-        const Joint& jt = templ.joints[static_cast<std::size_t>(lr.joint)];
-        bool user = false;
-        for (const JointPin& p : eopt.pins)
-            user = user || p.joint == jt.name || p.joint == templ.joints[static_cast<std::size_t>(jt.symmetric)].name;
-        if (user || !found(jt.symmetric)) continue;
-        // A root on a hollow or open shell can lie just outside: step in along the field's
-        // gradient (refinement keeps pinned joints where they are).
-        Vec3 p = lr.position;
-        for (int step = 0; step < 32; ++step) {
-            const double d = disc.field.distance(p);
-            const Vec3 g = disc.field.gradient(p);
-            if (d < 0.0 || !(g.norm() > 0.0)) break;
-            p -= g.normalized() * (d + 1e-3);
-        }
-        again.pins.push_back({jt.name, p});
+    // Pairs with both roots found and neither side pinned by the user; positions stepped
+    // inside (a root on a hollow or open shell can lie just outside, and refinement keeps
+    // pinned joints where they are).
+    struct Pair {
+        const LimbRoot* side[2];
+        Vec3 at[2];
+    };
+    std::vector<Pair> pairs;
+    for (const LimbRoot& a : roots) {
+        const int m = joint(a.joint).symmetric;
+        if (m < a.joint || user_pinned(a.joint) || user_pinned(m)) continue;
+        for (const LimbRoot& b : roots)
+            if (b.joint == m)
+                pairs.push_back({{&a, &b},
+                                 {step_inside(disc.field, a.position, 0.0, 1e-3, 32),
+                                  step_inside(disc.field, b.position, 0.0, 1e-3, 32)}});
     }
-    if (again.pins.size() > eopt.pins.size()) {
-        // The template's limbs moved out (or in) to the roots' half-width, their chains with
-        // them: the search then scores the pinned limbs as the template's own, not as bones
-        // too long or too short (BrainStem's arms: 8,500 expansions -> a few hundred).
-        Skeleton wide = templ;
-        const Points& scaled = embedding->template_positions;
-        Eigen::Index far = 0;
-        scaled.rowwise().norm().maxCoeff(&far);
-        const double tnorm = templ.joints[static_cast<std::size_t>(far)].position.norm();
-        const double scale = tnorm > 0.0 ? scaled.row(far).norm() / tnorm : 1.0;
-        std::vector<char> moved(templ.joints.size(), 0);
-        for (const JointPin& p : again.pins) {
-            const int j = templ.find(p.joint);
-            const int m = templ.joints[static_cast<std::size_t>(j)].symmetric;
-            if (std::find_if(roots.begin(), roots.end(), [&](const LimbRoot& lr) { return lr.joint == j; }) ==
-                    roots.end() || m < 0 || moved[static_cast<std::size_t>(j)])
-                continue;
-            Vec3 other = Vec3::Zero();
-            for (const JointPin& q : again.pins)
-                if (q.joint == templ.joints[static_cast<std::size_t>(m)].name) other = q.position;
-            const double half = 0.5 * std::abs(p.position.x() - other.x()) / scale;
-            for (int side : {j, m}) {
-                const Vec3& at = templ.joints[static_cast<std::size_t>(side)].position;
-                const double dx = (at.x() >= 0 ? half : -half) - at.x();
-                std::vector<char> below(templ.joints.size(), 0);
-                below[static_cast<std::size_t>(side)] = 1;
-                for (std::size_t k = 0; k < templ.joints.size(); ++k) {
-                    const int parent = templ.joints[k].parent;
-                    if (parent >= 0 && below[static_cast<std::size_t>(parent)]) below[k] = 1;
-                    if (below[k]) wide.joints[k].position.x() += dx;
-                }
-                moved[static_cast<std::size_t>(side)] = 1;
+    if (pairs.empty()) return joints;
+
+    // The template's limbs moved out (or in) to the roots' half-width, their chains with
+    // them: the search then scores the pinned limbs as the template's own, not as bones
+    // too long or too short (BrainStem's arms: 8,500 expansions -> a few hundred).
+    const Points& scaled = embedding->template_positions;
+    Eigen::Index far = 0;
+    scaled.rowwise().norm().maxCoeff(&far);
+    const double tnorm = joint(static_cast<int>(far)).position.norm();
+    const double scale = tnorm > 0.0 ? scaled.row(far).norm() / tnorm : 1.0;
+    Skeleton wide = templ;
+    EmbeddingOptions again = eopt;
+    for (const Pair& pr : pairs) {
+        const double half = 0.5 * std::abs(pr.at[0].x() - pr.at[1].x()) / scale;
+        for (int s = 0; s < 2; ++s) {
+            const int j = pr.side[s]->joint;
+            again.pins.push_back({joint(j).name, pr.at[s]});
+            const double dx = (joint(j).position.x() >= 0 ? half : -half) - joint(j).position.x();
+            std::vector<char> below(templ.joints.size(), 0); // j and its descendants (parents come first)
+            below[static_cast<std::size_t>(j)] = 1;
+            for (std::size_t k = 0; k < templ.joints.size(); ++k) {
+                const int parent = templ.joints[k].parent;
+                if (parent >= 0 && below[static_cast<std::size_t>(parent)]) below[k] = 1;
+                if (below[k]) wide.joints[k].position.x() += dx;
             }
         }
-        // Leg roots also say where the hips are: between them, the template's height above
-        // (the discrete hips otherwise sit in the largest spheres, which may be anywhere in
-        // the belly). Only a parent the user did not pin, of a pair of legs (bones down).
-        const std::size_t n_pins = again.pins.size();
-        for (std::size_t a = eopt.pins.size(); a < n_pins; ++a) {
-            const int j = templ.find(again.pins[a].joint);
-            const Joint& jt = templ.joints[static_cast<std::size_t>(j)];
-            const int m = jt.symmetric;
-            if (m < j) continue; // each pair once
-            const int parent = jt.parent;
-            const int child = [&] {
-                for (std::size_t k = 0; k < templ.joints.size(); ++k)
-                    if (templ.joints[k].parent == j) return static_cast<int>(k);
-                return -1;
-            }();
-            if (child < 0 || parent < 0) continue;
-            const Vec3 down = templ.joints[static_cast<std::size_t>(child)].position - jt.position;
-            if (!(down.y() < -std::sqrt(0.5) * down.norm())) continue;
-            bool taken = false;
-            for (const JointPin& q : again.pins) taken = taken || q.joint == templ.joints[static_cast<std::size_t>(parent)].name;
-            if (taken) continue;
-            Vec3 other = Vec3::Zero();
-            for (const JointPin& q : again.pins)
-                if (q.joint == templ.joints[static_cast<std::size_t>(m)].name) other = q.position;
-            const Vec3 mid = 0.5 * (again.pins[a].position + other);
-            const Vec3 tmid = 0.5 * (templ.joints[static_cast<std::size_t>(j)].position + templ.joints[static_cast<std::size_t>(m)].position);
-            Vec3 at = mid + (templ.joints[static_cast<std::size_t>(parent)].position - tmid) * scale;
-            for (int step = 0; step < 32; ++step) {
-                const double d = disc.field.distance(at);
-                const Vec3 g = disc.field.gradient(at);
-                if (d < 0.0 || !(g.norm() > 0.0)) break;
-                at -= g.normalized() * (d + 1e-3);
-            }
-            again.pins.push_back({templ.joints[static_cast<std::size_t>(parent)].name, at});
-        }
-        {
-            ScopedTimer t(times, "embedding");
-            *embedding = embed_skeleton(disc, wide, bounds, again, progress);
-        }
-        check_cancel(progress);
-        ScopedTimer t(times, "refinement");
-        joints = refine_embedding(disc, wide, *embedding, ropt, progress);
     }
+    // Leg roots also say where the hips are: between them, the template's height above
+    // (the discrete hips otherwise sit in the largest spheres, which may be anywhere in
+    // the belly), unless pinned already (by the user, or for another pair of legs).
+    for (const Pair& pr : pairs) {
+        const int parent = joint(pr.side[0]->joint).parent;
+        if (!pr.side[0]->leg || std::any_of(again.pins.begin(), again.pins.end(),
+                                            [&](const JointPin& p) { return p.joint == joint(parent).name; }))
+            continue;
+        const Vec3 mid = 0.5 * (pr.at[0] + pr.at[1]);
+        const Vec3 tmid = 0.5 * (joint(pr.side[0]->joint).position + joint(pr.side[1]->joint).position);
+        again.pins.push_back(
+            {joint(parent).name, step_inside(disc.field, mid + (joint(parent).position - tmid) * scale, 0.0, 1e-3, 32)});
+    }
+    {
+        ScopedTimer t(times, "embedding");
+        *embedding = embed_skeleton(disc, wide, bounds, again, progress);
+    }
+    check_cancel(progress);
+    ScopedTimer t(times, "refinement");
+    joints = refine_embedding(disc, wide, *embedding, ropt, progress);
     return joints;
 }
 

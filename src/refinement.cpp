@@ -287,14 +287,7 @@ struct Refiner {
     void push_inside(Points& X, const std::vector<bool>& fixed) const {
         for (int j = 0; j < J; ++j) {
             if (!fixed.empty() && fixed[j]) continue;
-            for (int it = 0; it < 20; ++it) {
-                Vec3 p = X.row(j).transpose();
-                double d = disc.field.distance(p);
-                if (d < -1e-4) break;
-                Vec3 g = disc.field.gradient(p);
-                if (g.norm() < 1e-12) break;
-                X.row(j) = (p - (d + 0.002) * g.normalized()).transpose();
-            }
+            X.row(j) = step_inside(disc.field, X.row(j).transpose(), -1e-4, 0.002, 20).transpose();
             // On thin or hollow shells the gradient can circle without getting in: fall
             // back to the farthest inside point towards the parent (parents come first, so
             // it was handled), or the nearest sphere centre for the root.

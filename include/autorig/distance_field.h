@@ -65,6 +65,11 @@ DistanceField build_distance_field(const Points& V, const Triangles& F,
                                    const DistanceFieldOptions& options = {},
                                    const Progress* progress = nullptr);
 
+/// Steps p into the mesh along the field's gradient, p -= (d + margin) g/|g|, while
+/// distance(p) >= depth, at most max_steps times (stops where the gradient vanishes). On thin
+/// or hollow shells p may still be outside afterwards: check distance() of the result.
+Vec3 step_inside(const DistanceField& field, Vec3 p, double depth, double margin, int max_steps);
+
 class TriangleBVH;
 class WindingNumber;
 /// The same from acceleration structures built once over the same mesh (the rest of

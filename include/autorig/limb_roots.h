@@ -32,6 +32,7 @@ struct LimbRootOptions {
 struct LimbRoot {
     int joint = -1;                ///< full-skeleton joint index (an upper arm or leg)
     Vec3 position{0, 0, 0};        ///< unit box, on the path through the chain to the parent
+    bool leg = false;              ///< a leg's root (the crotch), else an arm's
 };
 
 /// Limb roots: joints whose parent is a fat branching joint (three or more children), that
