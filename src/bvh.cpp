@@ -1,6 +1,7 @@
 #include "autorig/bvh.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 
@@ -118,14 +119,66 @@ int TriangleBVH::build(int begin, int end, int depth) {
         nodes_[id].end = end;
         return id;
     }
+    // Binned surface-area heuristic on the widest centroid axis: tighter boxes than a median
+    // split, so a closest-point ball meets fewer of them. Deterministic (ties by index).
     int axis;
     centroids.sizes().maxCoeff(&axis);
-    const int mid = (begin + end) / 2;
-    // Median split on the widest centroid axis; ties broken by index so the tree is deterministic.
-    std::nth_element(order_.begin() + begin, order_.begin() + mid, order_.begin() + end, [&](int a, int b) {
-        const double ca = tri_box_[a].center()[axis], cb = tri_box_[b].center()[axis];
-        return ca < cb || (ca == cb && a < b);
-    });
+    const double c_lo = centroids.min()[axis], c_ext = centroids.sizes()[axis];
+    int mid = (begin + end) / 2;
+    if (c_ext > 0) {
+        constexpr int kBins = 16;
+        std::array<Eigen::AlignedBox3d, kBins> bin_box;
+        std::array<int, kBins> bin_count{};
+        auto bin_of = [&](int f) {
+            const int b = static_cast<int>((tri_box_[f].center()[axis] - c_lo) / c_ext * kBins);
+            return std::clamp(b, 0, kBins - 1);
+        };
+        for (int i = begin; i < end; ++i) {
+            const int b = bin_of(order_[i]);
+            bin_box[b].extend(tri_box_[order_[i]]);
+            ++bin_count[b];
+        }
+        auto area = [](const Eigen::AlignedBox3d& b) {
+            if (b.isEmpty()) return 0.0;
+            const Vec3 e = b.sizes();
+            return e.x() * e.y() + e.y() * e.z() + e.z() * e.x();
+        };
+        std::array<double, kBins> right_cost{};
+        Eigen::AlignedBox3d acc;
+        int cnt = 0;
+        for (int b = kBins - 1; b > 0; --b) {
+            acc.extend(bin_box[b]);
+            cnt += bin_count[b];
+            right_cost[b] = area(acc) * cnt;
+        }
+        acc.setEmpty();
+        cnt = 0;
+        double best = std::numeric_limits<double>::infinity();
+        int best_split = -1;
+        for (int b = 0; b < kBins - 1; ++b) {
+            acc.extend(bin_box[b]);
+            cnt += bin_count[b];
+            if (cnt == 0 || cnt == end - begin) continue;
+            const double cost = area(acc) * cnt + right_cost[b + 1];
+            if (cost < best) {
+                best = cost;
+                best_split = b;
+            }
+        }
+        if (best_split >= 0) {
+            const auto first_right = std::stable_partition(order_.begin() + begin, order_.begin() + end,
+                                                           [&](int f) { return bin_of(f) <= best_split; });
+            mid = static_cast<int>(first_right - order_.begin());
+        }
+    }
+    if (mid == begin || mid == end || c_ext <= 0) {
+        mid = (begin + end) / 2;
+        // Median split on the widest centroid axis; ties broken by index so the tree is deterministic.
+        std::nth_element(order_.begin() + begin, order_.begin() + mid, order_.begin() + end, [&](int a, int b) {
+            const double ca = tri_box_[a].center()[axis], cb = tri_box_[b].center()[axis];
+            return ca < cb || (ca == cb && a < b);
+        });
+    }
     const int left = build(begin, mid, depth + 1);
     const int right = build(mid, end, depth + 1);
     nodes_[id].left = left;
