@@ -32,15 +32,17 @@ public:
         for (int i = 0; i < n; ++i) cells_[index(cell_of(P.row(i).transpose()))].push_back(i);
     }
 
-    /// Distance from q to the nearest point, and that point.
-    Vec3 nearest(const Vec3& q) const {
+    /// q minus the nearest point to q; false (and `offset` untouched) when no point is nearer
+    /// than sqrt(max_sq): a search capped at the radius that matters reads a few cells.
+    /// Precondition: !empty().
+    bool offset_to_nearest(const Vec3& q, double max_sq, Vec3& offset) const {
         const Eigen::Vector3i c = cell_of(q);
-        double best = std::numeric_limits<double>::infinity();
+        double best = max_sq;
         int best_i = -1;
         const int max_ring = std::max({dims_[0], dims_[1], dims_[2]});
         for (int ring = 0; ring <= max_ring; ++ring) {
             // Points in ring k are at least (k - 1) h away (q may lie outside the grid).
-            if (best_i >= 0 && (ring - 1) * h_ > std::sqrt(best)) break;
+            if ((best_i >= 0 || std::isfinite(best)) && (ring - 1) * h_ > std::sqrt(best)) break;
             for (int x = std::max(0, c[0] - ring); x <= std::min(dims_[0] - 1, c[0] + ring); ++x)
                 for (int y = std::max(0, c[1] - ring); y <= std::min(dims_[1] - 1, c[1] + ring); ++y) {
                     // Only the ring's shell: inside the x-y shell every z, else its two z caps.
@@ -58,7 +60,9 @@ public:
                     }
                 }
         }
-        return best_i >= 0 ? Vec3(P_.row(best_i).transpose()) : q;
+        if (best_i < 0) return false;
+        offset = q - P_.row(best_i).transpose();
+        return true;
     }
     bool empty() const { return P_.rows() == 0; }
 
@@ -101,9 +105,13 @@ struct Refiner {
         for (int k = 0; k < kBoneSamples; ++k) {
             double f = double(k) / kBoneSamples;
             Vec3 c = (X.row(i) * (1 - f) + X.row(p) * f).transpose();
-            double med = medial.empty() ? 0.0 : (c - medial.nearest(c)).norm();
             double depth = -disc.field.distance(c);
-            double pen = sqr(std::min(med, 0.001 + std::max(0.0, opt.surface_depth - depth)));
+            const double a = 0.001 + std::max(0.0, opt.surface_depth - depth);
+            if (a <= 0.003) continue; // min(med, a)^2 cannot pass the threshold below
+            // Only min(med, a) matters: look for medial points nearer than a.
+            Vec3 mv(0, 0, 0);
+            const double med = medial.empty() ? 0.0 : medial.offset_to_nearest(c, a * a, mv) ? mv.norm() : a;
+            double pen = sqr(std::min(med, a));
             if (pen > sqr(0.003)) out += pen / kBoneSamples;
         }
         return out;
@@ -208,10 +216,11 @@ struct Refiner {
         for (int k = 0; k < kBoneSamples; ++k) {
             double f = double(k) / kBoneSamples;
             Vec3 c = (X.row(i) * (1 - f) + X.row(p) * f).transpose();
-            Vec3 mv = medial.empty() ? Vec3::Zero() : Vec3(c - medial.nearest(c));
-            double med = mv.norm();
             double depth = -disc.field.distance(c);
             double a = 0.001 + std::max(0.0, opt.surface_depth - depth);
+            if (a <= 0.003) continue; // the penalty, at most a^2, is under the threshold below
+            Vec3 mv = Vec3::Zero();
+            const double med = medial.empty() ? 0.0 : medial.offset_to_nearest(c, a * a, mv) ? mv.norm() : a;
             Vec3 g = Vec3::Zero();
             double pen;
             if (med < a) {
