@@ -13,40 +13,41 @@
 #include <cstdlib>
 #include <cstring>
 #include <string>
+#include <cstdint>
+#include <sys/mman.h>
 #include <unistd.h>
 #endif
 
 namespace {
 
-#if defined(__linux__) && defined(__GLIBC__)
-/// Runs the program again, once, with glibc's transparent-huge-page heap
-/// (GLIBC_TUNABLES=glibc.malloc.hugetlb=1, read only at start-up). The field, graph and
+#if defined(__linux__) && defined(__GLIBC__) && !defined(__SANITIZE_ADDRESS__)
+/// Transparent huge pages for the heap, without a second start. The field, graph and
 /// solver arrays are touched once each; in 4 KiB pages that is thousands of page faults,
-/// which on virtual machines cost a fifth of a small mesh's run (docs/pipeline.md).
-/// Left alone when the variable already names the tunable (the user's choice, or the
-/// second start); if the exec fails the program simply goes on.
-void reexec_with_huge_pages(char** argv) {
-    // AUTORIG_REEXEC guards against a loop where the loader drops the tunable (setuid).
-    if (std::getenv("AUTORIG_REEXEC")) {
-        ::unsetenv("AUTORIG_REEXEC");
-        return;
-    }
+/// which on virtual machines cost a fifth of a small mesh's run (docs/pipeline.md). Where
+/// the kernel gives huge pages only on request (the usual "madvise" setting), the heap is
+/// grown once by kHeapReserve of untouched address space (no memory is committed until
+/// used) and that range is marked MADV_HUGEPAGE. Kept in the heap by the mallopt calls in
+/// main. Left alone when GLIBC_TUNABLES names glibc.malloc.hugetlb (the user's choice);
+/// if any step fails the program simply goes on with small pages.
+void advise_huge_pages() {
     const char* tunables = std::getenv("GLIBC_TUNABLES");
     if (tunables && std::strstr(tunables, "glibc.malloc.hugetlb")) return;
-    const std::string value = tunables && *tunables ? std::string(tunables) + ":glibc.malloc.hugetlb=1"
-                                                    : std::string("glibc.malloc.hugetlb=1");
-    if (::setenv("GLIBC_TUNABLES", value.c_str(), 1) != 0 || ::setenv("AUTORIG_REEXEC", "1", 1) != 0) return;
-    ::execv("/proc/self/exe", argv);
-    ::unsetenv("AUTORIG_REEXEC"); // the exec failed: go on in this process
+    constexpr std::size_t kHeapReserve = std::size_t(192) << 20; // under M_MMAP_THRESHOLD
+    constexpr std::uintptr_t kHuge = std::uintptr_t(2) << 20;
+    const auto before = reinterpret_cast<std::uintptr_t>(::sbrk(0));
+    void* block = std::malloc(kHeapReserve);
+    if (!block) return;
+    std::free(block); // returns to the heap's top, not to the system (M_TRIM_THRESHOLD)
+    const auto after = reinterpret_cast<std::uintptr_t>(::sbrk(0));
+    const std::uintptr_t lo = (before + kHuge - 1) & ~(kHuge - 1);
+    if (after <= lo + kHuge) return; // served by mmap, or too little: nothing to advise
+    ::madvise(reinterpret_cast<void*>(lo), (after - lo) & ~(kHuge - 1), MADV_HUGEPAGE);
 }
 #endif
 
 } // namespace
 
 int main(int argc, char** argv) {
-#if defined(__linux__) && defined(__GLIBC__)
-    reexec_with_huge_pages(argv);
-#endif
 #if defined(__GLIBC__)
     // The stages allocate and free many large arrays; by default glibc maps each block of
     // 128 KiB or more afresh and returns freed memory at once, and on virtual machines the
@@ -54,6 +55,9 @@ int main(int argc, char** argv) {
     // memory in the heap for reuse instead (peak memory is unchanged).
     mallopt(M_MMAP_THRESHOLD, 256 << 20);
     mallopt(M_TRIM_THRESHOLD, 512 << 20);
+#endif
+#if defined(__linux__) && defined(__GLIBC__) && !defined(__SANITIZE_ADDRESS__)
+    advise_huge_pages(); // (a sanitizer's allocator does not use the glibc heap)
 #endif
     using namespace autorig::cli;
     CLI::App app{"autorig: automatic rigging of 3D characters (mesh + skeleton template -> rigged glTF)"};
