@@ -338,6 +338,7 @@ Points refine_joints(const Discretization& disc, const Skeleton& sk, const Point
     for (int i = 1; i < J; ++i) bone_locals[i] = rf.local_of({i, sk.joints[i].parent});
 
     for (int iter = 0; iter < options.iterations; ++iter) {
+        const Points before = X;
         check_cancel(progress);
         report_progress(progress, "refinement", double(iter) / options.iterations);
         Points G = rf.gradient(X, all, single, fixed);
@@ -349,6 +350,9 @@ Points refine_joints(const Discretization& disc, const Skeleton& sk, const Point
             Points Gb = rf.gradient(X, moved, locs, fixed);
             rf.line_search(X, Gb, bone_locals[i]);
         }
+        // A round that moved nothing leaves every later round the same inputs, so it would
+        // move nothing again: stop (the result is the same as running all rounds).
+        if (X == before) break;
     }
     rf.push_inside(X, fixed);
     report_progress(progress, "refinement", 1.0);
