@@ -95,8 +95,15 @@ std::string read_file(const std::string& path, std::size_t max_bytes) {
         throw InputError(path + ": file too large (" + std::to_string(size) + " bytes, limit " +
                          std::to_string(max_bytes) + ")");
     std::string data;
-    if (!ec) data.reserve(static_cast<std::size_t>(size));
-    data.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+    if (!ec) {
+        // One read of the known size (assigning from stream iterators builds the string by
+        // doubling and copies it again: a third of an OBJ's load time).
+        data.resize(static_cast<std::size_t>(size));
+        in.read(data.data(), static_cast<std::streamsize>(size));
+        data.resize(static_cast<std::size_t>(in.gcount()));
+        if (!in) return data; // shorter than its size said (truncated while reading): what there was
+    }
+    data.append(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()); // the rest, or all for a pipe
     return data;
 }
 

@@ -11,6 +11,8 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cerrno>
+#include <cstdlib>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
@@ -317,11 +319,17 @@ HeaderCounts check_counts_against_size(const std::string& path, const std::strin
                 }
                 ++nv;
             } else if (p + 1 < end && data[p] == 'f' && (data[p + 1] == ' ' || data[p + 1] == '\t')) {
-                const std::string line = data.substr(p + 2, end - p - 2);
-                std::istringstream ls(line);
+                // Tokens as std::istream >> std::string splits them, read as std::atoll does.
+                std::size_t q = p + 2;
                 std::string tok;
-                while (ls >> tok) {
-                    const long long idx = std::atoll(tok.c_str());
+                for (;;) {
+                    auto space = [](char c) { return c == ' ' || (c >= '\t' && c <= '\r'); }; // isspace, "C" locale
+                    while (q < end && space(data[q])) ++q;
+                    if (q >= end) break;
+                    const std::size_t t = q;
+                    while (q < end && !space(data[q])) ++q;
+                    tok.assign(data, t, q - t);
+                    const long long idx = std::strtoll(tok.c_str(), nullptr, 10);
                     const long long n = static_cast<long long>(nv);
                     if (idx == 0 || idx > n || idx < -n)
                         fail(path, "line " + std::to_string(line_no) + ": face refers to vertex " + tok.substr(0, tok.find('/')) +
@@ -361,6 +369,226 @@ HeaderCounts check_counts_against_size(const std::string& path, const std::strin
     return counts;
 }
 
+// ---------------------------------------------------------------------------------------------
+// OBJ without OpenMesh's stream machinery (which spends about 480 instructions per byte: 6 ms
+// for a 150 KB demo mesh, 0.15 s at 100k triangles). It makes exactly the importer calls
+// OpenMesh 9's OBJ reader makes for the files it understands: two passes (vertex data,
+// then faces), positions, normals and texture coordinates rounded to float, negative
+// indices counted from the lines seen so far, a corner's texture coordinate and normal
+// set on its vertex even when the face is dropped, repeated corners removed, faces of
+// fewer than three corners skipped. Anything it is not sure to read the same way (a
+// number that is not plain decimal, an out-of-range value, a malformed corner, old Mac
+// line ends, control characters) makes it give up, and OpenMesh reads the file instead.
+namespace obj {
+
+bool is_space(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\n'; }
+
+// A plain decimal number [+-]?(d+[.d*]|.d+)([eE][+-]?d+)? at the start of [p, end), parsed
+// as std::istream >> double would (strtod in the C locale, failing on overflow and
+// underflow), then rounded to float as OpenMesh stores it. Advances p past it.
+bool number(const char*& p, const char* end, float* out) {
+    const char* q = p;
+    if (q < end && (*q == '+' || *q == '-')) ++q;
+    const char* digits = q;
+    while (q < end && std::isdigit(static_cast<unsigned char>(*q))) ++q;
+    bool any = q > digits;
+    if (q < end && *q == '.') {
+        ++q;
+        const char* frac = q;
+        while (q < end && std::isdigit(static_cast<unsigned char>(*q))) ++q;
+        any = any || q > frac;
+    }
+    if (!any) return false;
+    if (q < end && (*q == 'e' || *q == 'E')) {
+        ++q;
+        if (q < end && (*q == '+' || *q == '-')) ++q;
+        const char* exp = q;
+        while (q < end && std::isdigit(static_cast<unsigned char>(*q))) ++q;
+        if (q == exp) return false;
+    }
+    if (q < end && !is_space(*q)) return false; // "1.0abc", "1,5", "0x1p3"
+    const std::string token(p, q);
+    errno = 0;
+    char* stop = nullptr;
+    const double v = std::strtod(token.c_str(), &stop);
+    // Beyond float's range the conversion is undefined: not plain either.
+    if (errno == ERANGE || stop != token.c_str() + token.size() || !(std::abs(v) <= 3.0e38)) return false;
+    *out = static_cast<float>(v);
+    p = q;
+    return true;
+}
+
+void skip_spaces(const char*& p, const char* end) {
+    while (p < end && is_space(*p)) ++p;
+}
+
+// One corner index field: [+-]?d+ fitting an int.
+bool index(const char* p, const char* end, int* out) {
+    const char* q = p;
+    bool neg = false;
+    if (q < end && (*q == '+' || *q == '-')) neg = *q++ == '-';
+    if (q == end) return false;
+    long long v = 0;
+    for (; q < end; ++q) {
+        if (!std::isdigit(static_cast<unsigned char>(*q))) return false;
+        v = v * 10 + (*q - '0');
+        if (v > 2147483647LL) return false;
+    }
+    *out = static_cast<int>(neg ? -v : v);
+    return true;
+}
+
+struct Line {
+    const char* begin;
+    const char* end;
+};
+
+// Lines as std::getline splits them, trimmed of " \t\r\n" at both ends; false for text
+// OpenMesh might split or trim differently.
+bool lines(const std::string& data, std::vector<Line>& out) {
+    const char* p = data.data();
+    const char* end = p + data.size();
+    while (p < end) {
+        const char* e = static_cast<const char*>(std::memchr(p, '\n', static_cast<std::size_t>(end - p)));
+        if (!e) e = end;
+        const char* b = p;
+        const char* t = e;
+        while (b < t && is_space(*b)) ++b;
+        while (t > b && is_space(t[-1])) --t;
+        for (const char* c = b; c < t; ++c) {
+            const unsigned char u = static_cast<unsigned char>(*c);
+            if (u == '\r' || (u < 0x20 && u != '\t') || u == 0x7f) return false;
+        }
+        if (b < t && *b != '#') out.push_back({b, t});
+        p = e < end ? e + 1 : end;
+    }
+    return true;
+}
+
+// The line's keyword, one of those the reader knows, or kOther.
+enum Keyword { kV, kVt, kVn, kF, kOther };
+Keyword keyword(const char*& p, const char* end) {
+    const char* k = p;
+    while (p < end && !is_space(*p)) ++p;
+    const std::size_t n = static_cast<std::size_t>(p - k);
+    if (n == 1 && k[0] == 'v') return kV;
+    if (n == 1 && k[0] == 'f') return kF;
+    if (n == 2 && k[0] == 'v' && k[1] == 't') return kVt;
+    if (n == 2 && k[0] == 'v' && k[1] == 'n') return kVn;
+    return kOther;
+}
+
+} // namespace obj
+
+/// Reads OBJ text into `importer` the way OpenMesh would; false (importer in any state)
+/// when the text holds something this reader does not handle.
+bool read_obj(const std::string& data, RawImporter& importer) {
+    std::vector<obj::Line> text;
+    if (!obj::lines(data, text)) return false;
+    std::vector<OpenMesh::Vec3f> normals;
+    std::vector<OpenMesh::Vec2f> texcoords;
+    std::vector<OpenMesh::Vec3f> texcoords3d;
+    std::size_t n_v = 0;
+    for (const obj::Line& line : text) {
+        const char* p = line.begin;
+        n_v += obj::keyword(p, line.end) == obj::kV;
+    }
+    importer.points.reserve(n_v);
+    importer.normals.reserve(n_v);
+    importer.texcoords.reserve(n_v);
+    importer.has_normal.reserve(n_v);
+    importer.has_texcoord.reserve(n_v);
+    // Pass 1: vertex data.
+    for (const obj::Line& line : text) {
+        const char* p = line.begin;
+        const obj::Keyword key = obj::keyword(p, line.end);
+        if (key == obj::kV || key == obj::kVn) {
+            OpenMesh::Vec3f v;
+            for (int k = 0; k < 3; ++k) {
+                obj::skip_spaces(p, line.end);
+                if (!obj::number(p, line.end, &v[k])) return false;
+            }
+            if (key == obj::kV) importer.add_vertex(v); // further numbers (colours) are not read
+            else normals.push_back(v);
+        } else if (key == obj::kVt) {
+            OpenMesh::Vec3f t;
+            for (int k = 0; k < 2; ++k) {
+                obj::skip_spaces(p, line.end);
+                if (!obj::number(p, line.end, &t[k])) return false;
+            }
+            texcoords.push_back(OpenMesh::Vec2f(t[0], t[1]));
+            obj::skip_spaces(p, line.end);
+            if (p < line.end) {
+                if (!obj::number(p, line.end, &t[2])) return false;
+                texcoords3d.push_back(t);
+            }
+        }
+    }
+    // Pass 2: faces. Other keywords (o, g, s, usemtl, mtllib, vc, ...) carry nothing the
+    // importer keeps.
+    int n_positions = 0, n_texcoords = 0, n_normals = 0;
+    OpenMesh::IO::BaseImporter::VHandles corners;
+    for (const obj::Line& line : text) {
+        const char* p = line.begin;
+        const obj::Keyword key = obj::keyword(p, line.end);
+        if (key == obj::kV) {
+            ++n_positions;
+        } else if (key == obj::kVt) {
+            ++n_texcoords;
+        } else if (key == obj::kVn) {
+            ++n_normals;
+        } else if (key == obj::kF) {
+            corners.clear();
+            for (;;) {
+                obj::skip_spaces(p, line.end);
+                if (p == line.end) break;
+                const char* t = p;
+                while (p < line.end && !obj::is_space(*p)) ++p;
+                // Up to three fields v[/vt[/vn]]; the vertex field is required.
+                const char* fields[3][2];
+                int n_fields = 0;
+                for (const char* f = t;;) {
+                    const char* slash = std::find(f, p, '/');
+                    if (n_fields == 3) return false;
+                    fields[n_fields][0] = f;
+                    fields[n_fields][1] = slash;
+                    ++n_fields;
+                    if (slash == p) break;
+                    f = slash + 1;
+                }
+                int v = 0;
+                if (!obj::index(fields[0][0], fields[0][1], &v)) return false;
+                if (v < 0) v = n_positions + v + 1;
+                const VertexHandle vh(v - 1);
+                corners.push_back(vh);
+                for (int k = 1; k < n_fields; ++k) {
+                    if (fields[k][0] == fields[k][1]) continue; // "v//vn": no texture coordinate
+                    int value = 0;
+                    if (!obj::index(fields[k][0], fields[k][1], &value)) return false;
+                    if (k == 1) {
+                        if (value < 0) value = n_texcoords + value + 1;
+                        if (!texcoords.empty() && static_cast<unsigned>(value - 1) < texcoords.size()) {
+                            importer.set_texcoord(vh, texcoords[static_cast<std::size_t>(value - 1)]);
+                            if (static_cast<unsigned>(value - 1) < texcoords3d.size())
+                                importer.set_texcoord(vh, texcoords3d[static_cast<std::size_t>(value - 1)]);
+                        }
+                    } else {
+                        if (value < 0) value = n_normals + value + 1;
+                        if (static_cast<unsigned>(value - 1) < normals.size())
+                            importer.set_normal(vh, normals[static_cast<std::size_t>(value - 1)]);
+                    }
+                }
+            }
+            // Repeated corners removed, the first of each kept.
+            auto last = corners.end();
+            for (auto it = corners.begin(); it != last; ++it) last = std::remove(it + 1, last, *it);
+            corners.erase(last, corners.end());
+            if (corners.size() > 2) importer.add_face(corners);
+        }
+    }
+    return true;
+}
+
 std::mutex openmesh_mutex; // OpenMesh's IO manager and log streams are global state
 
 Mesh load_with_openmesh(const std::string& path, const std::string& ext, const LoadOptions& options) {
@@ -370,7 +598,14 @@ Mesh load_with_openmesh(const std::string& path, const std::string& ext, const L
     RawImporter importer;
     importer.max_triangles = options.max_triangles;
     bool ok = false;
-    {
+    if (ext == "obj" && !options.openmesh_obj) {
+        ok = read_obj(data, importer);
+        if (!ok) {
+            importer = RawImporter();
+            importer.max_triangles = options.max_triangles;
+        }
+    }
+    if (!ok) {
         std::lock_guard<std::mutex> lock(openmesh_mutex);
         omerr().disable();
         omlog().disable();

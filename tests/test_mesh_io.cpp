@@ -7,7 +7,9 @@
 #include <catch2/catch.hpp>
 
 #include <algorithm>
+#include <chrono>
 #include <fstream>
+#include <sstream>
 
 using namespace autorig;
 using autorig::test::data;
@@ -80,4 +82,123 @@ TEST_CASE("unknown extension and unreadable content throw InputError naming the 
         CHECK(std::string(e.what()).find("garbage.ply") != std::string::npos);
     }
     CHECK_THROWS_AS(load_mesh(data("formats/does-not-exist.obj")), InputError);
+}
+
+namespace {
+
+// The two readers must agree bit for bit: positions, faces, and normals and UVs where
+// every vertex has them.
+void require_same_mesh(const Mesh& a, const Mesh& b) {
+    REQUIRE(a.V.rows() == b.V.rows());
+    CHECK((a.V.array() == b.V.array()).all());
+    REQUIRE(a.F.rows() == b.F.rows());
+    CHECK((a.F.array() == b.F.array()).all());
+    REQUIRE(a.N.rows() == b.N.rows());
+    if (a.N.rows() != 0) CHECK((a.N.array() == b.N.array()).all());
+    REQUIRE(a.UV.rows() == b.UV.rows());
+    if (a.UV.rows() != 0) CHECK((a.UV.array() == b.UV.array()).all());
+}
+
+LoadOptions openmesh_reader() {
+    LoadOptions o;
+    o.openmesh_obj = true;
+    return o;
+}
+
+} // namespace
+
+TEST_CASE("OBJ: autorig's reader gives exactly OpenMesh's mesh, on real files and on OBJ's corner cases") {
+    std::vector<std::string> files = {data("formats/shape.obj"), data("anim/cragl-cube/cube.obj")};
+    for (const char* name : {"brainstem", "cesiumman", "fox", "riggedfigure"})
+        files.push_back(data(std::string("characters/") + name + ".obj"));
+    for (const char* name : {"anime_female", "cheb", "human_half_male", "test"})
+        files.push_back(data(std::string("pinocchio/meshes/") + name + ".obj"));
+    // Negative and relative indices, v//vn, mixed 2D/3D texture coordinates (OpenMesh indexes
+    // its 3D list separately), repeated corners, two-corner faces, attributes out of range,
+    // colours after positions, CRLF, tabs, comments, ignored keywords, no final newline,
+    // attributes set again by a later face, scientific notation.
+    const std::vector<std::pair<std::string, std::string>> cases = {
+        {"neg", "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf -4 -3 -2 -1\n"},
+        {"vn", "v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 1\nvn 0 0 -1\nf 1//1 2//2 3//1\n"},
+        {"vt", "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 0 1\nf 1/1 2/2 3/3\n"},
+        {"vt3d", "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0 0.5\nvt 1 0\nvt 0 1 0.25\nvn 0 0 1\nf 1/1/1 2/2/1 3/3/1\n"},
+        {"crlf", "v 0 0 0\r\nv 1 0 0\r\nv 0 1 0\r\nv 1 1 0\r\nf 1 2 3\r\nf 2 4 3\r\n"},
+        {"misc", "# c\n  v\t0 0 0  \nv 1 0 0 # x\no a\ng b\ns 1\nusemtl m\nmtllib none.mtl\nv 0 1 0\n\nf 1 2 3\n"},
+        {"colors", "v 0 0 0 1 0 0\nv 1 0 0 0 1 0\nv 0 1 0 0 0 1\nf 1 2 3\n"},
+        {"dup", "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nf 1 2 2 3\nf 1 1 2\nf 2 4 3 4\n"},
+        {"two", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2\nf 1 2 3\n"},
+        {"sci", "v 1e-3 2.5E+2 -3.\nv .5 +1 -0\nv 0.0 1.0e0 0\nf 1 2 3\n"},
+        {"oob_attr", "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0.5 0.5\nvn 0 0 1\nf 1/5/7 2/1/1 3/1/1\n"},
+        {"slash", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1/ 2/ 3/\n"},
+        {"plus", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf +1 +2 +3\n"},
+        {"negvt", "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 0 1\nf 1/-3 2/-2 3/-1\n"},
+        {"vt_after", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\nvt 0 0\nvt 1 1\nvt 0 1\nf 3/1 2/2 1/3\n"},
+        {"nonl", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3"},
+        {"keywords", "v 0 0 0\nv 1 0 0\nv 0 1 0\nF 1 2 3\nf 1 2 3\nfo 1 2 3\n"},
+        {"precision", "v 0.1234567890123456789 0.3 0.7\nv 1e38 0 0\nv 0 1 0\nf 1 2 3\n"},
+        {"vn_again", "v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 1 0 0\nvn 0 1 0\nf 1//1 2//1 3//1\nf 1//2 3//2 2//2\n"},
+        // Handed to OpenMesh: a four-field corner, a lone CR, a bad normal, a vertical tab.
+        {"fourfield", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1/1/1/1 2 3\n"},
+        {"lone_cr", "v 0 0 0\nv 1 0 0\nv 0 1 0\rv 1 1 1\nf 1 2 3\n"},
+        {"vn_bad", "v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 abc\nf 1 2 3\n"},
+        {"vtab", "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0 \x0b\nf 1 2 3\n"},
+    };
+    for (const auto& [name, text] : cases) {
+        const std::string path = autorig::test::out("obj_reader_" + name + ".obj");
+        std::ofstream(path, std::ios::binary) << text;
+        files.push_back(path);
+    }
+    for (const std::string& f : files) {
+        INFO(f);
+        require_same_mesh(load_mesh(f), load_mesh(f, openmesh_reader()));
+    }
+    // The UVs of "vt" flip to glTF's origin; the negative indices of "neg" make a quad.
+    const Mesh vt = load_mesh(autorig::test::out("obj_reader_vt.obj"));
+    REQUIRE(vt.UV.rows() == 3);
+    CHECK(vt.UV(1, 0) == 1.0);
+    CHECK(vt.UV(2, 1) == 0.0);
+    CHECK(load_mesh(autorig::test::out("obj_reader_neg.obj")).F.rows() == 2);
+    // Bad input still fails the same way, naming the file.
+    for (const char* bad : {"garbage.obj", "inf.obj", "oob.obj", "obj_negative_index.obj", "obj_truncated.obj"}) {
+        const std::string path = std::string(AUTORIG_TESTS_DIR) + "/bad-inputs/" + bad;
+        std::string ours, theirs;
+        try { load_mesh(path); } catch (const InputError& e) { ours = e.what(); }
+        try { load_mesh(path, openmesh_reader()); } catch (const InputError& e) { theirs = e.what(); }
+        CHECK_FALSE(ours.empty());
+        CHECK(ours == theirs);
+    }
+}
+
+TEST_CASE("OBJ: autorig's reader is the one that runs (the whole load at least 1.5x faster than through OpenMesh's)") {
+    // A 100k-triangle OBJ: grid of quads with normals and UVs.
+    std::ostringstream text;
+    const int n = 224;
+    for (int i = 0; i <= n; ++i)
+        for (int j = 0; j <= n; ++j) text << "v " << i * 0.01 << " " << j * 0.01 << " " << ((i * j) % 7) * 0.001 << "\n";
+    for (int i = 0; i <= n; ++i)
+        for (int j = 0; j <= n; ++j) text << "vt " << i / double(n) << " " << j / double(n) << "\n";
+    text << "vn 0 0 1\n";
+    for (int i = 0; i < n; ++i)
+        for (int j = 0; j < n; ++j) {
+            const int a = i * (n + 1) + j + 1, b = a + n + 1;
+            text << "f " << a << "/" << a << "/1 " << b << "/" << b << "/1 " << b + 1 << "/" << b + 1 << "/1 " << a + 1
+                 << "/" << a + 1 << "/1\n";
+        }
+    const std::string path = autorig::test::out("obj_reader_grid.obj");
+    std::ofstream(path, std::ios::binary) << text.str();
+    auto seconds = [&](const LoadOptions& o) {
+        const auto t0 = std::chrono::steady_clock::now();
+        const Mesh m = load_mesh(path, o);
+        CHECK(m.F.rows() == 2 * n * n);
+        return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    };
+    // Fastest of three, interleaved (the machine's speed drifts).
+    double ours = 1e9, theirs = 1e9;
+    for (int r = 0; r < 3; ++r) {
+        ours = std::min(ours, seconds(LoadOptions{}));
+        theirs = std::min(theirs, seconds(openmesh_reader()));
+    }
+    INFO("autorig " << ours << " s, OpenMesh " << theirs << " s");
+    CHECK(ours * 1.5 < theirs); // measured 1.9-2.0x; reading the file, checks and arrays are shared
+    require_same_mesh(load_mesh(path), load_mesh(path, openmesh_reader()));
 }

@@ -12,9 +12,14 @@ struct LoadOptions {
     /// Refuse inputs larger than this many triangles (0 = no limit); guards memory
     /// against lying headers.
     std::size_t max_triangles = 50'000'000;
+    /// OBJ through OpenMesh's reader even where autorig's own reads it (the same mesh,
+    /// about 10x slower; for comparison). autorig's reader makes the calls OpenMesh's
+    /// would and hands anything unusual to OpenMesh anyway.
+    bool openmesh_obj = false;
 };
 
-/// Reads OBJ, OFF, PLY, STL (OpenMesh IO) or glTF/GLB (tinygltf: every triangle
+/// Reads OBJ (autorig's reader, OpenMesh's for what it does not handle), OFF, PLY, STL
+/// (OpenMesh IO) or glTF/GLB (tinygltf: every triangle
 /// primitive of the default scene, node transforms applied, UVs/normals/materials kept).
 /// Polygons are fan-triangulated. Texture coordinates follow glTF (origin top-left):
 /// OBJ/PLY/OFF coordinates are flipped vertically on reading.
