@@ -33,4 +33,5 @@ endfunction()
 autorig_fuzz_target(fuzz_skeleton autorig_fuzz_skeleton)
 autorig_fuzz_target(fuzz_motion autorig_fuzz_motion)
 autorig_fuzz_target(fuzz_mesh autorig_fuzz_mesh)
+autorig_fuzz_target(fuzz_obj autorig_fuzz_mesh) # autorig's OBJ reader against OpenMesh's
 autorig_fuzz_target(fuzz_gltf autorig_fuzz_gltf autorig_fuzz_mesh autorig_fuzz_skeleton)
