@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <limits>
 #include <sstream>
 #include <unordered_map>
 
@@ -100,7 +101,10 @@ Skeleton parse_skeleton_json(const std::string& text, const std::string& source)
                 s.parent = p.get<std::string>();
                 if (s.parent.empty()) throw InputError(wj + ": empty parent name (use null for the root)");
             } else if (p.is_number_integer()) {
-                long long k = p.get<long long>();
+                // 18446744073709551615 must not wrap to -1 (the root).
+                const long long k = p.is_number_unsigned() && p.get<unsigned long long>() > 9223372036854775807ULL
+                                        ? std::numeric_limits<long long>::max()
+                                        : p.get<long long>();
                 if (k == -1) {
                     // root, as in files that store indices
                 } else if (k < 0 || k >= static_cast<long long>(specs.size())) {

@@ -184,6 +184,11 @@ TEST_CASE("JSON skeletons are put parents first and validated") {
     fails(R"({"joints": [{"name": "a", "parent": null, "position": [0,0]},
                          {"name": "b", "parent": "a", "position": [0,1,0]}]})", "position");
     fails(R"({"joints": [ )", "invalid JSON");
+    // An index of 2^64 - 1 is out of range, not -1 (the root) after a wrap.
+    fails(R"({"joints": [{"name": "a", "parent": null, "position": [0,0,0]},
+                         {"name": "b", "parent": 18446744073709551615, "position": [0,1,0]}]})", "out of range");
+    fails(R"({"joints": [{"name": "a", "parent": null, "position": [0,0,0]},
+                         {"name": "b", "parent": 7, "position": [0,1,0]}]})", "out of range");
     CHECK_THROWS_AS(load_skeleton(out_path("does_not_exist.json")), InputError);
 }
 
