@@ -50,6 +50,9 @@ public:
                     const int step = shell || ring == 0 ? 1 : 2 * ring;
                     for (int z = c[2] - ring; z <= c[2] + ring; z += step) {
                         if (z < 0 || z >= dims_[2]) continue;
+                        // A cell farther than the best so far holds nothing nearer (a small
+                        // margin for rounding: pruning must never drop the nearest).
+                        if (cell_distance_sq(x, y, z, q) > best * (1.0 + 1e-6) + 1e-20) continue;
                         for (int i : cells_[index({x, y, z})]) {
                             double d = (P_.row(i).transpose() - q).squaredNorm();
                             if (d < best || (d == best && i < best_i)) {
@@ -67,6 +70,16 @@ public:
     bool empty() const { return P_.rows() == 0; }
 
 private:
+    double cell_distance_sq(int x, int y, int z, const Vec3& q) const {
+        const int cell[3] = {x, y, z};
+        double d2 = 0.0;
+        for (int k = 0; k < 3; ++k) {
+            const double lo = lo_[k] + cell[k] * h_, hi = lo + h_;
+            const double g = q[k] < lo ? lo - q[k] : (q[k] > hi ? q[k] - hi : 0.0);
+            d2 += g * g;
+        }
+        return d2;
+    }
     Eigen::Vector3i cell_of(const Vec3& p) const {
         Eigen::Vector3i c;
         for (int k = 0; k < 3; ++k)
