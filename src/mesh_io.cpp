@@ -322,8 +322,8 @@ HeaderCounts check_counts_against_size(const std::string& path, const std::strin
                 // Tokens as std::istream >> std::string splits them, read as std::atoll does.
                 std::size_t q = p + 2;
                 std::string tok;
+                auto space = [](char c) { return c == ' ' || (c >= '\t' && c <= '\r'); }; // isspace, "C" locale
                 for (;;) {
-                    auto space = [](char c) { return c == ' ' || (c >= '\t' && c <= '\r'); }; // isspace, "C" locale
                     while (q < end && space(data[q])) ++q;
                     if (q >= end) break;
                     const std::size_t t = q;
@@ -438,9 +438,23 @@ bool index(const char* p, const char* end, int* out) {
     return true;
 }
 
+// The line's keyword, one of those the reader knows, or kOther.
+enum Keyword { kV, kVt, kVn, kF, kOther };
+Keyword keyword(const char*& p, const char* end) {
+    const char* k = p;
+    while (p < end && !is_space(*p)) ++p;
+    const std::size_t n = static_cast<std::size_t>(p - k);
+    if (n == 1 && k[0] == 'v') return kV;
+    if (n == 1 && k[0] == 'f') return kF;
+    if (n == 2 && k[0] == 'v' && k[1] == 't') return kVt;
+    if (n == 2 && k[0] == 'v' && k[1] == 'n') return kVn;
+    return kOther;
+}
+
 struct Line {
-    const char* begin;
+    const char* begin; ///< just after the keyword
     const char* end;
+    Keyword key;
 };
 
 // Lines as std::getline splits them, trimmed of " \t\r\n" at both ends; false for text
@@ -459,23 +473,13 @@ bool lines(const std::string& data, std::vector<Line>& out) {
             const unsigned char u = static_cast<unsigned char>(*c);
             if (u == '\r' || (u < 0x20 && u != '\t') || u == 0x7f) return false;
         }
-        if (b < t && *b != '#') out.push_back({b, t});
+        if (b < t && *b != '#') {
+            const Keyword key = keyword(b, t);
+            out.push_back({b, t, key});
+        }
         p = e < end ? e + 1 : end;
     }
     return true;
-}
-
-// The line's keyword, one of those the reader knows, or kOther.
-enum Keyword { kV, kVt, kVn, kF, kOther };
-Keyword keyword(const char*& p, const char* end) {
-    const char* k = p;
-    while (p < end && !is_space(*p)) ++p;
-    const std::size_t n = static_cast<std::size_t>(p - k);
-    if (n == 1 && k[0] == 'v') return kV;
-    if (n == 1 && k[0] == 'f') return kF;
-    if (n == 2 && k[0] == 'v' && k[1] == 't') return kVt;
-    if (n == 2 && k[0] == 'v' && k[1] == 'n') return kVn;
-    return kOther;
 }
 
 } // namespace obj
@@ -488,11 +492,8 @@ bool read_obj(const std::string& data, RawImporter& importer) {
     std::vector<OpenMesh::Vec3f> normals;
     std::vector<OpenMesh::Vec2f> texcoords;
     std::vector<OpenMesh::Vec3f> texcoords3d;
-    std::size_t n_v = 0;
-    for (const obj::Line& line : text) {
-        const char* p = line.begin;
-        n_v += obj::keyword(p, line.end) == obj::kV;
-    }
+    const auto n_v = static_cast<std::size_t>(
+        std::count_if(text.begin(), text.end(), [](const obj::Line& l) { return l.key == obj::kV; }));
     importer.points.reserve(n_v);
     importer.normals.reserve(n_v);
     importer.texcoords.reserve(n_v);
@@ -501,7 +502,7 @@ bool read_obj(const std::string& data, RawImporter& importer) {
     // Pass 1: vertex data.
     for (const obj::Line& line : text) {
         const char* p = line.begin;
-        const obj::Keyword key = obj::keyword(p, line.end);
+        const obj::Keyword key = line.key;
         if (key == obj::kV || key == obj::kVn) {
             OpenMesh::Vec3f v;
             for (int k = 0; k < 3; ++k) {
@@ -530,7 +531,7 @@ bool read_obj(const std::string& data, RawImporter& importer) {
     OpenMesh::IO::BaseImporter::VHandles corners;
     for (const obj::Line& line : text) {
         const char* p = line.begin;
-        const obj::Keyword key = obj::keyword(p, line.end);
+        const obj::Keyword key = line.key;
         if (key == obj::kV) {
             ++n_positions;
         } else if (key == obj::kVt) {
