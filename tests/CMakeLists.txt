@@ -17,6 +17,8 @@ file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/out)
 set(AUTORIG_SLOW_TESTS test_batch test_rig_cli)
 
 # Every tests/test_<name>.cpp is one executable; each TEST_CASE is one ctest entry.
+# `--warn NoTests` makes an entry whose filter matches no test case fail instead of
+# passing with nothing run (a ';' in a test name once split ten entries that way).
 file(GLOB AUTORIG_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
 foreach(src ${AUTORIG_TEST_SOURCES})
   get_filename_component(name ${src} NAME_WE)
@@ -26,9 +28,9 @@ foreach(src ${AUTORIG_TEST_SOURCES})
   target_compile_definitions(${name} PRIVATE ${AUTORIG_TEST_DEFS})
   add_dependencies(${name} autorig_cli)
   if(name IN_LIST AUTORIG_SLOW_TESTS)
-    catch_discover_tests(${name} TEST_PREFIX "${name}:" PROPERTIES TIMEOUT 600 LABELS slow)
+    catch_discover_tests(${name} TEST_PREFIX "${name}:" EXTRA_ARGS --warn NoTests PROPERTIES TIMEOUT 600 LABELS slow)
   else()
-    catch_discover_tests(${name} TEST_PREFIX "${name}:" PROPERTIES TIMEOUT 300)
+    catch_discover_tests(${name} TEST_PREFIX "${name}:" EXTRA_ARGS --warn NoTests PROPERTIES TIMEOUT 300)
   endif()
 endforeach()
 

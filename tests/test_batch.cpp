@@ -108,7 +108,7 @@ TEST_CASE("batch: good files rigged, bad ones reported, exit 3, reruns skip, --f
     CHECK(j2["summary"]["skipped"] == 0);
 }
 
-TEST_CASE("batch: editing a file the options name (penalty weights) re-rigs; an untouched one is skipped") {
+TEST_CASE("batch: editing a file the options name (penalty weights) re-rigs, an untouched one is skipped") {
     const fs::path in = fs::path(out("batch_files_in"));
     fs::remove_all(in);
     fs::create_directories(in);
@@ -139,7 +139,7 @@ TEST_CASE("batch: editing a file the options name (penalty weights) re-rigs; an 
     CHECK(j["summary"]["skipped"] == 0);
 }
 
-TEST_CASE("batch: -j1 and -j2 outputs are byte-identical; shards cover every file once") {
+TEST_CASE("batch: -j1 and -j2 outputs are byte-identical, shards cover every file once") {
     const fs::path in = make_input_folder("batch_det_in");
     const fs::path o1 = fs::path(out("batch_j1")), o2 = fs::path(out("batch_j2"));
     fs::remove_all(o1);
@@ -211,7 +211,7 @@ TEST_CASE("batch: an interrupted run leaves no partial output and a rerun comple
     CHECK(ok + skipped == 6);
 }
 
-TEST_CASE("batch: sidecar and config options apply per file; bad sidecar is that file's failure") {
+TEST_CASE("batch: sidecar and config options apply per file, bad sidecar is that file's failure") {
     const fs::path in = fs::path(out("batch_cfg_in"));
     fs::remove_all(in);
     fs::create_directories(in / "quad");

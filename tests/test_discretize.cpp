@@ -314,7 +314,7 @@ TEST_CASE("discretization does not depend on the thread count", "[discretize]") 
           std::vector<std::string>{"winding_number", "bvh", "distance_field", "medial", "sphere_packing", "graph"});
 }
 
-TEST_CASE("small separate pieces are reported, not fatal; bad options are InputErrors", "[discretize]") {
+TEST_CASE("small separate pieces are reported, not fatal, bad options are InputErrors", "[discretize]") {
     // A big capsule and a small far-away ball (an "eye").
     Shape body = test::capsule(Vec3(0.45, 0.5, 0.5), 0.3, 0.12);
     const Shape eye = test::sphere(Vec3(0.5, 0.85, 0.5), 0.04, 16, 32);
@@ -387,7 +387,7 @@ test::Shape join_shapes(test::Shape a, const test::Shape& b) {
 }
 } // namespace
 
-TEST_CASE("pieces that nearly touch are bridged into one body; far pieces are not", "[discretize]") {
+TEST_CASE("pieces that nearly touch are bridged into one body, far pieces are not", "[discretize]") {
     // Two capsules end to end along x (an upper arm and a forearm modelled apart).
     const double r = 0.08, half = 0.15;
     auto pair_with_gap = [&](double gap) {

@@ -366,7 +366,7 @@ TEST_CASE("penalty_vector is the search's own measure and is deterministic") {
     CHECK((a.joints - b.joints).norm() == 0.0);
 }
 
-TEST_CASE("autorig embed writes a mesh-space skeleton; bad skeletons exit 2") {
+TEST_CASE("autorig embed writes a mesh-space skeleton, bad skeletons exit 2") {
     const std::string out = std::string(AUTORIG_TEST_OUT) + "/embed_cli.json";
     std::remove(out.c_str());
     const std::string cli = AUTORIG_CLI;

@@ -80,7 +80,7 @@ TEST_CASE("chamfer metrics on hand-made joint sets") {
     CHECK_THROWS_AS(chamfer_joint_to_joint(Points(0, 3), points_of(c)), InputError);
 }
 
-TEST_CASE("the artist's own joints and weights score perfectly; a moved joint shows its distance") {
+TEST_CASE("the artist's own joints and weights score perfectly, a moved joint shows its distance") {
     for (const std::string name : {"cesiumman", "fox"}) {
         INFO(name);
         const Reference ref = load_reference(reference(name));

@@ -139,7 +139,7 @@ TEST_CASE("write_atomically: a failing writer leaves the old file and no tempora
     CHECK(entries(d) == std::vector<std::string>{"result.txt"});
 }
 
-TEST_CASE("check_output_not_input: same file by path, spelling or inode; others pass") {
+TEST_CASE("check_output_not_input: same file by path, spelling or inode, others pass") {
     const std::string d = fresh_dir("same_check");
     const std::string a = d + "/a.obj";
     spit(a, "v 0 0 0\n");

@@ -74,7 +74,7 @@ TEST_CASE("built-in templates are valid, hips-rooted and use the documented name
     CHECK_THROWS_AS(template_skeleton("octopus"), InputError);
 }
 
-TEST_CASE("templates: the head, hands and toes own their skin; left is +X; pairs mirror") {
+TEST_CASE("templates: the head, hands and toes own their skin, left is +X, pairs mirror") {
     for (const std::string& name : template_names()) {
         Skeleton sk = template_skeleton(name);
         INFO(name);

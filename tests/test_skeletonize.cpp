@@ -389,7 +389,7 @@ TEST_CASE("reuse: unchanged mesh gives the old joints, a moved limb changes only
     }
 }
 
-TEST_CASE("cli: skeletonize writes a skeleton file; rig --skeleton auto and --reuse") {
+TEST_CASE("cli: skeletonize writes a skeleton file, rig --skeleton auto and --reuse") {
     const std::string obj = test::out("skel_star.obj");
     write_obj(obj, star());
     const std::string sk = test::out("skel_star.json");
