@@ -62,10 +62,15 @@ bool run_through(const std::vector<std::pair<double, double>>& iv, double from, 
 struct Bins {
     double x0 = 0, step = 1;
     std::vector<std::vector<Eigen::Index>> bins;
-    Bins(const Points& V, const Triangles& F, int axis, double lo, double hi, double width) : x0(lo), step(width) {
+    /// `subset`: only these triangles (all when null).
+    Bins(const Points& V, const Triangles& F, int axis, double lo, double hi, double width,
+         const std::vector<Eigen::Index>* subset = nullptr)
+        : x0(lo), step(width) {
         const auto n = static_cast<std::ptrdiff_t>(std::ceil((hi - lo) / width)) + 1;
         bins.resize(static_cast<std::size_t>(n));
-        for (Eigen::Index f = 0; f < F.rows(); ++f) {
+        const Eigen::Index count = subset ? static_cast<Eigen::Index>(subset->size()) : F.rows();
+        for (Eigen::Index i = 0; i < count; ++i) {
+            const Eigen::Index f = subset ? (*subset)[static_cast<std::size_t>(i)] : i;
             const double a = V(F(f, 0), axis), b = V(F(f, 1), axis), c = V(F(f, 2), axis);
             const double mn = std::min({a, b, c}), mx = std::max({a, b, c});
             if (mx < lo || mn > hi) continue;
@@ -196,6 +201,97 @@ std::vector<LimbRoot> find_limb_roots(const Points& V, const Triangles& F, const
         // thighs together); left to the template.
         if (arc[k] < (arm ? options.min_fraction : options.min_fraction_leg) * length) continue;
         out.push_back({j, pts[k], !arm});
+    }
+    return out;
+}
+
+namespace {
+
+// Where a limb widens: along base -> tip (and reach beyond, until the surface ends), the
+// size profile falls to its narrowest (sought from forearm_from of x_ref, the first pass's
+// joint along the axis, to half way from it to the tip), then rises to its widest; the
+// point is where it has risen `fraction` of the way. False when it does not widen enough.
+bool widening_point(const Points& V, const Triangles& F, const Vec3& base, const Vec3& tip, const Vec3& joint,
+                    const WristOptions& options, Vec3* out) {
+    // The frame: x from base to tip, y as near +Y as it can be.
+    const Vec3 axis = tip - base;
+    const double L = axis.norm();
+    if (!(L > 4.0 * options.step)) return false;
+    const Vec3 d = axis / L;
+    Vec3 u = Vec3::UnitY() - d * d.y();
+    if (u.norm() < 0.1) u = Vec3::UnitZ() - d * d.z();
+    u.normalize();
+    const Vec3 w = d.cross(u);
+    Points P(V.rows(), 3);
+    for (Eigen::Index v = 0; v < V.rows(); ++v) {
+        const Vec3 q = V.row(v).transpose() - base;
+        P.row(v) << q.dot(d), q.dot(u), q.dot(w);
+    }
+    const double end = L * (1.0 + options.reach), cap = options.cap * L;
+    std::vector<Eigen::Index> near;
+    for (Eigen::Index f = 0; f < F.rows(); ++f) {
+        Eigen::AlignedBox3d b;
+        for (int c = 0; c < 3; ++c) b.extend(Vec3(P.row(F(f, c)).transpose()));
+        if (b.max().x() < 0.0 || b.min().x() > end) continue;
+        if (b.min().y() > cap || b.max().y() < -cap || b.min().z() > cap || b.max().z() < -cap) continue;
+        near.push_back(f);
+    }
+    const Bins bins(P, F, 0, 0.0, end, options.step, &near);
+    const double x_ref = (joint - base).dot(d);
+    // Size per sample, -1 where the axis is off the surface; past the first-pass joint the
+    // first such sample is the end of the limb.
+    const int n = static_cast<int>(std::ceil(end / options.step));
+    std::vector<double> size(static_cast<std::size_t>(n), -1.0);
+    auto at = [&](int k) { return (k + 0.5) * options.step; };
+    for (int k = 0; k < n; ++k) {
+        const double c0 = at(k) - 0.5 * options.step, c1 = at(k) + 0.5 * options.step;
+        const std::vector<Eigen::Index> faces = bins.near(c0, c1);
+        double s = -1.0;
+        for (int a : {1, 2}) {
+            double lo = 0, hi = 0;
+            if (run_through(slab_intervals(P, F, faces, a, 0, c0, c1), 0.0, options.step, &lo, &hi))
+                s = std::max(s, std::min(hi - lo, 2.0 * cap));
+        }
+        if (s < 0.0 && at(k) > x_ref) break;
+        size[static_cast<std::size_t>(k)] = s;
+    }
+    int kmin = -1;
+    for (int k = 0; k < n; ++k) {
+        if (at(k) > x_ref + 0.5 * (L - x_ref)) break;
+        if (at(k) < options.forearm_from * x_ref || size[k] < 0.0) continue;
+        if (kmin < 0 || size[k] < size[kmin]) kmin = k;
+    }
+    if (kmin < 0) return false;
+    int kmax = kmin;
+    for (int k = kmin; k < n && size[k] >= 0.0; ++k)
+        if (size[k] > size[kmax]) kmax = k;
+    if (!(size[kmax] >= options.min_widening * size[kmin])) return false;
+    const double want = size[kmin] + options.fraction * (size[kmax] - size[kmin]);
+    int kw = kmin;
+    while (kw < kmax && size[kw] < want) ++kw;
+    *out = base + d * at(kw);
+    return true;
+}
+
+} // namespace
+
+std::vector<Wrist> find_wrists(const Points& V, const Triangles& F, const Skeleton& templ, const Points& joints,
+                               const std::vector<LimbRoot>& roots, const WristOptions& options) {
+    std::vector<Wrist> out;
+    const int J = static_cast<int>(templ.joints.size());
+    if (joints.rows() != J || F.rows() == 0) return out;
+    std::vector<std::vector<int>> children(J);
+    for (int j = 0; j < J; ++j)
+        if (templ.joints[j].parent >= 0) children[templ.joints[j].parent].push_back(j);
+    auto row = [&](int j) -> Vec3 { return joints.row(j).transpose(); };
+    for (const LimbRoot& root : roots) {
+        if (root.leg || root.joint < 0 || root.joint >= J) continue;
+        std::vector<int> chain{root.joint};
+        while (children[chain.back()].size() == 1) chain.push_back(children[chain.back()][0]);
+        if (chain.size() < 4 || !templ.joints[chain.back()].tip) continue;
+        const int tip = chain.back(), wrist = chain[chain.size() - 2], elbow = chain[chain.size() - 3];
+        Vec3 at;
+        if (widening_point(V, F, row(elbow), row(tip), row(wrist), options, &at)) out.push_back({wrist, at});
     }
     return out;
 }

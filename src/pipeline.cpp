@@ -239,6 +239,30 @@ Points embed_and_refine(const Points& U, const Triangles& F, const Discretizatio
         again.pins.push_back(
             {joint(parent).name, step_inside(disc.field, mid + (joint(parent).position - tmid) * scale, 0.0, 1e-3, 32)});
     }
+    // Wrists where the hands widen (limb_roots.h), for arms whose roots are pinned, when
+    // both wrists of a pair show one and the user pinned neither. They are read off the
+    // first pass; the elbow then follows at the template's share of shoulder -> wrist.
+    std::vector<LimbRoot> arm_roots;
+    for (const Pair& pr : pairs)
+        if (!pr.side[0]->leg) arm_roots.insert(arm_roots.end(), {*pr.side[0], *pr.side[1]});
+    std::vector<Wrist> wrists;
+    if (!arm_roots.empty()) {
+        ScopedTimer t(times, "limb_roots");
+        wrists = find_wrists(U, F, templ, joints, arm_roots);
+    }
+    for (const Wrist& a : wrists) {
+        const int m = joint(a.joint).symmetric;
+        if (m < a.joint || user_pinned(a.joint) || user_pinned(m)) continue;
+        for (const Wrist& b : wrists) {
+            if (b.joint != m) continue;
+            // Inside, or not at all (a wrist between two pieces of a shell may stay out).
+            const Vec3 pa = step_inside(disc.field, a.position, 0.0, 1e-3, 32);
+            const Vec3 pb = step_inside(disc.field, b.position, 0.0, 1e-3, 32);
+            if (disc.field.distance(pa) >= 0.0 || disc.field.distance(pb) >= 0.0) continue;
+            again.pins.push_back({joint(a.joint).name, pa});
+            again.pins.push_back({joint(b.joint).name, pb});
+        }
+    }
     {
         ScopedTimer t(times, "embedding");
         *embedding = embed_skeleton(disc, wide, bounds, again, progress);

@@ -177,16 +177,37 @@ TEST_CASE("human template on the shared human characters: joints near the artist
 // arm-root pass (limb_roots.h).
 TEST_CASE("human template on brainstem (multi-piece robot)") { check_human({"brainstem"}); }
 
+namespace {
+
+// A shared character's first pass (embedding and refinement alone: what embed_and_refine
+// reads the limb roots and wrists from) and the roots found on it.
+struct FirstPass {
+    const Prepared* p = nullptr;
+    double height = 0;
+    Points joints;
+    std::vector<LimbRoot> roots;
+};
+
+FirstPass first_pass(const std::string& name, const Skeleton& sk) {
+    FirstPass fp;
+    fp.p = &prepare(character(name + ".obj"));
+    fp.height = fp.p->mesh.V.col(1).maxCoeff() - fp.p->mesh.V.col(1).minCoeff();
+    fp.joints = refine_embedding(fp.p->disc, sk, embed_skeleton(fp.p->disc, sk, fp.p->bounds));
+    fp.roots = find_limb_roots(fp.p->U, fp.p->mesh.F, sk, fp.joints);
+    return fp;
+}
+
+} // namespace
+
 TEST_CASE("limb roots: found on both arms and legs of the human characters, near the artist's joints, mirrored") {
     const Skeleton sk = template_skeleton("human");
     for (const char* name : {"cesiumman", "brainstem", "riggedfigure"}) {
         INFO(name);
-        const Prepared& p = prepare(character(std::string(name) + ".obj"));
-        const double height = p.mesh.V.col(1).maxCoeff() - p.mesh.V.col(1).minCoeff();
-        // From a first pass alone (what embed_and_refine reads them from).
-        const Embedding e = embed_skeleton(p.disc, sk, p.bounds);
-        const Points first = refine_embedding(p.disc, sk, e);
-        const std::vector<LimbRoot> roots = find_limb_roots(p.U, p.mesh.F, sk, first);
+        const FirstPass fp = first_pass(name, sk);
+        const Prepared& p = *fp.p;
+        const double height = fp.height;
+        const Points& first = fp.joints;
+        const std::vector<LimbRoot>& roots = fp.roots;
         REQUIRE(roots.size() == 4);
         const auto truth = ground_truth(name);
         std::map<std::string, Vec3> found;
@@ -214,6 +235,93 @@ TEST_CASE("limb roots: found on both arms and legs of the human characters, near
             CHECK((l - Vec3(2 * cx - r.x(), r.y(), r.z())).norm() < 0.03);
         }
     }
+}
+
+TEST_CASE("wrists: where the hands widen, nearer the artist's wrists than the first pass's hands") {
+    const Skeleton sk = template_skeleton("human");
+    // The characters whose map names the artist's hands (BrainStem's does not).
+    double sum_found = 0.0, sum_before = 0.0;
+    for (const char* name : {"cesiumman", "riggedfigure"}) {
+        INFO(name);
+        const FirstPass fp = first_pass(name, sk);
+        const Prepared& p = *fp.p;
+        const double height = fp.height;
+        const Points& first = fp.joints;
+        const std::vector<Wrist> wrists = find_wrists(p.U, p.mesh.F, sk, first, fp.roots);
+        REQUIRE(wrists.size() == 2);
+        const auto truth = ground_truth(name);
+        for (const Wrist& w : wrists) {
+            const std::string& joint = sk.joints[static_cast<std::size_t>(w.joint)].name;
+            INFO(joint);
+            REQUIRE(joint.find("Hand") != std::string::npos);
+            const double found = (p.frame.to_input(w.position) - truth.at(joint)).norm() / height;
+            const double before =
+                (p.frame.to_input(first.row(w.joint).transpose()) - truth.at(joint)).norm() / height;
+            INFO("found " << found << ", first pass " << before);
+            CHECK(found < 0.02);
+            CHECK(found < before + 0.002); // none notably worse (CesiumMan's were good already)
+            sum_found += found;
+            sum_before += before;
+        }
+    }
+    CHECK(sum_found < 0.6 * sum_before); // and the four together nearer
+}
+
+TEST_CASE("wrists: a box hand on a tapering forearm, the wrist at the step") {
+    // One arm along +X: a forearm tapering from half-size 0.05 to 0.04 over x in [0, 0.3],
+    // a hand box of half-size 0.04 by 0.08 over [0.3, 0.45]. A chain shoulder -> elbow ->
+    // wrist -> tip with the wrist put (as a first pass might) at x = 0.38, on the hand.
+    struct BoxMesh {
+        Points V = Points(0, 3);
+        Triangles F = Triangles(0, 3);
+    };
+    // A box from x0 to x1 whose half-sizes (y around 0.5, z around 0) go from h0, w0 to h1, w1.
+    auto box = [](BoxMesh& m, double x0, double x1, double h0, double h1, double w0, double w1) {
+        const Eigen::Index b = m.V.rows();
+        m.V.conservativeResize(b + 8, 3);
+        for (int i = 0; i < 8; ++i) {
+            const bool far = i & 1;
+            const double x = far ? x1 : x0, h = far ? h1 : h0, w = far ? w1 : w0;
+            m.V.row(b + i) << x, (i & 2 ? h : -h) + 0.5, (i & 4 ? w : -w);
+        }
+        const int q[6][4] = {{0, 2, 6, 4}, {1, 5, 7, 3}, {0, 4, 5, 1}, {2, 3, 7, 6}, {0, 1, 3, 2}, {4, 6, 7, 5}};
+        const Eigen::Index f = m.F.rows();
+        m.F.conservativeResize(f + 12, 3);
+        for (int k = 0; k < 6; ++k) {
+            m.F.row(f + 2 * k) << int(b + q[k][0]), int(b + q[k][1]), int(b + q[k][2]);
+            m.F.row(f + 2 * k + 1) << int(b + q[k][0]), int(b + q[k][2]), int(b + q[k][3]);
+        }
+    };
+    BoxMesh arm, stump;
+    box(arm, -0.2, 0.3, 0.05, 0.04, 0.05, 0.04);
+    box(arm, 0.3, 0.45, 0.04, 0.04, 0.08, 0.08);
+    box(stump, -0.2, 0.45, 0.05, 0.04, 0.05, 0.04);
+    std::vector<JointSpec> specs(5);
+    const char* names[] = {"root", "upper", "elbow", "hand", "tip"};
+    const double xs[] = {-0.3, -0.15, 0.0, 0.3, 0.45};
+    for (int j = 0; j < 5; ++j) {
+        specs[j].name = names[j];
+        specs[j].parent = j > 0 ? names[j - 1] : "";
+        specs[j].position = Vec3(xs[j], 0.5, 0.0);
+        specs[j].tip = j == 4 ? 1 : 0;
+    }
+    const Skeleton sk = build_skeleton("arm", specs, SkeletonSpace::Template, "test arm");
+    Points joints(5, 3);
+    for (int j = 0; j < 5; ++j) joints.row(j) << xs[j], 0.5, 0.0;
+    joints(3, 0) = 0.38; // the first pass's wrist, out on the hand
+    joints(4, 0) = 0.42; // a tip short of the hand's end
+    const LimbRoot root{1, Vec3(-0.15, 0.5, 0.0), false};
+    const std::vector<Wrist> w = find_wrists(arm.V, arm.F, sk, joints, {root});
+    REQUIRE(w.size() == 1);
+    CHECK(w[0].joint == 3);
+    INFO("wrist at " << w[0].position.transpose());
+    CHECK(std::abs(w[0].position.x() - 0.3) <= 0.005);
+    CHECK(std::abs(w[0].position.y() - 0.5) < 1e-9);
+    CHECK(std::abs(w[0].position.z()) < 1e-9);
+    // A hand no wider than the forearm (a stump): no wrist.
+    CHECK(find_wrists(stump.V, stump.F, sk, joints, {root}).empty());
+    // Legs are not arms.
+    CHECK(find_wrists(arm.V, arm.F, sk, joints, {LimbRoot{1, root.position, true}}).empty());
 }
 
 TEST_CASE("quadruped template on the fox") {
@@ -378,8 +486,8 @@ TEST_CASE("autorig embed writes a mesh-space skeleton, bad skeletons exit 2") {
     // In the OBJ's units: the head is above the hips by a good part of 1.45 m.
     CHECK(sk.joints[sk.find("head")].position.y() - sk.joints[sk.find("hips")].position.y() > 0.3);
 
-    // --json names the joints the limb-root pass fixed; a user's pin of one arm keeps that
-    // pair out of it (and stays where pinned).
+    // --json names the joints the limb-root pass fixed (and the wrists); a user's pin of one
+    // arm keeps that pair out of it, wrists too (and stays where pinned).
     const std::string report = std::string(AUTORIG_TEST_OUT) + "/embed_cli_report.json";
     std::string cj = cli + " embed " + character("riggedfigure.obj") + " --skeleton human -o " + out + " --json > " +
                      report;
@@ -389,7 +497,8 @@ TEST_CASE("autorig embed writes a mesh-space skeleton, bad skeletons exit 2") {
         const nlohmann::json j = nlohmann::json::parse(in);
         std::vector<std::string> shape = j["placed_from_shape"].get<std::vector<std::string>>();
         std::sort(shape.begin(), shape.end());
-        CHECK(shape == std::vector<std::string>{"hips", "leftUpperArm", "leftUpperLeg", "rightUpperArm", "rightUpperLeg"});
+        CHECK(shape == std::vector<std::string>{"hips", "leftHand", "leftUpperArm", "leftUpperLeg", "rightHand",
+                                                "rightUpperArm", "rightUpperLeg"});
     }
     cj = cli + " embed " + character("riggedfigure.obj") + " --skeleton human --pin leftUpperArm=0.15,1.07,0 -o " +
          out + " --json > " + report;

@@ -7,7 +7,8 @@
 // is the armpit, and the upper-arm joint (the shoulder pivot, as engines' humanoid rigs
 // name it) sits a little out from it. Up a leg, the surface beside the leg's axis on the
 // body's side is the leg's own until the legs meet: the crotch, where artists put the
-// upper-leg joint (within 0.02 of the height).
+// upper-leg joint (within 0.02 of the height). Out along an arm, the forearm narrows to
+// the wrist and the hand widens past it: the wrist is where that widening starts.
 #include "autorig/types.h"
 
 #include <vector>
@@ -57,5 +58,40 @@ struct LimbRoot {
 /// per step.
 std::vector<LimbRoot> find_limb_roots(const Points& V, const Triangles& F, const Skeleton& templ,
                                       const Points& joints, const LimbRootOptions& options = {});
+
+struct WristOptions {
+    double step = 0.0025;       ///< sampling step along the forearm, slab width, bridged gap (unit box)
+    double reach = 0.5;         ///< look this far past the hand-tip joint (fraction of elbow -> tip)
+    double cap = 0.4;           ///< surface farther from the axis is ignored (fraction of elbow -> tip)
+    double forearm_from = 0.3;  ///< the forearm's narrowest is sought from here (fraction of elbow -> wrist)
+    double min_widening = 1.25; ///< the hand must be at least this much wider than that
+    /// The wrist: the first sample past the narrowest whose size has risen this share of the
+    /// way to the widest, near where the hand starts to widen (0.5 put it on the palm of
+    /// Pinocchio's human meshes; docs/quality.md has the measurements).
+    double fraction = 0.2;
+};
+
+struct Wrist {
+    int joint = -1;         ///< full-skeleton joint index (the hand: the joint before the tip)
+    Vec3 position{0, 0, 0}; ///< unit box, on the elbow -> hand-tip axis
+};
+
+/// Wrists of the arms whose roots are in `roots` (find_limb_roots; legs are skipped), for
+/// chains root -> ... -> elbow -> wrist -> tip with one child each. The template's hand is
+/// a fixed share of the arm, so the first pass puts the wrist wherever the arm's length
+/// says; a long hand pushes it out onto the hand (RiggedFigure: 0.043 of the height). The
+/// shape shows it: along the axis from the elbow to the hand tip of `joints` (and `reach`
+/// beyond, until the surface ends), the limb's size in a thin slab across the axis (the
+/// longer of the surface's runs through the axis along two perpendicular directions, gaps
+/// up to `step` bridged, runs clipped at 2 cap) falls to the forearm's narrowest (sought
+/// from forearm_from of the way to the first-pass wrist up to half way from it to the tip)
+/// and rises to the hand's widest beyond it. The wrist is the first sample past the
+/// narrowest where the size has risen `fraction` of the way: where the hand starts. Arms
+/// whose hand is not min_widening times wider (a mitten, a stump, a fist) are left out.
+/// V  #V by 3 unit-box positions (+Y up), F  #F by 3; templ: the skeleton; joints  #J by 3
+/// unit-box positions (a refined embedding). Deterministic; O(#V + #F) per arm plus the
+/// slab's triangles per step.
+std::vector<Wrist> find_wrists(const Points& V, const Triangles& F, const Skeleton& templ, const Points& joints,
+                               const std::vector<LimbRoot>& roots, const WristOptions& options = {});
 
 } // namespace autorig
