@@ -265,7 +265,7 @@ bool widening_point(const Points& V, const Triangles& F, const Vec3& base, const
     int kmax = kmin;
     for (int k = kmin; k < n && size[k] >= 0.0; ++k)
         if (size[k] > size[kmax]) kmax = k;
-    if (!(size[kmax] >= options.min_widening * size[kmin])) return false;
+    if (kmax == kmin || !(size[kmax] > 0.0) || !(size[kmax] >= options.min_widening * size[kmin])) return false;
     const double want = size[kmin] + options.fraction * (size[kmax] - size[kmin]);
     int kw = kmin;
     while (kw < kmax && size[kw] < want) ++kw;
