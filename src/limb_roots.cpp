@@ -200,7 +200,28 @@ std::vector<LimbRoot> find_limb_roots(const Points& V, const Triangles& F, const
         // The body reaching the forearm or the knee: not a limb in the air (arms down,
         // thighs together); left to the template.
         if (arc[k] < (arm ? options.min_fraction : options.min_fraction_leg) * length) continue;
-        out.push_back({j, pts[k], !arm});
+        Vec3 at = pts[k];
+        // A leg's root sits between the body's front and back: the path's z is the first
+        // pass's, which the large spheres of the belly or buttocks pull either way
+        // (RiggedFigure's were 0.025 of its height forward). The middle of the chord along z
+        // through the root, in a thin horizontal slab of the triangles crossing its x.
+        if (!arm) {
+            std::vector<Eigen::Index> band;
+            for (Eigen::Index f = 0; f < F.rows(); ++f) {
+                const double x0 = V(F(f, 0), 0), x1 = V(F(f, 1), 0), x2 = V(F(f, 2), 0);
+                if (std::max({x0, x1, x2}) >= at.x() - 0.5 * options.step &&
+                    std::min({x0, x1, x2}) <= at.x() + 0.5 * options.step)
+                    band.push_back(f);
+            }
+            double back = -std::numeric_limits<double>::infinity(), front = -back;
+            for (const auto& [lo, hi] :
+                 slab_intervals(V, F, band, 2, 1, at.y() - 0.5 * options.step, at.y() + 0.5 * options.step)) {
+                if (hi <= at.z()) back = std::max(back, hi);
+                if (lo >= at.z()) front = std::min(front, lo);
+            }
+            if (std::isfinite(back) && std::isfinite(front)) at.z() = 0.5 * (back + front);
+        }
+        out.push_back({j, at, !arm});
     }
     return out;
 }

@@ -222,6 +222,12 @@ TEST_CASE("limb roots: found on both arms and legs of the human characters, near
             const bool leg = joint.find("Leg") != std::string::npos;
             CHECK((at - truth.at(joint)).norm() / height < 0.10);
             if (leg) CHECK(std::abs(at.y() - truth.at(joint).y()) / height < 0.03);
+            // Centred front to back, as the artists' hip joints are (the first pass had
+            // RiggedFigure's 0.025 of its height forward).
+            if (leg) {
+                INFO("front-back offset " << (at.z() - truth.at(joint).z()) / height);
+                CHECK(std::abs(at.z() - truth.at(joint).z()) / height < 0.02);
+            }
             // Out from the body's middle towards its own side.
             const double mid_x = first(sk.find(leg ? "hips" : "chest"), 0);
             CHECK((joint[0] == 'l' ? lr.position.x() - mid_x : mid_x - lr.position.x()) > 0.02);
