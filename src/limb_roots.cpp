@@ -206,8 +206,9 @@ std::vector<LimbRoot> find_limb_roots(const Points& V, const Triangles& F, const
         // (RiggedFigure's were 0.025 of its height forward). The middle of the chord along z
         // through the root, in a thin horizontal slab of the triangles crossing its x.
         if (!arm) {
+            // The leg's bins index the triangles by y already: only those near the slab.
             std::vector<Eigen::Index> band;
-            for (Eigen::Index f = 0; f < F.rows(); ++f) {
+            for (Eigen::Index f : bins.near(at.y() - 0.5 * options.step, at.y() + 0.5 * options.step)) {
                 const double x0 = V(F(f, 0), 0), x1 = V(F(f, 1), 0), x2 = V(F(f, 2), 0);
                 if (std::max({x0, x1, x2}) >= at.x() - 0.5 * options.step &&
                     std::min({x0, x1, x2}) <= at.x() + 0.5 * options.step)
@@ -301,14 +302,12 @@ std::vector<Wrist> find_wrists(const Points& V, const Triangles& F, const Skelet
     std::vector<Wrist> out;
     const int J = static_cast<int>(templ.joints.size());
     if (joints.rows() != J || F.rows() == 0) return out;
-    std::vector<std::vector<int>> children(J);
-    for (int j = 0; j < J; ++j)
-        if (templ.joints[j].parent >= 0) children[templ.joints[j].parent].push_back(j);
     auto row = [&](int j) -> Vec3 { return joints.row(j).transpose(); };
     for (const LimbRoot& root : roots) {
         if (root.leg || root.joint < 0 || root.joint >= J) continue;
         std::vector<int> chain{root.joint};
-        while (children[chain.back()].size() == 1) chain.push_back(children[chain.back()][0]);
+        for (std::vector<int> kids = templ.children(chain.back()); kids.size() == 1; kids = templ.children(chain.back()))
+            chain.push_back(kids[0]);
         if (chain.size() < 4 || !templ.joints[chain.back()].tip) continue;
         const int tip = chain.back(), wrist = chain[chain.size() - 2], elbow = chain[chain.size() - 3];
         Vec3 at;

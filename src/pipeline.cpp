@@ -182,23 +182,29 @@ Points embed_and_refine(const Points& U, const Triangles& F, const Discretizatio
     const auto user_pinned = [&](int j) {
         return std::any_of(eopt.pins.begin(), eopt.pins.end(), [&](const JointPin& p) { return p.joint == joint(j).name; });
     };
-    // Pairs with both roots found and neither side pinned by the user; positions stepped
-    // inside (a root on a hollow or open shell can lie just outside, and refinement keeps
-    // pinned joints where they are).
+    // Found items (roots, wrists) whose joints are mirror partners, neither pinned by the
+    // user: (left-or-lower index, partner) pairs in the order found.
+    const auto mirror_pairs = [&](const auto& items) {
+        std::vector<std::pair<std::size_t, std::size_t>> out;
+        for (std::size_t a = 0; a < items.size(); ++a) {
+            const int m = joint(items[a].joint).symmetric;
+            if (m < items[a].joint || user_pinned(items[a].joint) || user_pinned(m)) continue;
+            for (std::size_t b = 0; b < items.size(); ++b)
+                if (items[b].joint == m) out.emplace_back(a, b);
+        }
+        return out;
+    };
+    // Pairs with both roots found; positions stepped inside (a root on a hollow or open
+    // shell can lie just outside, and refinement keeps pinned joints where they are).
     struct Pair {
         const LimbRoot* side[2];
         Vec3 at[2];
     };
     std::vector<Pair> pairs;
-    for (const LimbRoot& a : roots) {
-        const int m = joint(a.joint).symmetric;
-        if (m < a.joint || user_pinned(a.joint) || user_pinned(m)) continue;
-        for (const LimbRoot& b : roots)
-            if (b.joint == m)
-                pairs.push_back({{&a, &b},
-                                 {step_inside(disc.field, a.position, 0.0, 1e-3, 32),
-                                  step_inside(disc.field, b.position, 0.0, 1e-3, 32)}});
-    }
+    for (const auto& [a, b] : mirror_pairs(roots))
+        pairs.push_back({{&roots[a], &roots[b]},
+                         {step_inside(disc.field, roots[a].position, 0.0, 1e-3, 32),
+                          step_inside(disc.field, roots[b].position, 0.0, 1e-3, 32)}});
     if (pairs.empty()) return joints;
 
     // The template's limbs moved out (or in) to the roots' half-width, their chains with
@@ -250,18 +256,13 @@ Points embed_and_refine(const Points& U, const Triangles& F, const Discretizatio
         ScopedTimer t(times, "limb_roots");
         wrists = find_wrists(U, F, templ, joints, arm_roots);
     }
-    for (const Wrist& a : wrists) {
-        const int m = joint(a.joint).symmetric;
-        if (m < a.joint || user_pinned(a.joint) || user_pinned(m)) continue;
-        for (const Wrist& b : wrists) {
-            if (b.joint != m) continue;
-            // Inside, or not at all (a wrist between two pieces of a shell may stay out).
-            const Vec3 pa = step_inside(disc.field, a.position, 0.0, 1e-3, 32);
-            const Vec3 pb = step_inside(disc.field, b.position, 0.0, 1e-3, 32);
-            if (disc.field.distance(pa) >= 0.0 || disc.field.distance(pb) >= 0.0) continue;
-            again.pins.push_back({joint(a.joint).name, pa});
-            again.pins.push_back({joint(b.joint).name, pb});
-        }
+    for (const auto& [a, b] : mirror_pairs(wrists)) {
+        // Inside, or not at all (a wrist between two pieces of a shell may stay out).
+        const Vec3 pa = step_inside(disc.field, wrists[a].position, 0.0, 1e-3, 32);
+        const Vec3 pb = step_inside(disc.field, wrists[b].position, 0.0, 1e-3, 32);
+        if (disc.field.distance(pa) >= 0.0 || disc.field.distance(pb) >= 0.0) continue;
+        again.pins.push_back({joint(wrists[a].joint).name, pa});
+        again.pins.push_back({joint(wrists[b].joint).name, pb});
     }
     {
         ScopedTimer t(times, "embedding");
