@@ -229,12 +229,17 @@ std::vector<LimbRoot> find_limb_roots(const Points& V, const Triangles& F, const
 
 namespace {
 
+// WristOptions and HeadOptions alike (`from`: forearm_from, neck_from).
+struct Widening {
+    double step, reach, cap, from, min_widening, fraction;
+};
+
 // Where a limb widens: along base -> tip (and reach beyond, until the surface ends), the
-// size profile falls to its narrowest (sought from forearm_from of x_ref, the first pass's
+// size profile falls to its narrowest (sought from `from` of x_ref, the first pass's
 // joint along the axis, to half way from it to the tip), then rises to its widest; the
 // point is where it has risen `fraction` of the way. False when it does not widen enough.
 bool widening_point(const Points& V, const Triangles& F, const Vec3& base, const Vec3& tip, const Vec3& joint,
-                    const WristOptions& options, Vec3* out) {
+                    const Widening& options, Vec3* out) {
     // The frame: x from base to tip, y as near +Y as it can be.
     const Vec3 axis = tip - base;
     const double L = axis.norm();
@@ -280,7 +285,7 @@ bool widening_point(const Points& V, const Triangles& F, const Vec3& base, const
     int kmin = -1;
     for (int k = 0; k < n; ++k) {
         if (at(k) > x_ref + 0.5 * (L - x_ref)) break;
-        if (at(k) < options.forearm_from * x_ref || size[k] < 0.0) continue;
+        if (at(k) < options.from * x_ref || size[k] < 0.0) continue;
         if (kmin < 0 || size[k] < size[kmin]) kmin = k;
     }
     if (kmin < 0) return false;
@@ -311,7 +316,40 @@ std::vector<Wrist> find_wrists(const Points& V, const Triangles& F, const Skelet
         if (chain.size() < 4 || !templ.joints[chain.back()].tip) continue;
         const int tip = chain.back(), wrist = chain[chain.size() - 2], elbow = chain[chain.size() - 3];
         Vec3 at;
-        if (widening_point(V, F, row(elbow), row(tip), row(wrist), options, &at)) out.push_back({wrist, at});
+        const Widening wo{options.step, options.reach, options.cap, options.forearm_from, options.min_widening,
+                          options.fraction};
+        if (widening_point(V, F, row(elbow), row(tip), row(wrist), wo, &at)) out.push_back({wrist, at});
+    }
+    return out;
+}
+
+std::vector<Head> find_heads(const Points& V, const Triangles& F, const Skeleton& templ, const Points& joints,
+                             const HeadOptions& options) {
+    std::vector<Head> out;
+    const int J = static_cast<int>(templ.joints.size());
+    if (joints.rows() != J || F.rows() == 0) return out;
+    // Limb joints: the limb roots' chains (find_limb_roots' rule for a root's parent).
+    std::vector<char> limb(templ.joints.size(), 0);
+    for (int j = 0; j < J; ++j) {
+        const int p = templ.joints[j].parent;
+        if ((p >= 0 && limb[p]) || (p >= 0 && templ.joints[j].symmetric >= 0)) limb[j] = 1;
+    }
+    const Widening wo{options.step, options.reach, options.cap, options.neck_from, options.min_widening,
+                      options.fraction};
+    for (int j = 0; j < J; ++j) {
+        const std::vector<int> kids = templ.children(j);
+        const int parent = templ.joints[j].parent;
+        if (limb[j] || parent < 0 || kids.size() != 1 || !templ.joints[kids[0]].tip) continue;
+        const Vec3 bone = templ.joints[kids[0]].position - templ.joints[parent].position;
+        if (!(bone.y() > std::cos(25.0 * 3.14159265358979323846 / 180.0) * bone.norm())) continue;
+        // Vertical through the joint: a box head's flat underside is then one slab, not
+        // a slope that a tilted slab meets early at its far edge.
+        const Vec3 at_joint = joints.row(j).transpose();
+        Vec3 base = at_joint, tip = at_joint;
+        base.y() = joints(parent, 1);
+        tip.y() = joints(kids[0], 1);
+        Vec3 at;
+        if (widening_point(V, F, base, tip, at_joint, wo, &at)) out.push_back({j, at});
     }
     return out;
 }

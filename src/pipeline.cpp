@@ -264,6 +264,25 @@ Points embed_and_refine(const Points& U, const Triangles& F, const Discretizatio
         again.pins.push_back({joint(wrists[a].joint).name, pa});
         again.pins.push_back({joint(wrists[b].joint).name, pb});
     }
+    // Heads where the neck has widened into them (limb_roots.h), read off the first pass
+    // likewise; the template head otherwise sits at a share of the path to the head-top
+    // joint, which ends at the top sphere's centre, and falls in the neck (0.010-0.015 of
+    // the height below the shared artists' head joints).
+    std::vector<Head> heads;
+    {
+        ScopedTimer t(times, "limb_roots");
+        heads = find_heads(U, F, templ, joints);
+    }
+    for (const Head& h : heads) {
+        if (user_pinned(h.joint)) continue;
+        // Side to side, midway between the shoulders: the first pass's head can lean to one
+        // side (BrainStem's by 0.05 of the box), and the profile's axis goes through it.
+        Vec3 at = h.position;
+        for (const Pair& pr : pairs)
+            if (!pr.side[0]->leg) at.x() = 0.5 * (pr.at[0].x() + pr.at[1].x());
+        const Vec3 p = step_inside(disc.field, at, 0.0, 1e-3, 32);
+        if (disc.field.distance(p) < 0.0) again.pins.push_back({joint(h.joint).name, p});
+    }
     {
         ScopedTimer t(times, "embedding");
         *embedding = embed_skeleton(disc, wide, bounds, again, progress);

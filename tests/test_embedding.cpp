@@ -197,6 +197,29 @@ FirstPass first_pass(const std::string& name, const Skeleton& sk) {
     return fp;
 }
 
+struct BoxMesh {
+    Points V = Points(0, 3);
+    Triangles F = Triangles(0, 3);
+};
+
+// Adds a box from x0 to x1 whose half-sizes (y around 0.5, z around 0) go from h0, w0 to h1, w1.
+void box(BoxMesh& m, double x0, double x1, double h0, double h1, double w0, double w1) {
+    const Eigen::Index b = m.V.rows();
+    m.V.conservativeResize(b + 8, 3);
+    for (int i = 0; i < 8; ++i) {
+        const bool far = i & 1;
+        const double x = far ? x1 : x0, h = far ? h1 : h0, w = far ? w1 : w0;
+        m.V.row(b + i) << x, (i & 2 ? h : -h) + 0.5, (i & 4 ? w : -w);
+    }
+    const int q[6][4] = {{0, 2, 6, 4}, {1, 5, 7, 3}, {0, 4, 5, 1}, {2, 3, 7, 6}, {0, 1, 3, 2}, {4, 6, 7, 5}};
+    const Eigen::Index f = m.F.rows();
+    m.F.conservativeResize(f + 12, 3);
+    for (int k = 0; k < 6; ++k) {
+        m.F.row(f + 2 * k) << int(b + q[k][0]), int(b + q[k][1]), int(b + q[k][2]);
+        m.F.row(f + 2 * k + 1) << int(b + q[k][0]), int(b + q[k][2]), int(b + q[k][3]);
+    }
+}
+
 } // namespace
 
 TEST_CASE("limb roots: found on both arms and legs of the human characters, near the artist's joints, mirrored") {
@@ -277,27 +300,6 @@ TEST_CASE("wrists: a box hand on a tapering forearm, the wrist at the step") {
     // One arm along +X: a forearm tapering from half-size 0.05 to 0.04 over x in [0, 0.3],
     // a hand box of half-size 0.04 by 0.08 over [0.3, 0.45]. A chain shoulder -> elbow ->
     // wrist -> tip with the wrist put (as a first pass might) at x = 0.38, on the hand.
-    struct BoxMesh {
-        Points V = Points(0, 3);
-        Triangles F = Triangles(0, 3);
-    };
-    // A box from x0 to x1 whose half-sizes (y around 0.5, z around 0) go from h0, w0 to h1, w1.
-    auto box = [](BoxMesh& m, double x0, double x1, double h0, double h1, double w0, double w1) {
-        const Eigen::Index b = m.V.rows();
-        m.V.conservativeResize(b + 8, 3);
-        for (int i = 0; i < 8; ++i) {
-            const bool far = i & 1;
-            const double x = far ? x1 : x0, h = far ? h1 : h0, w = far ? w1 : w0;
-            m.V.row(b + i) << x, (i & 2 ? h : -h) + 0.5, (i & 4 ? w : -w);
-        }
-        const int q[6][4] = {{0, 2, 6, 4}, {1, 5, 7, 3}, {0, 4, 5, 1}, {2, 3, 7, 6}, {0, 1, 3, 2}, {4, 6, 7, 5}};
-        const Eigen::Index f = m.F.rows();
-        m.F.conservativeResize(f + 12, 3);
-        for (int k = 0; k < 6; ++k) {
-            m.F.row(f + 2 * k) << int(b + q[k][0]), int(b + q[k][1]), int(b + q[k][2]);
-            m.F.row(f + 2 * k + 1) << int(b + q[k][0]), int(b + q[k][2]), int(b + q[k][3]);
-        }
-    };
     BoxMesh arm, stump;
     box(arm, -0.2, 0.3, 0.05, 0.04, 0.05, 0.04);
     box(arm, 0.3, 0.45, 0.04, 0.04, 0.08, 0.08);
@@ -328,6 +330,66 @@ TEST_CASE("wrists: a box hand on a tapering forearm, the wrist at the step") {
     CHECK(find_wrists(stump.V, stump.F, sk, joints, {root}).empty());
     // Legs are not arms.
     CHECK(find_wrists(arm.V, arm.F, sk, joints, {LimbRoot{1, root.position, true}}).empty());
+}
+
+TEST_CASE("heads: where the neck has widened into the head, nearer the artist's head joint than the first pass") {
+    const Skeleton sk = template_skeleton("human");
+    const int head = sk.find("head");
+    double sum_found = 0.0, sum_before = 0.0;
+    for (const char* name : {"cesiumman", "brainstem", "riggedfigure"}) {
+        INFO(name);
+        const FirstPass fp = first_pass(name, sk);
+        const std::vector<Head> heads = find_heads(fp.p->U, fp.p->mesh.F, sk, fp.joints);
+        REQUIRE(heads.size() == 1);
+        CHECK(heads[0].joint == head);
+        // Height only: side to side the pipeline takes the middle of the shoulders.
+        const double artist = ground_truth(name).at("head").y();
+        const double found = std::abs(fp.p->frame.to_input(heads[0].position).y() - artist) / fp.height;
+        const double before = std::abs(fp.p->frame.to_input(fp.joints.row(head).transpose()).y() - artist) / fp.height;
+        INFO("found " << found << ", first pass " << before);
+        CHECK(found < 0.02); // BrainStem's first pass was nearer in height (0.007 against 0.016)
+        sum_found += found;
+        sum_before += before;
+    }
+    CHECK(sum_found < 0.7 * sum_before);
+}
+
+TEST_CASE("heads: a box head on a neck, the head joint at the step, no widening no head") {
+    // Built along +X by box() and turned upright (x -> y): a torso over y in [0, 0.5], a
+    // neck of half-size 0.04 over [0.5, 0.62], a head box of half-size 0.12 over [0.62, 0.9].
+    auto upright = [](BoxMesh m) {
+        m.V.col(0).swap(m.V.col(1));
+        return m;
+    };
+    BoxMesh figure, column;
+    box(figure, 0.0, 0.5, 0.15, 0.15, 0.1, 0.1);
+    box(figure, 0.5, 0.62, 0.04, 0.04, 0.04, 0.04);
+    box(figure, 0.62, 0.9, 0.12, 0.12, 0.12, 0.12);
+    box(column, 0.0, 0.9, 0.04, 0.04, 0.04, 0.04);
+    figure = upright(figure);
+    column = upright(column);
+    // chest -> head -> headTop, and a horizontal branch (not a head: it does not go up).
+    std::vector<JointSpec> specs(5);
+    const char* names[] = {"chest", "head", "top", "snout", "snoutTip"};
+    const char* parents[] = {"", "chest", "head", "chest", "snout"};
+    const Vec3 at[] = {{0.5, 0.45, 0}, {0.5, 0.58, 0}, {0.5, 0.8, 0}, {0.6, 0.45, 0}, {0.8, 0.45, 0}};
+    Points joints(5, 3);
+    for (int j = 0; j < 5; ++j) {
+        specs[j].name = names[j];
+        specs[j].parent = parents[j];
+        specs[j].position = at[j];
+        specs[j].tip = j == 2 || j == 4 ? 1 : 0;
+        joints.row(j) = at[j].transpose();
+    }
+    const Skeleton sk = build_skeleton("neck", specs, SkeletonSpace::Template, "test neck");
+    const std::vector<Head> h = find_heads(figure.V, figure.F, sk, joints);
+    REQUIRE(h.size() == 1);
+    CHECK(h[0].joint == 1);
+    INFO("head at " << h[0].position.transpose());
+    CHECK(std::abs(h[0].position.y() - 0.62) <= 0.005); // the first pass had it at 0.58, in the neck
+    CHECK(std::abs(h[0].position.x() - 0.5) < 1e-9);
+    // A neck that never widens (a column): no head.
+    CHECK(find_heads(column.V, column.F, sk, joints).empty());
 }
 
 TEST_CASE("quadruped template on the fox") {
@@ -503,8 +565,8 @@ TEST_CASE("autorig embed writes a mesh-space skeleton, bad skeletons exit 2") {
         const nlohmann::json j = nlohmann::json::parse(in);
         std::vector<std::string> shape = j["placed_from_shape"].get<std::vector<std::string>>();
         std::sort(shape.begin(), shape.end());
-        CHECK(shape == std::vector<std::string>{"hips", "leftHand", "leftUpperArm", "leftUpperLeg", "rightHand",
-                                                "rightUpperArm", "rightUpperLeg"});
+        CHECK(shape == std::vector<std::string>{"head", "hips", "leftHand", "leftUpperArm", "leftUpperLeg",
+                                                "rightHand", "rightUpperArm", "rightUpperLeg"});
     }
     cj = cli + " embed " + character("riggedfigure.obj") + " --skeleton human --pin leftUpperArm=0.15,1.07,0 -o " +
          out + " --json > " + report;
@@ -514,7 +576,7 @@ TEST_CASE("autorig embed writes a mesh-space skeleton, bad skeletons exit 2") {
         const nlohmann::json j = nlohmann::json::parse(in);
         std::vector<std::string> shape = j["placed_from_shape"].get<std::vector<std::string>>();
         std::sort(shape.begin(), shape.end());
-        CHECK(shape == std::vector<std::string>{"hips", "leftUpperLeg", "rightUpperLeg"});
+        CHECK(shape == std::vector<std::string>{"head", "hips", "leftUpperLeg", "rightUpperLeg"});
         const auto& p = j["positions"]["leftUpperArm"];
         CHECK(std::abs(p[0].get<double>() - 0.15) < 1e-9);
         CHECK(std::abs(p[1].get<double>() - 1.07) < 1e-9);

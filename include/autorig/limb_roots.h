@@ -8,7 +8,9 @@
 // name it) sits a little out from it. Up a leg, the surface beside the leg's axis on the
 // body's side is the leg's own until the legs meet: the crotch, where artists put the
 // upper-leg joint (within 0.02 of the height). Out along an arm, the forearm narrows to
-// the wrist and the hand widens past it: the wrist is where that widening starts.
+// the wrist and the hand widens past it: the wrist is where that widening starts. Up the
+// neck, the head widens the same way, and the head joint (the skull base) sits where the
+// neck has widened half-way into it.
 #include "autorig/types.h"
 
 #include <vector>
@@ -93,5 +95,36 @@ struct Wrist {
 /// slab's triangles per step.
 std::vector<Wrist> find_wrists(const Points& V, const Triangles& F, const Skeleton& templ, const Points& joints,
                                const std::vector<LimbRoot>& roots, const WristOptions& options = {});
+
+/// A head joint placed from the shape, like a wrist (position in the unit box).
+using Head = Wrist;
+
+struct HeadOptions {
+    double step = 0.0025;       ///< sampling step up the neck, slab thickness, bridged gap (unit box)
+    double reach = 0.5;         ///< look this far past the head-top joint (fraction of parent -> top)
+    double cap = 0.4;           ///< surface farther from the axis is ignored (fraction of parent -> top)
+    double neck_from = 0.3;     ///< the neck's narrowest is sought from here (fraction of parent -> head)
+    double min_widening = 1.25; ///< the head must be at least this much wider than the neck
+    /// The head joint: the first sample above the narrowest whose size has risen this share
+    /// of the way to the widest. The skull base is above where the jaw leaves the neck:
+    /// CesiumMan's artist joint is at 0.36-0.53 of its rise (docs/quality.md).
+    double fraction = 0.5;
+};
+
+/// Head joints: template joints whose only child is a tip, whose parent -> tip bone is
+/// within 25 degrees of straight up, and that are not part of a limb (a biped's head on
+/// its neck; a quadruped's head points forward and is left alone). For each, the size
+/// profile of the surface is taken in horizontal slabs (unit box +Y) up the vertical line
+/// through the joint of `joints`, from the parent's height to the tip's and `reach`
+/// beyond until the surface ends, exactly as find_wrists takes it along a forearm: it
+/// falls to the neck's narrowest (sought from neck_from of the way from the parent to
+/// the joint up to half way from the joint to the tip) and rises to the head's widest
+/// above it. The head joint is where it has risen `fraction` of the way; heads not
+/// min_widening times wider than the neck (a snake, a stump) are left out.
+/// V  #V by 3 unit-box positions (+Y up), F  #F by 3; templ: the skeleton; joints  #J by 3
+/// unit-box positions (a refined embedding). Deterministic; O(#V + #F) per head plus the
+/// slab's triangles per step.
+std::vector<Head> find_heads(const Points& V, const Triangles& F, const Skeleton& templ, const Points& joints,
+                             const HeadOptions& options = {});
 
 } // namespace autorig
