@@ -354,4 +354,91 @@ std::vector<Head> find_heads(const Points& V, const Triangles& F, const Skeleton
     return out;
 }
 
+std::vector<Knee> find_knees(const Points& V, const Triangles& F, const Skeleton& templ, const Points& joints,
+                             const std::vector<LimbRoot>& roots, const KneeOptions& options) {
+    std::vector<Knee> out;
+    const int J = static_cast<int>(templ.joints.size());
+    if (joints.rows() != J || F.rows() == 0) return out;
+    auto row = [&](int j) -> Vec3 { return joints.row(j).transpose(); };
+    for (const LimbRoot& root : roots) {
+        if (!root.leg || root.joint < 0 || root.joint >= J) continue;
+        const std::vector<int> below = templ.children(root.joint);
+        if (below.size() != 1 || templ.children(below[0]).size() != 1) continue;
+        const int knee = below[0], ankle = templ.children(knee)[0];
+        const Vec3 a = row(root.joint), k = row(knee), b = row(ankle);
+        const Vec3 axis = b - a;
+        const double L = axis.norm();
+        if (!(L > 20.0 * options.step)) continue;
+        const Vec3 d = axis / L;
+        Vec3 u = Vec3::UnitZ() - d * d.z(); // front to back, where a standing leg bends
+        if (u.norm() < 0.1) u = Vec3::UnitY() - d * d.y();
+        u.normalize();
+        const Vec3 w = d.cross(u);
+        // The slabs' triangles, by distance along the leg.
+        std::vector<double> along(static_cast<std::size_t>(V.rows()));
+        for (Eigen::Index v = 0; v < V.rows(); ++v) along[static_cast<std::size_t>(v)] = (V.row(v).transpose() - a).dot(d);
+        Points P(V.rows(), 3);
+        for (Eigen::Index v = 0; v < V.rows(); ++v) P.row(v) << along[static_cast<std::size_t>(v)], 0.0, 0.0;
+        const Bins bins(P, F, 0, options.from * L, options.to * L, options.step);
+        // The first pass's leg, hip -> knee -> ankle, at a distance along the leg.
+        const double tk = std::clamp((k - a).dot(d), 1e-9, L - 1e-9);
+        auto first_pass = [&](double t) { return t < tk ? a + (k - a) * (t / tk) : k + (b - k) * ((t - tk) / (L - tk)); };
+        std::vector<Vec3> centre;
+        bool gap = false;
+        for (double t = options.from * L; t <= options.to * L + 1e-12; t += options.step) {
+            const Vec3 q = first_pass(t);
+            const std::vector<Eigen::Index> faces = bins.near(t - 0.5 * options.step, t + 0.5 * options.step);
+            // Slab coordinates relative to q: along the leg, across (u), sideways (w).
+            for (Eigen::Index f : faces)
+                for (int c = 0; c < 3; ++c) {
+                    const Vec3 r = V.row(F(f, c)).transpose() - q;
+                    P.row(F(f, c)) << along[static_cast<std::size_t>(F(f, c))], r.dot(u), r.dot(w);
+                }
+            Vec3 mid = q;
+            for (int ax : {1, 2}) {
+                double lo = 0, hi = 0;
+                if (!run_through(slab_intervals(P, F, faces, ax, 0, t - 0.5 * options.step, t + 0.5 * options.step), 0.0,
+                                 options.step, &lo, &hi)) {
+                    gap = true;
+                    break;
+                }
+                mid += (ax == 1 ? u : w) * (0.5 * (lo + hi));
+            }
+            if (gap) break;
+            centre.push_back(mid);
+        }
+        const int n = static_cast<int>(centre.size());
+        if (gap || n < 10) continue;
+        // Mean squared distance of the centre points to the polyline centre[0] -> centre[m] -> centre[n-1].
+        auto seg_d2 = [](const Vec3& p, const Vec3& s0, const Vec3& s1) {
+            const Vec3 e = s1 - s0;
+            const double l2 = e.squaredNorm();
+            const double t = l2 > 0.0 ? std::clamp((p - s0).dot(e) / l2, 0.0, 1.0) : 0.0;
+            return (p - (s0 + t * e)).squaredNorm();
+        };
+        auto fit = [&](int m) {
+            double sum = 0.0;
+            for (int i = 0; i < n; ++i)
+                sum += i <= m ? seg_d2(centre[i], centre[0], centre[m]) : seg_d2(centre[i], centre[m], centre[n - 1]);
+            return sum / n;
+        };
+        const double straight = fit(n - 1);
+        int best = -1;
+        double best_fit = std::numeric_limits<double>::infinity();
+        for (int m = n / 5; m < n - n / 5; ++m) {
+            const double e = fit(m);
+            if (e < best_fit) {
+                best_fit = e;
+                best = m;
+            }
+        }
+        if (best < 0 || !(straight > 0.0)) continue;
+        const Vec3 e0 = (centre[best] - centre[0]).normalized(), e1 = (centre[n - 1] - centre[best]).normalized();
+        const double bend = std::acos(std::clamp(e0.dot(e1), -1.0, 1.0)) * 180.0 / 3.14159265358979323846;
+        if (bend < options.min_bend || std::sqrt(best_fit / straight) > options.max_residual) continue;
+        out.push_back({knee, centre[best]});
+    }
+    return out;
+}
+
 } // namespace autorig

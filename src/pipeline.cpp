@@ -248,22 +248,39 @@ Points embed_and_refine(const Points& U, const Triangles& F, const Discretizatio
     // Wrists where the hands widen (limb_roots.h), for arms whose roots are pinned, when
     // both wrists of a pair show one and the user pinned neither. They are read off the
     // first pass; the elbow then follows at the template's share of shoulder -> wrist.
-    std::vector<LimbRoot> arm_roots;
-    for (const Pair& pr : pairs)
-        if (!pr.side[0]->leg) arm_roots.insert(arm_roots.end(), {*pr.side[0], *pr.side[1]});
+    const auto pinned_roots = [&](bool legs) {
+        std::vector<LimbRoot> out;
+        for (const Pair& pr : pairs)
+            if (pr.side[0]->leg == legs) out.insert(out.end(), {*pr.side[0], *pr.side[1]});
+        return out;
+    };
+    const std::vector<LimbRoot> arm_roots = pinned_roots(false);
     std::vector<Wrist> wrists;
     if (!arm_roots.empty()) {
         ScopedTimer t(times, "limb_roots");
         wrists = find_wrists(U, F, templ, joints, arm_roots);
     }
-    for (const auto& [a, b] : mirror_pairs(wrists)) {
-        // Inside, or not at all (a wrist between two pieces of a shell may stay out).
-        const Vec3 pa = step_inside(disc.field, wrists[a].position, 0.0, 1e-3, 32);
-        const Vec3 pb = step_inside(disc.field, wrists[b].position, 0.0, 1e-3, 32);
-        if (disc.field.distance(pa) >= 0.0 || disc.field.distance(pb) >= 0.0) continue;
-        again.pins.push_back({joint(wrists[a].joint).name, pa});
-        again.pins.push_back({joint(wrists[b].joint).name, pb});
+    // Both of a mirror pair pinned, inside, or neither (a wrist between two pieces of a
+    // shell may stay out).
+    const auto pin_pairs = [&](const std::vector<Wrist>& found) {
+        for (const auto& [a, b] : mirror_pairs(found)) {
+            const Vec3 pa = step_inside(disc.field, found[a].position, 0.0, 1e-3, 32);
+            const Vec3 pb = step_inside(disc.field, found[b].position, 0.0, 1e-3, 32);
+            if (disc.field.distance(pa) >= 0.0 || disc.field.distance(pb) >= 0.0) continue;
+            again.pins.push_back({joint(found[a].joint).name, pa});
+            again.pins.push_back({joint(found[b].joint).name, pb});
+        }
+    };
+    pin_pairs(wrists);
+    // Knees at the corner of a bent leg's centre line (limb_roots.h), for legs whose roots
+    // are pinned, when both knees of a pair show one and the user pinned neither.
+    const std::vector<LimbRoot> leg_roots = pinned_roots(true);
+    std::vector<Knee> knees;
+    if (!leg_roots.empty()) {
+        ScopedTimer t(times, "limb_roots");
+        knees = find_knees(U, F, templ, joints, leg_roots);
     }
+    pin_pairs(knees);
     // Heads where the neck has widened into them (limb_roots.h), read off the first pass
     // likewise; the template head otherwise sits at a share of the path to the head-top
     // joint, which ends at the top sphere's centre, and falls in the neck (0.010-0.015 of

@@ -392,6 +392,80 @@ TEST_CASE("heads: a box head on a neck, the head joint at the step, no widening 
     CHECK(find_heads(column.V, column.F, sk, joints).empty());
 }
 
+TEST_CASE("knees: at the corner of a bent leg, nearer the artist's knees than the first pass") {
+    const Skeleton sk = template_skeleton("human");
+    // BrainStem's armoured legs show no clean corner (its knees are left to the template).
+    for (const char* name : {"cesiumman", "riggedfigure"}) {
+        INFO(name);
+        const FirstPass fp = first_pass(name, sk);
+        const std::vector<Knee> knees = find_knees(fp.p->U, fp.p->mesh.F, sk, fp.joints, fp.roots);
+        REQUIRE(knees.size() == 2);
+        const auto truth = ground_truth(name);
+        for (const Knee& k : knees) {
+            const std::string& joint = sk.joints[static_cast<std::size_t>(k.joint)].name;
+            INFO(joint);
+            REQUIRE(joint.find("LowerLeg") != std::string::npos);
+            const double found = (fp.p->frame.to_input(k.position) - truth.at(joint)).norm() / fp.height;
+            const double before =
+                (fp.p->frame.to_input(fp.joints.row(k.joint).transpose()) - truth.at(joint)).norm() / fp.height;
+            INFO("found " << found << ", first pass " << before);
+            CHECK(found < 0.012);
+            CHECK(found < 0.6 * before);
+        }
+    }
+}
+
+TEST_CASE("knees: a square leg bent at y = 0.35 gives its knee there, a straight one none") {
+    // Horizontal square rings of half-size 0.045 through hip -> knee -> ankle, closed at the ends.
+    auto leg = [](const std::vector<Vec3>& centre) {
+        BoxMesh m;
+        const double h = 0.045;
+        const int n = static_cast<int>(centre.size());
+        m.V.resize(4 * n, 3);
+        for (int i = 0; i < n; ++i)
+            for (int c = 0; c < 4; ++c)
+                m.V.row(4 * i + c) << centre[i].x() + (c == 1 || c == 2 ? h : -h), centre[i].y(),
+                    centre[i].z() + (c >= 2 ? h : -h);
+        std::vector<Eigen::Vector3i> tris;
+        for (int i = 0; i + 1 < n; ++i)
+            for (int c = 0; c < 4; ++c) {
+                const int a = 4 * i + c, b = 4 * i + (c + 1) % 4;
+                tris.emplace_back(a, b, b + 4);
+                tris.emplace_back(a, b + 4, a + 4);
+            }
+        for (int end : {0, n - 1}) {
+            tris.emplace_back(4 * end, 4 * end + 1, 4 * end + 2);
+            tris.emplace_back(4 * end, 4 * end + 2, 4 * end + 3);
+        }
+        m.F.resize(static_cast<Eigen::Index>(tris.size()), 3);
+        for (std::size_t t = 0; t < tris.size(); ++t) m.F.row(static_cast<Eigen::Index>(t)) = tris[t].transpose();
+        return m;
+    };
+    const BoxMesh bent = leg({{0, 0.62, 0}, {0, 0.35, 0.06}, {0, 0.05, 0}});
+    const BoxMesh straight = leg({{0, 0.62, 0}, {0, 0.35, 0.0}, {0, 0.05, 0}});
+    std::vector<JointSpec> specs(5);
+    const char* names[] = {"hips", "upper", "knee", "ankle", "tip"};
+    const Vec3 at[] = {{0, 0.7, 0}, {0, 0.6, 0}, {0, 0.4, 0.04}, {0, 0.1, 0}, {0, 0.0, 0.1}};
+    Points joints(5, 3);
+    for (int j = 0; j < 5; ++j) {
+        specs[j].name = names[j];
+        specs[j].parent = j > 0 ? names[j - 1] : "";
+        specs[j].position = at[j];
+        specs[j].tip = j == 4 ? 1 : 0;
+        joints.row(j) = at[j].transpose(); // the first pass: its knee 0.05 too high
+    }
+    const Skeleton sk = build_skeleton("leg", specs, SkeletonSpace::Template, "test leg");
+    const LimbRoot root{1, at[1], true};
+    const std::vector<Knee> k = find_knees(bent.V, bent.F, sk, joints, {root});
+    REQUIRE(k.size() == 1);
+    CHECK(k[0].joint == 2);
+    INFO("knee at " << k[0].position.transpose());
+    CHECK((k[0].position - Vec3(0, 0.35, 0.06)).norm() < 0.006);
+    CHECK(find_knees(straight.V, straight.F, sk, joints, {root}).empty());
+    // Arms are not legs.
+    CHECK(find_knees(bent.V, bent.F, sk, joints, {LimbRoot{1, at[1], false}}).empty());
+}
+
 TEST_CASE("quadruped template on the fox") {
     const Skeleton sk = template_skeleton("quadruped");
     const Prepared& p = prepare(character("fox.obj"));
@@ -565,8 +639,9 @@ TEST_CASE("autorig embed writes a mesh-space skeleton, bad skeletons exit 2") {
         const nlohmann::json j = nlohmann::json::parse(in);
         std::vector<std::string> shape = j["placed_from_shape"].get<std::vector<std::string>>();
         std::sort(shape.begin(), shape.end());
-        CHECK(shape == std::vector<std::string>{"head", "hips", "leftHand", "leftUpperArm", "leftUpperLeg",
-                                                "rightHand", "rightUpperArm", "rightUpperLeg"});
+        CHECK(shape == std::vector<std::string>{"head", "hips", "leftHand", "leftLowerLeg", "leftUpperArm",
+                                                "leftUpperLeg", "rightHand", "rightLowerLeg", "rightUpperArm",
+                                                "rightUpperLeg"});
     }
     cj = cli + " embed " + character("riggedfigure.obj") + " --skeleton human --pin leftUpperArm=0.15,1.07,0 -o " +
          out + " --json > " + report;
@@ -576,7 +651,8 @@ TEST_CASE("autorig embed writes a mesh-space skeleton, bad skeletons exit 2") {
         const nlohmann::json j = nlohmann::json::parse(in);
         std::vector<std::string> shape = j["placed_from_shape"].get<std::vector<std::string>>();
         std::sort(shape.begin(), shape.end());
-        CHECK(shape == std::vector<std::string>{"head", "hips", "leftUpperLeg", "rightUpperLeg"});
+        CHECK(shape == std::vector<std::string>{"head", "hips", "leftLowerLeg", "leftUpperLeg", "rightLowerLeg",
+                                                "rightUpperLeg"});
         const auto& p = j["positions"]["leftUpperArm"];
         CHECK(std::abs(p[0].get<double>() - 0.15) < 1e-9);
         CHECK(std::abs(p[1].get<double>() - 1.07) < 1e-9);

@@ -96,8 +96,31 @@ struct Wrist {
 std::vector<Wrist> find_wrists(const Points& V, const Triangles& F, const Skeleton& templ, const Points& joints,
                                const std::vector<LimbRoot>& roots, const WristOptions& options = {});
 
-/// A head joint placed from the shape, like a wrist (position in the unit box).
+struct KneeOptions {
+    double step = 0.0025;    ///< sampling step along the leg, slab width, bridged gap (unit box)
+    double from = 0.15;      ///< the centre line is taken from here ...
+    double to = 0.9;         ///< ... to here along hip -> ankle (the crotch and the foot left out)
+    double min_bend = 10.0;  ///< degrees: straighter legs are left to the template
+    double max_residual = 0.3; ///< the two-segment fit's RMS over the straight line's, at most
+};
+
+/// A joint placed from the shape (a wrist, a head, a knee; position in the unit box).
 using Head = Wrist;
+using Knee = Wrist;
+
+/// Knees of the legs whose roots are in `roots` (find_limb_roots; arms are skipped), for
+/// chains root -> knee -> ankle with one child each. A leg that stands bent shows its knee
+/// as the corner of its centre line: in thin slabs across hip -> ankle of `joints` (from
+/// `from` to `to` of the way), the middle of the surface's runs through the first pass's
+/// leg (gaps up to `step` bridged), fitted by two segments meeting at one sample. The
+/// knee is that sample when the segments bend by at least min_bend degrees and fit at
+/// least 1 / max_residual times better than one straight line (CesiumMan's and
+/// RiggedFigure's legs bend by 25 degrees at the artist's knee; a straight or lumpy leg,
+/// an armoured one, is left out).
+/// V  #V by 3 unit-box positions, F  #F by 3; templ: the skeleton; joints  #J by 3
+/// unit-box positions. Deterministic; O(#F) per leg plus the slab's triangles per step.
+std::vector<Knee> find_knees(const Points& V, const Triangles& F, const Skeleton& templ, const Points& joints,
+                             const std::vector<LimbRoot>& roots, const KneeOptions& options = {});
 
 struct HeadOptions {
     double step = 0.0025;       ///< sampling step up the neck, slab thickness, bridged gap (unit box)
