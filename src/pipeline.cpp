@@ -283,7 +283,7 @@ Points embed_and_refine(const Points& U, const Triangles& F, const Discretizatio
     pin_pairs(knees);
     // Heads where the neck has widened into them (limb_roots.h), read off the first pass
     // likewise; the template head otherwise sits at a share of the path to the head-top
-    // joint, which ends at the top sphere's centre, and falls in the neck (0.010-0.015 of
+    // joint, which ends at the top sphere's centre, and falls in the neck (0.010-0.012 of
     // the height below the shared artists' head joints).
     std::vector<Head> heads;
     {

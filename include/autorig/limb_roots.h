@@ -10,7 +10,8 @@
 // upper-leg joint (within 0.02 of the height). Out along an arm, the forearm narrows to
 // the wrist and the hand widens past it: the wrist is where that widening starts. Up the
 // neck, the head widens the same way, and the head joint (the skull base) sits where the
-// neck has widened half-way into it.
+// neck has widened half-way into it. A leg that stands bent shows its knee as the corner
+// of its centre line.
 #include "autorig/types.h"
 
 #include <vector>
