@@ -356,7 +356,7 @@ TEST_CASE("heads: where the neck has widened into the head, nearer the artist's 
 
 TEST_CASE("heads: a box head on a neck, the head joint at the step, no widening no head") {
     // Built along +X by box() and turned upright (x -> y): a torso over y in [0, 0.5], a
-    // neck of half-size 0.04 over [0.5, 0.62], a head box of half-size 0.12 over [0.62, 0.9].
+    // neck of half-size 0.04 over [0.5, 0.62], a head box of half-size 0.07 over [0.62, 0.9].
     auto upright = [](BoxMesh m) {
         m.V.col(0).swap(m.V.col(1));
         return m;
@@ -364,10 +364,14 @@ TEST_CASE("heads: a box head on a neck, the head joint at the step, no widening 
     BoxMesh figure, column;
     box(figure, 0.0, 0.5, 0.15, 0.15, 0.1, 0.1);
     box(figure, 0.5, 0.62, 0.04, 0.04, 0.04, 0.04);
-    box(figure, 0.62, 0.9, 0.12, 0.12, 0.12, 0.12);
+    box(figure, 0.62, 0.9, 0.07, 0.07, 0.07, 0.07);
     box(column, 0.0, 0.9, 0.04, 0.04, 0.04, 0.04);
+    // The same figure in a hat with a wide brim over the head (above the head-top joint).
+    BoxMesh hatted = figure;
+    box(hatted, 0.9, 0.93, 0.35, 0.35, 0.35, 0.35);
     figure = upright(figure);
     column = upright(column);
+    hatted = upright(hatted);
     // chest -> head -> headTop, and a horizontal branch (not a head: it does not go up).
     std::vector<JointSpec> specs(5);
     const char* names[] = {"chest", "head", "top", "snout", "snoutTip"};
@@ -388,6 +392,10 @@ TEST_CASE("heads: a box head on a neck, the head joint at the step, no widening 
     INFO("head at " << h[0].position.transpose());
     CHECK(std::abs(h[0].position.y() - 0.62) <= 0.005); // the first pass had it at 0.58, in the neck
     CHECK(std::abs(h[0].position.x() - 0.5) < 1e-9);
+    // The brim is not the head's widest: the head joint stays at the step.
+    const std::vector<Head> hat = find_heads(hatted.V, hatted.F, sk, joints);
+    REQUIRE(hat.size() == 1);
+    CHECK(std::abs(hat[0].position.y() - 0.62) <= 0.005);
     // A neck that never widens (a column): no head.
     CHECK(find_heads(column.V, column.F, sk, joints).empty());
 }

@@ -125,7 +125,8 @@ std::vector<Knee> find_knees(const Points& V, const Triangles& F, const Skeleton
 
 struct HeadOptions {
     double step = 0.0025;       ///< sampling step up the neck, slab thickness, bridged gap (unit box)
-    double reach = 0.5;         ///< look this far past the head-top joint (fraction of parent -> top)
+    double reach = 0.0;         ///< look this far past the head-top joint (fraction of parent -> top); 0:
+                                ///< a hat's brim above the top sphere is not the head's widest
     double cap = 0.4;           ///< surface farther from the axis is ignored (fraction of parent -> top)
     double neck_from = 0.3;     ///< the neck's narrowest is sought from here (fraction of parent -> head)
     double min_widening = 1.25; ///< the head must be at least this much wider than the neck
