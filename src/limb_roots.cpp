@@ -328,7 +328,7 @@ std::vector<Head> find_heads(const Points& V, const Triangles& F, const Skeleton
     std::vector<Head> out;
     const int J = static_cast<int>(templ.joints.size());
     if (joints.rows() != J || F.rows() == 0) return out;
-    // Limb joints: the limb roots' chains (find_limb_roots' rule for a root's parent).
+    // Limb joints: those with a mirror partner and everything below them (parents come first).
     std::vector<char> limb(templ.joints.size(), 0);
     for (int j = 0; j < J; ++j) {
         const int p = templ.joints[j].parent;
