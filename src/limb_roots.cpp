@@ -302,9 +302,9 @@ bool widening_point(const Points& V, const Triangles& F, const Vec3& base, const
 
 } // namespace
 
-std::vector<Wrist> find_wrists(const Points& V, const Triangles& F, const Skeleton& templ, const Points& joints,
-                               const std::vector<LimbRoot>& roots, const WristOptions& options) {
-    std::vector<Wrist> out;
+std::vector<ShapeJoint> find_wrists(const Points& V, const Triangles& F, const Skeleton& templ,
+                                    const Points& joints, const std::vector<LimbRoot>& roots, const WristOptions& options) {
+    std::vector<ShapeJoint> out;
     const int J = static_cast<int>(templ.joints.size());
     if (joints.rows() != J || F.rows() == 0) return out;
     auto row = [&](int j) -> Vec3 { return joints.row(j).transpose(); };
@@ -323,9 +323,9 @@ std::vector<Wrist> find_wrists(const Points& V, const Triangles& F, const Skelet
     return out;
 }
 
-std::vector<Head> find_heads(const Points& V, const Triangles& F, const Skeleton& templ, const Points& joints,
-                             const HeadOptions& options) {
-    std::vector<Head> out;
+std::vector<ShapeJoint> find_heads(const Points& V, const Triangles& F, const Skeleton& templ,
+                                   const Points& joints, const HeadOptions& options) {
+    std::vector<ShapeJoint> out;
     const int J = static_cast<int>(templ.joints.size());
     if (joints.rows() != J || F.rows() == 0) return out;
     // Limb joints: those with a mirror partner and everything below them (parents come first).
@@ -354,9 +354,9 @@ std::vector<Head> find_heads(const Points& V, const Triangles& F, const Skeleton
     return out;
 }
 
-std::vector<Knee> find_knees(const Points& V, const Triangles& F, const Skeleton& templ, const Points& joints,
-                             const std::vector<LimbRoot>& roots, const KneeOptions& options) {
-    std::vector<Knee> out;
+std::vector<ShapeJoint> find_knees(const Points& V, const Triangles& F, const Skeleton& templ,
+                                   const Points& joints, const std::vector<LimbRoot>& roots, const KneeOptions& options) {
+    std::vector<ShapeJoint> out;
     const int J = static_cast<int>(templ.joints.size());
     if (joints.rows() != J || F.rows() == 0) return out;
     auto row = [&](int j) -> Vec3 { return joints.row(j).transpose(); };

@@ -23,6 +23,7 @@
 #include <nlohmann/json.hpp>
 
 #include <filesystem>
+#include <optional>
 
 namespace fs = std::filesystem;
 using nlohmann::json;
@@ -255,27 +256,32 @@ Points embed_and_refine(const Points& U, const Triangles& F, const Discretizatio
         return out;
     };
     const std::vector<LimbRoot> arm_roots = pinned_roots(false);
-    std::vector<Wrist> wrists;
+    std::vector<ShapeJoint> wrists;
     if (!arm_roots.empty()) {
         ScopedTimer t(times, "limb_roots");
         wrists = find_wrists(U, F, templ, joints, arm_roots);
     }
-    // Both of a mirror pair pinned, inside, or neither (a wrist between two pieces of a
-    // shell may stay out).
-    const auto pin_pairs = [&](const std::vector<Wrist>& found) {
+    // A found position stepped inside the field, or nothing when it cannot be (a wrist
+    // between two pieces of a shell may stay out).
+    const auto inside = [&](const Vec3& at) -> std::optional<Vec3> {
+        const Vec3 p = step_inside(disc.field, at, 0.0, 1e-3, 32);
+        if (disc.field.distance(p) >= 0.0) return std::nullopt;
+        return p;
+    };
+    // Both of a mirror pair pinned, or neither.
+    const auto pin_pairs = [&](const std::vector<ShapeJoint>& found) {
         for (const auto& [a, b] : mirror_pairs(found)) {
-            const Vec3 pa = step_inside(disc.field, found[a].position, 0.0, 1e-3, 32);
-            const Vec3 pb = step_inside(disc.field, found[b].position, 0.0, 1e-3, 32);
-            if (disc.field.distance(pa) >= 0.0 || disc.field.distance(pb) >= 0.0) continue;
-            again.pins.push_back({joint(found[a].joint).name, pa});
-            again.pins.push_back({joint(found[b].joint).name, pb});
+            const std::optional<Vec3> pa = inside(found[a].position), pb = inside(found[b].position);
+            if (!pa || !pb) continue;
+            again.pins.push_back({joint(found[a].joint).name, *pa});
+            again.pins.push_back({joint(found[b].joint).name, *pb});
         }
     };
     pin_pairs(wrists);
     // Knees at the corner of a bent leg's centre line (limb_roots.h), for legs whose roots
     // are pinned, when both knees of a pair show one and the user pinned neither.
     const std::vector<LimbRoot> leg_roots = pinned_roots(true);
-    std::vector<Knee> knees;
+    std::vector<ShapeJoint> knees;
     if (!leg_roots.empty()) {
         ScopedTimer t(times, "limb_roots");
         knees = find_knees(U, F, templ, joints, leg_roots);
@@ -285,20 +291,19 @@ Points embed_and_refine(const Points& U, const Triangles& F, const Discretizatio
     // likewise; the template head otherwise sits at a share of the path to the head-top
     // joint, which ends at the top sphere's centre, and falls in the neck (0.010-0.012 of
     // the height below the shared artists' head joints).
-    std::vector<Head> heads;
+    std::vector<ShapeJoint> heads;
     {
         ScopedTimer t(times, "limb_roots");
         heads = find_heads(U, F, templ, joints);
     }
-    for (const Head& h : heads) {
+    for (const ShapeJoint& h : heads) {
         if (user_pinned(h.joint)) continue;
         // Side to side, midway between the shoulders: the first pass's head can lean to one
         // side (BrainStem's by 0.05 of the box), and the profile's axis goes through it.
         Vec3 at = h.position;
         for (const Pair& pr : pairs)
             if (!pr.side[0]->leg) at.x() = 0.5 * (pr.at[0].x() + pr.at[1].x());
-        const Vec3 p = step_inside(disc.field, at, 0.0, 1e-3, 32);
-        if (disc.field.distance(p) < 0.0) again.pins.push_back({joint(h.joint).name, p});
+        if (const std::optional<Vec3> p = inside(at)) again.pins.push_back({joint(h.joint).name, *p});
     }
     {
         ScopedTimer t(times, "embedding");

@@ -276,10 +276,10 @@ TEST_CASE("wrists: where the hands widen, nearer the artist's wrists than the fi
         const Prepared& p = *fp.p;
         const double height = fp.height;
         const Points& first = fp.joints;
-        const std::vector<Wrist> wrists = find_wrists(p.U, p.mesh.F, sk, first, fp.roots);
+        const std::vector<ShapeJoint> wrists = find_wrists(p.U, p.mesh.F, sk, first, fp.roots);
         REQUIRE(wrists.size() == 2);
         const auto truth = ground_truth(name);
-        for (const Wrist& w : wrists) {
+        for (const ShapeJoint& w : wrists) {
             const std::string& joint = sk.joints[static_cast<std::size_t>(w.joint)].name;
             INFO(joint);
             REQUIRE(joint.find("Hand") != std::string::npos);
@@ -319,7 +319,7 @@ TEST_CASE("wrists: a box hand on a tapering forearm, the wrist at the step") {
     joints(3, 0) = 0.38; // the first pass's wrist, out on the hand
     joints(4, 0) = 0.42; // a tip short of the hand's end
     const LimbRoot root{1, Vec3(-0.15, 0.5, 0.0), false};
-    const std::vector<Wrist> w = find_wrists(arm.V, arm.F, sk, joints, {root});
+    const std::vector<ShapeJoint> w = find_wrists(arm.V, arm.F, sk, joints, {root});
     REQUIRE(w.size() == 1);
     CHECK(w[0].joint == 3);
     INFO("wrist at " << w[0].position.transpose());
@@ -339,7 +339,7 @@ TEST_CASE("heads: where the neck has widened into the head, nearer the artist's 
     for (const char* name : {"cesiumman", "brainstem", "riggedfigure"}) {
         INFO(name);
         const FirstPass fp = first_pass(name, sk);
-        const std::vector<Head> heads = find_heads(fp.p->U, fp.p->mesh.F, sk, fp.joints);
+        const std::vector<ShapeJoint> heads = find_heads(fp.p->U, fp.p->mesh.F, sk, fp.joints);
         REQUIRE(heads.size() == 1);
         CHECK(heads[0].joint == head);
         // Height only: side to side the pipeline takes the middle of the shoulders.
@@ -386,14 +386,14 @@ TEST_CASE("heads: a box head on a neck, the head joint at the step, no widening 
         joints.row(j) = at[j].transpose();
     }
     const Skeleton sk = build_skeleton("neck", specs, SkeletonSpace::Template, "test neck");
-    const std::vector<Head> h = find_heads(figure.V, figure.F, sk, joints);
+    const std::vector<ShapeJoint> h = find_heads(figure.V, figure.F, sk, joints);
     REQUIRE(h.size() == 1);
     CHECK(h[0].joint == 1);
     INFO("head at " << h[0].position.transpose());
     CHECK(std::abs(h[0].position.y() - 0.62) <= 0.005); // the first pass had it at 0.58, in the neck
     CHECK(std::abs(h[0].position.x() - 0.5) < 1e-9);
     // The brim is not the head's widest: the head joint stays at the step.
-    const std::vector<Head> hat = find_heads(hatted.V, hatted.F, sk, joints);
+    const std::vector<ShapeJoint> hat = find_heads(hatted.V, hatted.F, sk, joints);
     REQUIRE(hat.size() == 1);
     CHECK(std::abs(hat[0].position.y() - 0.62) <= 0.005);
     // A neck that never widens (a column): no head.
@@ -406,10 +406,10 @@ TEST_CASE("knees: at the corner of a bent leg, nearer the artist's knees than th
     for (const char* name : {"cesiumman", "riggedfigure"}) {
         INFO(name);
         const FirstPass fp = first_pass(name, sk);
-        const std::vector<Knee> knees = find_knees(fp.p->U, fp.p->mesh.F, sk, fp.joints, fp.roots);
+        const std::vector<ShapeJoint> knees = find_knees(fp.p->U, fp.p->mesh.F, sk, fp.joints, fp.roots);
         REQUIRE(knees.size() == 2);
         const auto truth = ground_truth(name);
-        for (const Knee& k : knees) {
+        for (const ShapeJoint& k : knees) {
             const std::string& joint = sk.joints[static_cast<std::size_t>(k.joint)].name;
             INFO(joint);
             REQUIRE(joint.find("LowerLeg") != std::string::npos);
@@ -464,7 +464,7 @@ TEST_CASE("knees: a square leg bent at y = 0.35 gives its knee there, a straight
     }
     const Skeleton sk = build_skeleton("leg", specs, SkeletonSpace::Template, "test leg");
     const LimbRoot root{1, at[1], true};
-    const std::vector<Knee> k = find_knees(bent.V, bent.F, sk, joints, {root});
+    const std::vector<ShapeJoint> k = find_knees(bent.V, bent.F, sk, joints, {root});
     REQUIRE(k.size() == 1);
     CHECK(k[0].joint == 2);
     INFO("knee at " << k[0].position.transpose());

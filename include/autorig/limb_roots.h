@@ -74,9 +74,10 @@ struct WristOptions {
     double fraction = 0.2;
 };
 
-struct Wrist {
-    int joint = -1;         ///< full-skeleton joint index (the hand: the joint before the tip)
-    Vec3 position{0, 0, 0}; ///< unit box, on the elbow -> hand-tip axis
+/// A joint placed from the shape: a wrist, a head, a knee.
+struct ShapeJoint {
+    int joint = -1;         ///< full-skeleton joint index (a hand, a head, a lower leg)
+    Vec3 position{0, 0, 0}; ///< unit box
 };
 
 /// Wrists of the arms whose roots are in `roots` (find_limb_roots; legs are skipped), for
@@ -94,8 +95,8 @@ struct Wrist {
 /// V  #V by 3 unit-box positions (+Y up), F  #F by 3; templ: the skeleton; joints  #J by 3
 /// unit-box positions (a refined embedding). Deterministic; O(#V + #F) per arm plus the
 /// slab's triangles per step.
-std::vector<Wrist> find_wrists(const Points& V, const Triangles& F, const Skeleton& templ, const Points& joints,
-                               const std::vector<LimbRoot>& roots, const WristOptions& options = {});
+std::vector<ShapeJoint> find_wrists(const Points& V, const Triangles& F, const Skeleton& templ,
+                                    const Points& joints, const std::vector<LimbRoot>& roots, const WristOptions& options = {});
 
 struct KneeOptions {
     double step = 0.0025;    ///< sampling step along the leg, slab width, bridged gap (unit box)
@@ -104,10 +105,6 @@ struct KneeOptions {
     double min_bend = 10.0;  ///< degrees: straighter legs are left to the template
     double max_residual = 0.3; ///< the two-segment fit's RMS over the straight line's, at most
 };
-
-/// A joint placed from the shape (a wrist, a head, a knee; position in the unit box).
-using Head = Wrist;
-using Knee = Wrist;
 
 /// Knees of the legs whose roots are in `roots` (find_limb_roots; arms are skipped), for
 /// chains root -> knee -> ankle with one child each. A leg that stands bent shows its knee
@@ -120,8 +117,8 @@ using Knee = Wrist;
 /// an armoured one, is left out).
 /// V  #V by 3 unit-box positions, F  #F by 3; templ: the skeleton; joints  #J by 3
 /// unit-box positions. Deterministic; O(#F) per leg plus the slab's triangles per step.
-std::vector<Knee> find_knees(const Points& V, const Triangles& F, const Skeleton& templ, const Points& joints,
-                             const std::vector<LimbRoot>& roots, const KneeOptions& options = {});
+std::vector<ShapeJoint> find_knees(const Points& V, const Triangles& F, const Skeleton& templ,
+                                   const Points& joints, const std::vector<LimbRoot>& roots, const KneeOptions& options = {});
 
 struct HeadOptions {
     double step = 0.0025;       ///< sampling step up the neck, slab thickness, bridged gap (unit box)
@@ -149,7 +146,7 @@ struct HeadOptions {
 /// V  #V by 3 unit-box positions (+Y up), F  #F by 3; templ: the skeleton; joints  #J by 3
 /// unit-box positions (a refined embedding). Deterministic; O(#V + #F) per head plus the
 /// slab's triangles per step.
-std::vector<Head> find_heads(const Points& V, const Triangles& F, const Skeleton& templ, const Points& joints,
-                             const HeadOptions& options = {});
+std::vector<ShapeJoint> find_heads(const Points& V, const Triangles& F, const Skeleton& templ,
+                                   const Points& joints, const HeadOptions& options = {});
 
 } // namespace autorig
