@@ -480,7 +480,8 @@ PenaltyVector EmbeddingProblem::penalty_vector(const std::vector<int>& spheres) 
 }
 
 std::vector<int> EmbeddingProblem::search(std::size_t* expansions_out, bool* exhaustive_out,
-                                          const Progress* progress) {
+                                          const Progress* progress, double bound_weight, bool greedy) {
+    if (!(bound_weight >= 1.0)) throw InputError("embedding: the search's bound weight must be at least 1");
     Impl& m = *impl_;
     const int R = m.R;
     const int S = static_cast<int>(m.graph.centers.rows());
@@ -557,7 +558,7 @@ std::vector<int> EmbeddingProblem::search(std::size_t* expansions_out, bool* exh
                 match[0] = c;
                 double h = bound(1);
                 if (h > m.options.max_penalty) continue;
-                nodes.push_back({cur, c, static_cast<int>(k), 1, 0.0, h});
+                nodes.push_back({cur, c, static_cast<int>(k), 1, 0.0, bound_weight * h});
                 open.push(static_cast<int>(nodes.size()) - 1);
             }
             continue;
@@ -577,7 +578,7 @@ std::vector<int> EmbeddingProblem::search(std::size_t* expansions_out, bool* exh
             match[r] = c;
             double h = bound(r + 1);
             if (g + h > m.options.max_penalty) continue;
-            nodes.push_back({cur, c, static_cast<int>(k), r + 1, g, g + h});
+            nodes.push_back({cur, c, static_cast<int>(k), r + 1, g, g + bound_weight * h});
             open.push(static_cast<int>(nodes.size()) - 1);
         }
         match[r] = -1;
@@ -594,9 +595,11 @@ std::vector<int> EmbeddingProblem::search(std::size_t* expansions_out, bool* exh
                        "' does not fit the character: every embedding was pruned (wrong template, or "
                        "the character's parts are not where the template expects them)");
     }
+    if (!greedy) {
+        if (exhaustive_out) *exhaustive_out = false;
+        return {};
+    }
     // Budget exhausted: complete the best partial embedding greedily.
-    log_warning(progress, "embedding search stopped after " + std::to_string(expanded) +
-                              " expansions; completing the best partial embedding greedily");
     if (exhaustive_out) *exhaustive_out = false;
     std::fill(match.begin(), match.end(), -1);
     reconstruct(best_partial);
@@ -649,7 +652,27 @@ Embedding embed_skeleton(const Discretization& disc, const Skeleton& skeleton, c
     report_progress(progress, "embedding", 0.0);
     EmbeddingProblem problem(disc.graph, skeleton, bounds, options);
     Embedding e;
-    e.spheres = problem.search(&e.expansions, &e.exhaustive, progress);
+    // The optimal search; should it run out of budget, weighted searches (bounded
+    // suboptimal), and only then a greedy completion.
+    e.expansions = 0;
+    for (const double w : {1.0, 2.0, 4.0}) {
+        std::size_t n = 0;
+        bool reached = true;
+        e.spheres = problem.search(&n, &reached, progress, w, w == 4.0);
+        e.expansions += n;
+        if (w == 1.0) e.exhaustive = reached;
+        if (e.spheres.empty()) continue;
+        e.bound_weight = reached ? w : 0.0;
+        const std::string budget = "embedding search stopped after " + std::to_string(options.max_expansions) + " expansions";
+        if (!reached)
+            log_warning(progress, budget + ", and so did the searches with its lower bound weighted by 2 and 4; "
+                                           "completing the best partial embedding greedily");
+        else if (w > 1.0)
+            log_warning(progress, budget + "; with its lower bound weighted by " + std::to_string(int(w)) +
+                                      " it found an embedding within " + std::to_string(int(w)) +
+                                      " times the optimal penalty");
+        break;
+    }
     e.reduced = problem.reduced();
     e.joints = problem.place_joints(e.spheres);
     e.template_positions = problem.template_positions();

@@ -246,6 +246,7 @@ Points embed_and_refine(const Points& U, const Triangles& F, const Discretizatio
         again.pins.push_back(
             {joint(parent).name, step_inside(disc.field, mid + (joint(parent).position - tmid) * scale, 0.0, 1e-3, 32)});
     }
+    const std::size_t root_pins = again.pins.size(); // the user's, the roots', the hips'
     // Wrists where the hands widen (limb_roots.h), for arms whose roots are pinned, when
     // both wrists of a pair show one and the user pinned neither. They are read off the
     // first pass; the elbow then follows at the template's share of shoulder -> wrist.
@@ -305,13 +306,42 @@ Points embed_and_refine(const Points& U, const Triangles& F, const Discretizatio
             if (!pr.side[0]->leg) at.x() = 0.5 * (pr.at[0].x() + pr.at[1].x());
         if (const std::optional<Vec3> p = inside(at)) again.pins.push_back({joint(h.joint).name, *p});
     }
-    {
-        ScopedTimer t(times, "embedding");
-        *embedding = embed_skeleton(disc, wide, bounds, again, progress);
+    // The second search with every pin. Pins can leave no embedding the search reaches
+    // within its budget, weighted searches included (BrainStem scaled by 10: float
+    // rounding gave a poorer first pass, roots read off it 0.01 of the box higher, and
+    // 60,000 expansions ending in a greedy completion); then again with the user's and
+    // the roots' pins only, and failing that the first pass stands, an optimal embedding
+    // of its own problem. A discarded search's warnings are not passed on.
+    const Embedding first = *embedding;
+    std::vector<std::pair<LogLevel, std::string>> held;
+    Progress quiet;
+    if (progress) {
+        quiet.on_progress = progress->on_progress;
+        quiet.cancel = progress->cancel;
     }
-    check_cancel(progress);
-    ScopedTimer t(times, "refinement");
-    joints = refine_embedding(disc, wide, *embedding, ropt, progress);
+    quiet.on_log = [&](LogLevel level, const std::string& message) { held.emplace_back(level, message); };
+    for (int attempt = 0; attempt < 2; ++attempt) {
+        if (attempt == 1) {
+            if (again.pins.size() == root_pins) break;
+            again.pins.resize(root_pins);
+        }
+        held.clear();
+        {
+            ScopedTimer t(times, "embedding");
+            *embedding = embed_skeleton(disc, wide, bounds, again, &quiet);
+        }
+        check_cancel(progress);
+        if (embedding->bound_weight == 0.0 && first.bound_weight != 0.0) continue;
+        for (const auto& [level, message] : held) log_message(progress, level, message);
+        if (attempt == 1)
+            log_info(progress, "embedding: the search with the wrists, knees and head placed from the shape ran out of "
+                               "budget; they were left to the template");
+        ScopedTimer t(times, "refinement");
+        return refine_embedding(disc, wide, *embedding, ropt, progress);
+    }
+    log_warning(progress, "embedding: the second search, with the limb roots placed from the shape, ran out of budget; "
+                          "the first pass is kept");
+    *embedding = first;
     return joints;
 }
 

@@ -624,6 +624,78 @@ TEST_CASE("penalty_vector is the search's own measure and is deterministic") {
     CHECK((a.joints - b.joints).norm() == 0.0);
 }
 
+TEST_CASE("a search that runs out of budget: weighted searches within their bound and then greedy") {
+    const Skeleton sk = template_skeleton("human");
+    int weighted = 0;
+    for (const char* name : {"cesiumman.obj", "brainstem.obj"}) {
+        const Prepared& p = prepare(character(name));
+        const Embedding opt = embed_skeleton(p.disc, sk, p.bounds);
+        REQUIRE(opt.exhaustive);
+        REQUIRE(opt.bound_weight == 1.0);
+        REQUIRE(opt.expansions > 8);
+        // Budgets below what the optimal search needs: each result is a full embedding, a
+        // weighted one within its bound of the optimum (BrainStem's weighted searches need
+        // about as many expansions as its optimal one: it ends greedily).
+        for (std::size_t budget = opt.expansions - 1; budget >= 1; budget /= 2) {
+            EmbeddingOptions eo;
+            eo.max_expansions = budget;
+            std::vector<std::string> warnings;
+            Progress progress;
+            progress.on_log = [&](LogLevel level, const std::string& m) {
+                if (level == LogLevel::Warning) warnings.push_back(m);
+            };
+            const Embedding e = embed_skeleton(p.disc, sk, p.bounds, eo, &progress);
+            INFO(name << " budget " << budget << " weight " << e.bound_weight << " penalty " << e.penalty << " optimal "
+                      << opt.penalty);
+            CHECK_FALSE(e.exhaustive);
+            CHECK(e.penalty >= opt.penalty - 1e-12);
+            REQUIRE(e.spheres.size() == opt.spheres.size());
+            for (int s : e.spheres) CHECK(s >= 0);
+            REQUIRE(warnings.size() == 1);
+            CHECK(warnings[0].find("stopped after " + std::to_string(budget) + " expansions") != std::string::npos);
+            if (e.bound_weight > 1.0) {
+                ++weighted;
+                CHECK(e.penalty <= e.bound_weight * opt.penalty + 1e-12);
+                CHECK(warnings[0].find("within") != std::string::npos);
+            } else {
+                CHECK(e.bound_weight == 0.0);
+                CHECK(warnings[0].find("greedily") != std::string::npos);
+            }
+        }
+    }
+    CHECK(weighted > 0);
+}
+
+TEST_CASE("BrainStem rescaled: the second search never ends in a greedy completion") {
+    // Float rounding of the rescaled file moves BrainStem's sphere graph slightly; at 10x
+    // the limb roots read off its first pass left the second search nothing it reached in
+    // three budgets, and at 0.01x the optimum took 21,712 expansions (the budget is 20,000).
+    const Skeleton sk = template_skeleton("human");
+    const Mesh original = load_mesh(character("brainstem.obj"));
+    for (const double scale : {0.01, 10.0}) {
+        // As a file rescaled by a script and read back: 7 significant digits, then float.
+        Mesh m = original;
+        char text[32];
+        for (Eigen::Index i = 0; i < m.V.rows(); ++i)
+            for (int c = 0; c < 3; ++c) {
+                std::snprintf(text, sizeof text, "%.7g", m.V(i, c) * scale);
+                m.V(i, c) = static_cast<double>(std::strtof(text, nullptr));
+            }
+        Prepared p;
+        p.mesh = repair(m);
+        p.frame = normalize(p.mesh.V, NormalizeOptions{});
+        p.U = p.frame.to_unit(p.mesh.V);
+        p.disc = discretize(p.U, p.mesh.F);
+        p.bounds = Eigen::AlignedBox3d(p.U.colwise().minCoeff().transpose(), p.U.colwise().maxCoeff().transpose());
+        const Result r = run(p, sk);
+        INFO("scale " << scale << ": weight " << r.embedding.bound_weight << ", " << r.embedding.expansions
+                      << " expansions");
+        CHECK(r.embedding.bound_weight > 0.0);
+        for (Eigen::Index j = 0; j < r.unit.rows(); ++j)
+            if (!sk.joints[static_cast<std::size_t>(j)].tip) CHECK(p.disc.field.distance(r.unit.row(j).transpose()) < 0.0);
+    }
+}
+
 TEST_CASE("autorig embed writes a mesh-space skeleton, bad skeletons exit 2") {
     const std::string out = std::string(AUTORIG_TEST_OUT) + "/embed_cli.json";
     std::remove(out.c_str());

@@ -51,8 +51,9 @@ struct EmbeddingOptions {
     double template_scale = 0.75;
     /// Fat joints (hips, chest) are only placed in this many largest spheres.
     int fat_candidates = 50;
-    /// Search budget: after this many expansions the best partial embedding is
-    /// completed greedily (a warning is logged).
+    /// Search budget: after this many expansions the search starts again with its lower
+    /// bound weighted by 2, then 4 (the same budget each; a warning is logged), and after
+    /// that the best partial embedding is completed greedily.
     std::size_t max_expansions = 20000;
     /// Joints fixed by the user.
     std::vector<JointPin> pins;
@@ -81,8 +82,12 @@ struct Embedding {
     std::vector<int> spheres;        ///< #R graph sphere of each reduced joint
     PenaltyVector terms{};           ///< unweighted penalty terms of the solution
     double penalty = 0.0;            ///< weighted sum
-    std::size_t expansions = 0;      ///< A* nodes expanded
-    bool exhaustive = true;          ///< false when the budget ran out (greedy completion)
+    std::size_t expansions = 0;      ///< A* nodes expanded (every search together)
+    bool exhaustive = true;          ///< false when the optimal search's budget ran out
+    /// 1: optimal; w > 1: the optimal search ran out of budget and the weighted search
+    /// found this one, within w times the optimal penalty; 0: the weighted searches ran
+    /// out too and the best partial embedding was completed greedily.
+    double bound_weight = 1.0;
 };
 
 /// The embedding problem of one skeleton in one sphere graph; holds what is reused
@@ -108,10 +113,15 @@ public:
     PenaltyVector penalty_vector(const std::vector<int>& spheres) const;
     /// Weighted sum of a penalty vector with the options' weights.
     double weighted(const PenaltyVector& terms) const;
-    /// A* search; fills spheres, expansions, exhaustive. Throws RigError when every
-    /// embedding is pruned.
+    /// A* search; fills spheres, expansions, exhaustive (a full embedding was reached
+    /// within the budget). Partial embeddings are taken in order of g + bound_weight h, h
+    /// the lower bound of what is left: 1 gives the optimal embedding, w > 1 (weighted
+    /// A*) one whose penalty is at most w times the optimal one, usually after far fewer
+    /// expansions. When the budget runs out, with `greedy` the best partial embedding is
+    /// completed greedily (a warning is logged), else an empty vector is returned.
+    /// Throws RigError when every embedding is pruned. Precondition: bound_weight >= 1.
     std::vector<int> search(std::size_t* expansions = nullptr, bool* exhaustive = nullptr,
-                            const Progress* progress = nullptr);
+                            const Progress* progress = nullptr, double bound_weight = 1.0, bool greedy = true);
     /// Full-skeleton joint positions: reduced joints at their spheres' centres, the
     /// others along the graph paths at the template's length fractions; pins exact.
     Points place_joints(const std::vector<int>& spheres) const;
