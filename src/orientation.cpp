@@ -198,8 +198,6 @@ OrientationResult detect_orientation(const Points& V, const Triangles& F, const 
                 n ? 2.0 * static_cast<double>(std::min(n_left_side, n - n_left_side)) / static_cast<double>(n) : 0.0;
             const double gap_score = n ? clamp01(gap / (0.1 * spread)) * balance : 0.0;
             cands.push_back({b, positive, m, 1.5 * prior + (stable + gap_score + f) / 3.0});
-            continue;
-            cands.push_back({b, positive, m, 1.0 - m});
         }
     }
     std::sort(cands.begin(), cands.end(), [](const Cand& x, const Cand& y) {
