@@ -663,7 +663,8 @@ Embedding embed_skeleton(const Discretization& disc, const Skeleton& skeleton, c
         if (w == 1.0) e.exhaustive = reached;
         if (e.spheres.empty()) continue;
         e.bound_weight = reached ? w : 0.0;
-        const std::string budget = "embedding search stopped after " + std::to_string(options.max_expansions) + " expansions";
+        const std::string budget =
+            "embedding search stopped after " + std::to_string(options.max_expansions) + " expansions";
         if (!reached)
             log_warning(progress, budget + ", and so did the searches with its lower bound weighted by 2 and 4; "
                                            "completing the best partial embedding greedily");

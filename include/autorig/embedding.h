@@ -118,7 +118,7 @@ public:
     /// the lower bound of what is left: 1 gives the optimal embedding, w > 1 (weighted
     /// A*) one whose penalty is at most w times the optimal one, usually after far fewer
     /// expansions. When the budget runs out, with `greedy` the best partial embedding is
-    /// completed greedily (a warning is logged), else an empty vector is returned.
+    /// completed greedily, else an empty vector is returned (embed_skeleton logs which).
     /// Throws RigError when every embedding is pruned. Precondition: bound_weight >= 1.
     std::vector<int> search(std::size_t* expansions = nullptr, bool* exhaustive = nullptr,
                             const Progress* progress = nullptr, double bound_weight = 1.0, bool greedy = true);
