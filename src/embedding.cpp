@@ -595,12 +595,9 @@ std::vector<int> EmbeddingProblem::search(std::size_t* expansions_out, bool* exh
                        "' does not fit the character: every embedding was pruned (wrong template, or "
                        "the character's parts are not where the template expects them)");
     }
-    if (!greedy) {
-        if (exhaustive_out) *exhaustive_out = false;
-        return {};
-    }
-    // Budget exhausted: complete the best partial embedding greedily.
+    // Budget exhausted: nothing, or the best partial embedding completed greedily.
     if (exhaustive_out) *exhaustive_out = false;
+    if (!greedy) return {};
     std::fill(match.begin(), match.end(), -1);
     reconstruct(best_partial);
     std::fill(cand.begin(), cand.end(), -1);
@@ -660,7 +657,6 @@ Embedding embed_skeleton(const Discretization& disc, const Skeleton& skeleton, c
         bool reached = true;
         e.spheres = problem.search(&n, &reached, progress, w, w == 4.0);
         e.expansions += n;
-        if (w == 1.0) e.exhaustive = reached;
         if (e.spheres.empty()) continue;
         e.bound_weight = reached ? w : 0.0;
         const std::string budget =

@@ -303,7 +303,8 @@ bool widening_point(const Points& V, const Triangles& F, const Vec3& base, const
 } // namespace
 
 std::vector<ShapeJoint> find_wrists(const Points& V, const Triangles& F, const Skeleton& templ,
-                                    const Points& joints, const std::vector<LimbRoot>& roots, const WristOptions& options) {
+                                    const Points& joints, const std::vector<LimbRoot>& roots,
+                                    const WristOptions& options) {
     std::vector<ShapeJoint> out;
     const int J = static_cast<int>(templ.joints.size());
     if (joints.rows() != J || F.rows() == 0) return out;
@@ -355,7 +356,8 @@ std::vector<ShapeJoint> find_heads(const Points& V, const Triangles& F, const Sk
 }
 
 std::vector<ShapeJoint> find_knees(const Points& V, const Triangles& F, const Skeleton& templ,
-                                   const Points& joints, const std::vector<LimbRoot>& roots, const KneeOptions& options) {
+                                   const Points& joints, const std::vector<LimbRoot>& roots,
+                                   const KneeOptions& options) {
     std::vector<ShapeJoint> out;
     const int J = static_cast<int>(templ.joints.size());
     if (joints.rows() != J || F.rows() == 0) return out;

@@ -630,7 +630,7 @@ TEST_CASE("a search that runs out of budget: weighted searches within their boun
     for (const char* name : {"cesiumman.obj", "brainstem.obj"}) {
         const Prepared& p = prepare(character(name));
         const Embedding opt = embed_skeleton(p.disc, sk, p.bounds);
-        REQUIRE(opt.exhaustive);
+        REQUIRE(opt.optimal());
         REQUIRE(opt.bound_weight == 1.0);
         REQUIRE(opt.expansions > 8);
         // Budgets below what the optimal search needs: each result is a full embedding, a
@@ -647,7 +647,7 @@ TEST_CASE("a search that runs out of budget: weighted searches within their boun
             const Embedding e = embed_skeleton(p.disc, sk, p.bounds, eo, &progress);
             INFO(name << " budget " << budget << " weight " << e.bound_weight << " penalty " << e.penalty << " optimal "
                       << opt.penalty);
-            CHECK_FALSE(e.exhaustive);
+            CHECK_FALSE(e.optimal());
             CHECK(e.penalty >= opt.penalty - 1e-12);
             REQUIRE(e.spheres.size() == opt.spheres.size());
             for (int s : e.spheres) CHECK(s >= 0);

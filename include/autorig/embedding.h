@@ -83,11 +83,11 @@ struct Embedding {
     PenaltyVector terms{};           ///< unweighted penalty terms of the solution
     double penalty = 0.0;            ///< weighted sum
     std::size_t expansions = 0;      ///< A* nodes expanded (every search together)
-    bool exhaustive = true;          ///< false when the optimal search's budget ran out
     /// 1: optimal; w > 1: the optimal search ran out of budget and the weighted search
     /// found this one, within w times the optimal penalty; 0: the weighted searches ran
     /// out too and the best partial embedding was completed greedily.
     double bound_weight = 1.0;
+    bool optimal() const { return bound_weight == 1.0; } ///< the optimal search finished within budget
 };
 
 /// The embedding problem of one skeleton in one sphere graph; holds what is reused

@@ -96,7 +96,8 @@ struct ShapeJoint {
 /// unit-box positions (a refined embedding). Deterministic; O(#V + #F) per arm plus the
 /// slab's triangles per step.
 std::vector<ShapeJoint> find_wrists(const Points& V, const Triangles& F, const Skeleton& templ,
-                                    const Points& joints, const std::vector<LimbRoot>& roots, const WristOptions& options = {});
+                                    const Points& joints, const std::vector<LimbRoot>& roots,
+                                    const WristOptions& options = {});
 
 struct KneeOptions {
     double step = 0.0025;    ///< sampling step along the leg, slab width, bridged gap (unit box)
@@ -118,7 +119,8 @@ struct KneeOptions {
 /// V  #V by 3 unit-box positions, F  #F by 3; templ: the skeleton; joints  #J by 3
 /// unit-box positions. Deterministic; O(#F) per leg plus the slab's triangles per step.
 std::vector<ShapeJoint> find_knees(const Points& V, const Triangles& F, const Skeleton& templ,
-                                   const Points& joints, const std::vector<LimbRoot>& roots, const KneeOptions& options = {});
+                                   const Points& joints, const std::vector<LimbRoot>& roots,
+                                   const KneeOptions& options = {});
 
 struct HeadOptions {
     double step = 0.0025;       ///< sampling step up the neck, slab thickness, bridged gap (unit box)

@@ -117,7 +117,7 @@ Command add_embed_command(CLI::App& app) {
             j["joints"] = out.joints.size();
             j["spheres"] = disc_report.spheres;
             j["expansions"] = emb.expansions;
-            j["exhaustive"] = emb.exhaustive;
+            j["exhaustive"] = emb.optimal();
             j["penalty"] = emb.penalty;
             // Joints the limb-root pass fixed from the shape (pinned, but not by the user).
             nlohmann::json from_shape = nlohmann::json::array();
