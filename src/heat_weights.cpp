@@ -452,6 +452,10 @@ Weights weights_to_input(const Weights& W, const RepairedMesh& mesh, const Point
                 t.emplace_back(static_cast<int>(i), static_cast<int>(it.col()), it.value());
             continue;
         }
+        if (i < static_cast<Eigen::Index>(mesh.grounded.size()) && mesh.grounded[static_cast<std::size_t>(i)]) {
+            t.emplace_back(static_cast<int>(i), 0, 1.0); // the ground stays put: rigid with the root
+            continue;
+        }
         const Vec3 v = V_input.row(i).transpose();
         int best = -1;
         double best_d = std::numeric_limits<double>::infinity();

@@ -418,8 +418,7 @@ std::unique_ptr<PreparedExample> prepare_example(const std::string& path, const 
 
     ex->mesh = repair(ref.mesh, {}, progress);
     if (ex->mesh.F.rows() == 0) throw InputError(path + ": no usable faces after repair");
-    const OrientationReport orient = resolve_orientation(ex->mesh.V, ex->mesh.F, options.up, options.forward, progress,
-                                                         options.threads);
+    const OrientationReport orient = orient_mesh(ex->mesh, options.up, options.forward, progress, options.threads, path);
     NormalizeOptions no;
     no.up = parse_axis(orient.up);
     no.forward = parse_axis(orient.forward);

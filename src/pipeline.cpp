@@ -7,6 +7,7 @@
 #include "autorig/errors.h"
 #include "autorig/file_util.h"
 #include "autorig/gltf_export.h"
+#include "autorig/ground.h"
 #include "autorig/heat_weights.h"
 #include "autorig/learn.h"
 #include "autorig/mesh_io.h"
@@ -113,6 +114,29 @@ RigOptions rig_options_from_json(const std::string& text, const RigOptions& base
     return o;
 }
 
+namespace {
+
+// Log messages of a run that may be discarded, passed on only if it is kept. Progress and
+// cancellation go through as they come.
+struct HeldLog {
+    Progress quiet;
+    std::vector<std::pair<LogLevel, std::string>> held;
+    explicit HeldLog(const Progress* progress) {
+        if (progress) {
+            quiet.on_progress = progress->on_progress;
+            quiet.cancel = progress->cancel;
+        }
+        quiet.on_log = [this](LogLevel level, const std::string& message) { held.emplace_back(level, message); };
+    }
+    HeldLog(const HeldLog&) = delete;
+    HeldLog& operator=(const HeldLog&) = delete;
+    void pass_on(const Progress* progress) const {
+        for (const auto& [level, message] : held) log_message(progress, level, message);
+    }
+};
+
+} // namespace
+
 OrientationReport resolve_orientation(const Points& V, const Triangles& F, const std::string& up,
                                       const std::string& forward, const Progress* progress, int threads) {
     OrientationReport rep;
@@ -153,6 +177,48 @@ OrientationReport resolve_orientation(const Points& V, const Triangles& F, const
         rep.fell_back = true;
     }
     return rep;
+}
+
+OrientationReport orient_mesh(RepairedMesh& mesh, const std::string& up, const std::string& forward,
+                              const Progress* progress, int threads, const std::string& source) {
+    const std::vector<GroundPiece> ground = find_ground(mesh);
+    if (ground.empty()) return resolve_orientation(mesh.V, mesh.F, up, forward, progress, threads);
+    std::vector<int> pieces;
+    for (const GroundPiece& g : ground) pieces.push_back(g.component);
+    RepairedMesh body = without_pieces(mesh, pieces);
+    // The orientation of the rest decides whether a candidate is under it; when that is
+    // unsure, a flat piece everything stands on is itself the best evidence of up.
+    HeldLog log(progress);
+    OrientationReport o = resolve_orientation(body.V, body.F, up, forward, &log.quiet, threads);
+    std::string ground_note;
+    if (o.fell_back && up == "auto") {
+        const Vec3 n = ground.front().normal;
+        Eigen::Index k = 0;
+        n.cwiseAbs().maxCoeff(&k);
+        if (std::abs(n[k]) >= std::cos(10.0 * M_PI / 180.0)) {
+            const std::string axis = std::string(n[k] > 0 ? "+" : "-") + "xyz"[k];
+            log.held.clear();
+            o = resolve_orientation(body.V, body.F, axis, forward, &log.quiet, threads);
+            o.detected = true;
+            ground_note = "up " + axis + ": the normal of the ground piece (the rest alone was unsure)";
+        }
+    }
+    const Vec3 u = axis_vector(parse_axis(o.up));
+    std::vector<int> accepted;
+    std::size_t faces = 0;
+    for (const GroundPiece& g : ground)
+        if (g.normal.dot(u) >= std::cos(25.0 * M_PI / 180.0)) accepted.push_back(g.component), faces += g.faces;
+    if (accepted.empty()) return resolve_orientation(mesh.V, mesh.F, up, forward, progress, threads);
+    log.pass_on(progress);
+    if (accepted.size() != pieces.size()) body = without_pieces(mesh, accepted);
+    log_warning(progress, source + ": " + std::to_string(accepted.size()) + " flat piece(s) under the character (" +
+                              std::to_string(faces) + " faces) taken for the ground: left out of orientation, " +
+                              "embedding and skinning, and bound rigidly to the root joint");
+    if (!ground_note.empty()) o.notes.push_back(ground_note);
+    o.notes.push_back("ground: " + std::to_string(accepted.size()) + " flat piece(s) under the feet set aside");
+    o.ground_pieces = accepted.size();
+    mesh = std::move(body);
+    return o;
 }
 
 Points embed_and_refine(const Points& U, const Triangles& F, const Discretization& disc, const Skeleton& templ,
@@ -313,26 +379,20 @@ Points embed_and_refine(const Points& U, const Triangles& F, const Discretizatio
     // the roots' pins only, and failing that the first pass stands, an optimal embedding
     // of its own problem. A discarded search's warnings are not passed on.
     const Embedding first = *embedding;
-    std::vector<std::pair<LogLevel, std::string>> held;
-    Progress quiet;
-    if (progress) {
-        quiet.on_progress = progress->on_progress;
-        quiet.cancel = progress->cancel;
-    }
-    quiet.on_log = [&](LogLevel level, const std::string& message) { held.emplace_back(level, message); };
+    HeldLog log(progress);
     for (int attempt = 0; attempt < 2; ++attempt) {
         if (attempt == 1) {
             if (again.pins.size() == root_pins) break;
             again.pins.resize(root_pins);
         }
-        held.clear();
+        log.held.clear();
         {
             ScopedTimer t(times, "embedding");
-            *embedding = embed_skeleton(disc, wide, bounds, again, &quiet);
+            *embedding = embed_skeleton(disc, wide, bounds, again, &log.quiet);
         }
         check_cancel(progress);
         if (embedding->bound_weight == 0.0 && first.bound_weight != 0.0) continue;
-        for (const auto& [level, message] : held) log_message(progress, level, message);
+        log.pass_on(progress);
         if (attempt == 1)
             log_info(progress, "embedding: the search with the wrists, knees and head placed from the shape ran out of "
                                "budget; they were left to the template");
@@ -426,7 +486,7 @@ Rig rig_mesh(const Mesh& mesh, const RigOptions& options, const Progress* caller
     if (rm.F.rows() == 0) throw InputError(mesh.source + ": no usable faces after repair (all degenerate)");
     {
         ScopedTimer t(&st.times, "orientation");
-        st.orientation = resolve_orientation(rm.V, rm.F, options.up, options.forward, progress, options.threads);
+        st.orientation = orient_mesh(rm, options.up, options.forward, progress, options.threads, mesh.source);
     }
     NormalizeOptions no;
     no.up = parse_axis(st.orientation.up);

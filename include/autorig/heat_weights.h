@@ -59,7 +59,8 @@ Weights heat_weights(const Points& V, const Triangles& F, const Skeleton& skelet
 
 /// Weights of the repaired mesh's vertices carried to the user's vertex order: each input
 /// vertex takes the row of the vertex it was welded into; an input vertex that repair
-/// dropped (used by no kept face) takes its nearest bone's joint with weight 1.
+/// dropped (used by no kept face) takes its nearest bone's joint with weight 1, and one of
+/// a piece set aside as ground (mesh.grounded) the root joint, 0, with weight 1.
 /// W  #mesh.V by #joints (from heat_weights on mesh.V, mesh.F);
 /// V_input  #Vin by 3 the user's positions (same space as the skeleton).
 /// Returns #Vin by #joints.

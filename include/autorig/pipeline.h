@@ -42,6 +42,7 @@ struct OrientationReport {
     bool detected = false;   ///< found by detect_orientation (else given)
     double confidence = 1.0; ///< of the detection
     bool fell_back = false;  ///< detection unsure: the glTF convention (+y up, +z forward) was used
+    std::size_t ground_pieces = 0; ///< flat pieces under the character set aside (orient_mesh)
     std::vector<std::string> notes;
 };
 
@@ -51,6 +52,14 @@ struct OrientationReport {
 OrientationReport resolve_orientation(const Points& V, const Triangles& F, const std::string& up,
                                       const std::string& forward, const Progress* progress = nullptr,
                                       int threads = 0);
+
+/// resolve_orientation for a repaired mesh, setting its ground aside (ground.h): a candidate
+/// whose normal is within 25 degrees of the up axis — given, or detected on the rest of the
+/// mesh, or when that is unsure the candidate's own axis (within 10 degrees of one) — is
+/// removed from `mesh` (its input vertices marked `grounded`), with a warning naming
+/// `source`. No candidate, or none confirmed: exactly resolve_orientation on the whole mesh.
+OrientationReport orient_mesh(RepairedMesh& mesh, const std::string& up, const std::string& forward,
+                              const Progress* progress = nullptr, int threads = 0, const std::string& source = "");
 
 /// What one rig run did, for reports.
 struct RigStats {

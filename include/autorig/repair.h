@@ -37,6 +37,9 @@ struct RepairedMesh {
     std::vector<int> from_input;     ///< #Vin repaired vertex of each input vertex, -1 if dropped
     std::vector<int> face_to_input;  ///< #F   input face of each kept face
     Eigen::VectorXi component;       ///< #F   component of each face; 0 is the largest (by area)
+    /// #Vin, or empty: 1 for input vertices of a piece set aside as ground (ground.h),
+    /// which the skinning binds rigidly to the root joint.
+    std::vector<char> grounded;
     RepairReport report;
 };
 

@@ -80,8 +80,7 @@ OrientedMesh load_oriented(const std::string& path, bool allow_external_uris, co
     if (m.repaired.F.rows() == 0) throw InputError(path + ": no usable faces after repair (all degenerate)");
     {
         ScopedTimer t(&times, "orientation");
-        m.orientation = resolve_orientation(m.repaired.V, m.repaired.F, up, forward, console.progress(),
-                                            console.threads());
+        m.orientation = orient_mesh(m.repaired, up, forward, console.progress(), console.threads(), path);
     }
     NormalizeOptions no;
     no.up = parse_axis(m.orientation.up);

@@ -39,9 +39,9 @@ Command add_info_command(CLI::App& app) {
         if (opts->up != "auto") (void)parse_axis(opts->up);
         if (opts->forward != "auto") (void)parse_axis(opts->forward);
         const Mesh mesh = load_mesh(opts->mesh, lo);
-        const RepairedMesh rm = repair(mesh, {}, console.progress());
-        const OrientationReport orient = resolve_orientation(rm.V, rm.F, opts->up, opts->forward, console.progress(),
-                                                             console.threads());
+        RepairedMesh rm = repair(mesh, {}, console.progress());
+        const OrientationReport orient =
+            orient_mesh(rm, opts->up, opts->forward, console.progress(), console.threads(), opts->mesh);
         NormalizeOptions no;
         no.up = parse_axis(orient.up);
         no.forward = parse_axis(orient.forward);
@@ -63,7 +63,8 @@ Command add_info_command(CLI::App& app) {
         j["up"] = to_string(frame.up);
         j["forward"] = to_string(frame.forward);
         j["orientation"] = {{"detected", orient.detected}, {"confidence", orient.confidence},
-                            {"fell_back", orient.fell_back}, {"notes", orient.notes}};
+                            {"fell_back", orient.fell_back}, {"ground_pieces", orient.ground_pieces},
+                            {"notes", orient.notes}};
         j["height"] = height;
         j["components"] = r.components;
         j["boundary_edges"] = r.boundary_edges;
@@ -95,6 +96,9 @@ Command add_info_command(CLI::App& app) {
             std::printf("orientation    up %s, forward %s%s\n", to_string(frame.up).c_str(), to_string(frame.forward).c_str(),
                         how.c_str());
             std::printf("components     %zu\n", r.components);
+            if (orient.ground_pieces)
+                std::printf("ground         %zu flat piece(s) under the feet: set aside, rigid with the root\n",
+                            orient.ground_pieces);
             std::printf("boundary edges %zu\n", r.boundary_edges);
             std::printf("non-manifold   %zu edges\n", r.nonmanifold_edges);
             std::printf("closed         %s\n", r.closed ? "yes" : "no");

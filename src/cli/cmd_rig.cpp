@@ -59,6 +59,7 @@ Command add_rig_command(CLI::App& app) {
                                 {"detected", stats.orientation.detected},
                                 {"confidence", stats.orientation.confidence},
                                 {"fell_back", stats.orientation.fell_back},
+                                {"ground_pieces", stats.orientation.ground_pieces},
                                 {"notes", stats.orientation.notes}};
             j["options"] = nlohmann::json::parse(rig_options_to_json(o));
             print_json(j);

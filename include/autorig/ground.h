@@ -1,0 +1,42 @@
+#pragma once
+// Ground pieces: a flat plane or thin base the character stands on, modelled with it (a
+// common extra in downloaded characters). Left in, it outweighs the feet in the
+// orientation vote, fills the space under the soles for the embedding, and is skinned to
+// the nearest foot, so that a walk tears the floor. Set aside, it is left out of all
+// three and bound rigidly to the root joint.
+#include "autorig/repair.h"
+#include "autorig/types.h"
+#include <vector>
+
+namespace autorig {
+
+struct GroundOptions {
+    /// Flat: thickness along the piece's normal at most this fraction of its narrower side.
+    double flatness = 0.02;
+    /// Stands on it: the rest of the mesh on one side of the plane, its lowest point within
+    /// this fraction of its own extent along the normal from it (below it by no more).
+    double contact = 0.03;
+    /// The rest's contact region: its vertices this close to its lowest point, as a fraction
+    /// of its extent along the normal. All of them must lie over the piece (feet, paws, a
+    /// tail tip), so one foot's flat sole is not taken for the ground.
+    double contact_band = 0.02;
+};
+
+struct GroundPiece {
+    int component = -1;       ///< in RepairedMesh::component
+    Vec3 normal{0, 1, 0};     ///< unit, from the piece towards the rest of the mesh
+    std::size_t faces = 0;
+};
+
+/// Candidate ground pieces: pieces that are flat, have the rest of the mesh on one side,
+/// touching or nearly, and lie under every part of it that comes that close. Orientation-
+/// free; the caller confirms a candidate against the up axis (orient_mesh, pipeline.h).
+/// Needs at least two components; a piece sharing a vertex with the body is not separate.
+std::vector<GroundPiece> find_ground(const RepairedMesh& mesh, const GroundOptions& options = {});
+
+/// `mesh` without the faces of `components`: vertices compacted, maps kept. Input vertices
+/// used only by those faces get from_input -1 and `grounded` 1; the components left are
+/// renumbered in their order. The report still describes the repair of the whole input.
+RepairedMesh without_pieces(const RepairedMesh& mesh, const std::vector<int>& components);
+
+} // namespace autorig

@@ -1,0 +1,158 @@
+// A ground plane modelled with the character (ground.h): set aside from orientation,
+// embedding and skinning when the character stands on it, and only then.
+#include "test_util.h"
+
+#include "autorig/eval.h"
+#include "autorig/ground.h"
+#include "autorig/mesh_io.h"
+#include "autorig/normalize.h"
+#include "autorig/pipeline.h"
+#include "autorig/repair.h"
+
+#include <catch2/catch.hpp>
+
+using namespace autorig;
+using autorig::test::data;
+
+namespace {
+
+// `m` with a quad (two triangles) centre ± a ± b appended.
+Mesh with_quad(const Mesh& m, const Vec3& centre, const Vec3& a, const Vec3& b) {
+    Mesh out = m;
+    const Eigen::Index n = m.V.rows(), nf = m.F.rows();
+    out.V.conservativeResize(n + 4, 3);
+    out.V.row(n + 0) = (centre - a - b).transpose();
+    out.V.row(n + 1) = (centre + a - b).transpose();
+    out.V.row(n + 2) = (centre + a + b).transpose();
+    out.V.row(n + 3) = (centre - a + b).transpose();
+    out.F.conservativeResize(nf + 2, 3);
+    out.F.row(nf + 0) << int(n), int(n + 2), int(n + 1);
+    out.F.row(nf + 1) << int(n), int(n + 3), int(n + 2);
+    return out;
+}
+
+// CesiumMan (+Y up, facing +Z, feet at y = 0, 1.5 tall) on a 1.5 x 1.5 floor just under
+// its soles.
+Mesh on_floor(const Mesh& m) {
+    const double floor = m.V.col(1).minCoeff() - 0.002;
+    return with_quad(m, Vec3(0, floor, 0), Vec3(0.75, 0, 0), Vec3(0, 0, 0.75));
+}
+
+double mean_joint_error(const Reference& ref, const Skeleton& rig, const Eigen::Matrix3d& to_reference) {
+    double sum = 0;
+    int count = 0;
+    for (const auto& [tj, aj] : ref.joint_map) {
+        if (aj.empty()) continue;
+        const int r = rig.find(tj), a = ref.artist_joint(tj);
+        REQUIRE(r >= 0);
+        sum += (to_reference * rig.joints[r].position - ref.skeleton.joints[a].position).norm();
+        ++count;
+    }
+    return sum / count / reference_height(ref);
+}
+
+} // namespace
+
+TEST_CASE("a floor under the character is found and set aside in any axis convention") {
+    const Reference ref = load_reference(data("characters/cesiumman"));
+    const Mesh floored = on_floor(ref.mesh);
+    const Eigen::Index body_vertices = ref.mesh.V.rows();
+
+    const RepairedMesh rm = repair(floored);
+    const std::vector<GroundPiece> g = find_ground(rm);
+    REQUIRE(g.size() == 1);
+    CHECK(g[0].faces == 2);
+    CHECK(g[0].normal.dot(Vec3(0, 1, 0)) > 0.999);
+    CHECK(find_ground(repair(ref.mesh)).empty());
+
+    // The maps of the mesh without it: every body vertex where it was, the floor's four grounded.
+    const RepairedMesh body = without_pieces(rm, {g[0].component});
+    REQUIRE(body.grounded.size() == std::size_t(floored.V.rows()));
+    CHECK(body.F.rows() == rm.F.rows() - 2);
+    for (Eigen::Index i = 0; i < floored.V.rows(); ++i) {
+        INFO("input vertex " << i);
+        CHECK(bool(body.grounded[std::size_t(i)]) == (i >= body_vertices));
+        if (i < body_vertices) {
+            const int r = body.from_input[std::size_t(i)];
+            REQUIRE(r >= 0);
+            CHECK((body.V.row(r) - floored.V.row(i)).norm() < 1e-5);
+        } else {
+            CHECK(body.from_input[std::size_t(i)] == -1);
+        }
+    }
+
+    // The whole rig, authored upright and Z-up (which rigged not at all with the floor in).
+    const double upright = [&] {
+        RigOptions o;
+        o.up = "+y";
+        o.forward = "+z";
+        return mean_joint_error(ref, rig_mesh(ref.mesh, o).skeleton, Eigen::Matrix3d::Identity());
+    }();
+    for (const auto& [up, forward] : {std::pair{Axis::PosY, Axis::PosZ}, std::pair{Axis::PosZ, Axis::NegY}}) {
+        const Eigen::Matrix3d R = orientation_rotation(up, forward); // authored -> reference
+        Mesh authored = floored;
+        authored.V = floored.V * R;
+        RigStats st;
+        const Rig rig = rig_mesh(authored, RigOptions{}, nullptr, &st);
+        const double err = mean_joint_error(ref, rig.skeleton, R);
+        INFO("authored with up " << to_string(up) << ": found " << st.orientation.up << ", mean joint error " << err
+                                 << " (upright without the floor " << upright << ")");
+        CHECK(st.orientation.up == to_string(up));
+        CHECK(st.orientation.forward == to_string(forward));
+        CHECK(st.orientation.ground_pieces == 1);
+        CHECK(std::abs(err - upright) <= 0.005);
+        // The floor is rigid with the root; no body vertex is bound to it.
+        REQUIRE(rig.weights.rows() == floored.V.rows());
+        for (Eigen::Index i = body_vertices; i < floored.V.rows(); ++i) {
+            CHECK(rig.weights.coeff(i, 0) == 1.0);
+            CHECK(rig.weights.row(i).sum() == Approx(1.0));
+        }
+    }
+}
+
+TEST_CASE("flat pieces the character does not stand on stay with it") {
+    const Mesh m = load_reference(data("characters/cesiumman")).mesh;
+    const double lowest = m.V.col(1).minCoeff(), top = m.V.col(1).maxCoeff();
+    // A sole under the left foot only: the right foot comes as low and is not over it.
+    Vec3 lo(1e9, 1e9, 1e9), hi(-1e9, -1e9, -1e9);
+    for (Eigen::Index i = 0; i < m.V.rows(); ++i)
+        if (m.V(i, 0) > 0 && m.V(i, 1) < lowest + 0.02) {
+            lo = lo.cwiseMin(m.V.row(i).transpose());
+            hi = hi.cwiseMax(m.V.row(i).transpose());
+        }
+    const Vec3 sole_centre(0.5 * (lo.x() + hi.x()), lowest - 0.002, 0.5 * (lo.z() + hi.z()));
+    const Mesh sole = with_quad(m, sole_centre, Vec3(0.6 * (hi.x() - lo.x()), 0, 0), Vec3(0, 0, 0.6 * (hi.z() - lo.z())));
+    CHECK(find_ground(repair(sole)).empty());
+    // A ceiling well above the head.
+    CHECK(find_ground(repair(with_quad(m, Vec3(0, top + 0.3, 0), Vec3(0.75, 0, 0), Vec3(0, 0, 0.75)))).empty());
+    // A flat cape touching the back: everything is on one side of it and touches it, so it
+    // is a candidate; the character does not stand on it, and it stays.
+    const Mesh caped = with_quad(m, Vec3(0, 0.5 * (lowest + top), m.V.col(2).minCoeff() - 0.002),
+                                 Vec3(0.8, 0, 0), Vec3(0, 0.8, 0));
+    RepairedMesh rm = repair(caped);
+    CHECK(find_ground(rm).size() == 1);
+    const Eigen::Index faces = rm.F.rows();
+    const OrientationReport o = orient_mesh(rm, "auto", "auto");
+    CHECK(o.ground_pieces == 0);
+    CHECK(o.up == "+y");
+    CHECK(rm.F.rows() == faces);
+    CHECK(rm.grounded.empty());
+}
+
+TEST_CASE("a floor decides up when the character alone leaves it unsure") {
+    // cheb's feet stand close together: alone, its orientation is unsure (docs/orientation.md).
+    const Mesh m = load_mesh(data("pinocchio/meshes/cheb.obj"));
+    RepairedMesh alone = repair(m);
+    REQUIRE(orient_mesh(alone, "auto", "auto").fell_back);
+    const Vec3 lo = m.V.colwise().minCoeff().transpose(), hi = m.V.colwise().maxCoeff().transpose();
+    Mesh floored = with_quad(m, Vec3(0.5 * (lo.x() + hi.x()), lo.y() - 1e-3 * (hi.y() - lo.y()), 0.5 * (lo.z() + hi.z())),
+                             Vec3(hi.x() - lo.x(), 0, 0), Vec3(0, 0, hi.z() - lo.z()));
+    const Eigen::Matrix3d R = orientation_rotation(Axis::PosZ, Axis::NegY); // Z-up, facing -Y
+    floored.V = floored.V * R;
+    RepairedMesh rm = repair(floored);
+    const OrientationReport o = orient_mesh(rm, "auto", "auto");
+    CHECK(o.ground_pieces == 1);
+    CHECK_FALSE(o.fell_back);
+    CHECK(o.up == "+z");
+    CHECK(o.forward == "-y");
+}
