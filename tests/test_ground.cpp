@@ -31,6 +31,23 @@ Mesh with_quad(const Mesh& m, const Vec3& centre, const Vec3& a, const Vec3& b) 
     return out;
 }
 
+// `m` with a closed box lo..hi appended (12 triangles, outward).
+Mesh with_box(const Mesh& m, const Vec3& lo, const Vec3& hi) {
+    Mesh out = m;
+    const Eigen::Index n = m.V.rows(), nf = m.F.rows();
+    out.V.conservativeResize(n + 8, 3);
+    for (int i = 0; i < 8; ++i)
+        out.V.row(n + i) << (i & 1 ? hi : lo).x(), (i & 2 ? hi : lo).y(), (i & 4 ? hi : lo).z();
+    const int q[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4}, {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
+    out.F.conservativeResize(nf + 12, 3);
+    for (int k = 0; k < 6; ++k) {
+        const int a = int(n) + q[k][0], b = int(n) + q[k][1], c = int(n) + q[k][2], d = int(n) + q[k][3];
+        out.F.row(nf + 2 * k) << a, b, c;
+        out.F.row(nf + 2 * k + 1) << a, c, d;
+    }
+    return out;
+}
+
 // CesiumMan (+Y up, facing +Z, feet at y = 0, 1.5 tall) on a 1.5 x 1.5 floor just under
 // its soles.
 Mesh on_floor(const Mesh& m) {
@@ -64,6 +81,14 @@ TEST_CASE("a floor under the character is found and set aside in any axis conven
     CHECK(g[0].faces == 2);
     CHECK(g[0].normal.dot(Vec3(0, 1, 0)) > 0.999);
     CHECK(find_ground(repair(ref.mesh)).empty());
+    // A slab-like pedestal is a base too; a crate under the feet is not flat enough to say.
+    const double soles = ref.mesh.V.col(1).minCoeff() - 0.002;
+    const std::vector<GroundPiece> pedestal =
+        find_ground(repair(with_box(ref.mesh, Vec3(-0.5, soles - 0.08, -0.5), Vec3(0.5, soles, 0.5))));
+    REQUIRE(pedestal.size() == 1);
+    CHECK(pedestal[0].faces == 12);
+    CHECK(pedestal[0].normal.dot(Vec3(0, 1, 0)) > 0.999);
+    CHECK(find_ground(repair(with_box(ref.mesh, Vec3(-0.3, soles - 0.6, -0.3), Vec3(0.3, soles, 0.3)))).empty());
 
     // The maps of the mesh without it: every body vertex where it was, the floor's four grounded.
     const RepairedMesh body = without_pieces(rm, {g[0].component});

@@ -1,5 +1,5 @@
 #pragma once
-// Ground pieces: a flat plane or thin base the character stands on, modelled with it (a
+// Ground pieces: a floor or a flat base the character stands on, modelled with it (a
 // common extra in downloaded characters). Left in, it outweighs the feet in the
 // orientation vote, fills the space under the soles for the embedding, and is skinned to
 // the nearest foot, so that a walk tears the floor. Set aside, it is left out of all
@@ -11,8 +11,9 @@
 namespace autorig {
 
 struct GroundOptions {
-    /// Flat: thickness along the piece's normal at most this fraction of its narrower side.
-    double flatness = 0.02;
+    /// Flat: thickness along the piece's normal at most this fraction of its narrower side
+    /// (a plane, a grid, a disc or slab-like pedestal; not a box or a crate).
+    double flatness = 0.25;
     /// Stands on it: the rest of the mesh on one side of the plane, its lowest point within
     /// this fraction of its own extent along the normal from it (below it by no more).
     double contact = 0.03;
