@@ -12,44 +12,59 @@ std::vector<GroundPiece> find_ground(const RepairedMesh& mesh, const GroundOptio
     const int nc = mesh.component.size() > 0 ? mesh.component.maxCoeff() + 1 : 0;
     if (nc < 2) return out;
     const auto nv = static_cast<std::size_t>(mesh.V.rows());
-    // Component of each vertex (faces sharing a vertex share a component).
+    // Component of each vertex (faces sharing a vertex share a component), and each
+    // component's vertices.
     std::vector<int> vcomp(nv, -1);
     std::vector<std::size_t> faces(static_cast<std::size_t>(nc), 0);
     for (Eigen::Index f = 0; f < mesh.F.rows(); ++f) {
         ++faces[static_cast<std::size_t>(mesh.component[f])];
         for (int k = 0; k < 3; ++k) vcomp[static_cast<std::size_t>(mesh.F(f, k))] = mesh.component[f];
     }
+    std::vector<std::vector<Eigen::Index>> members(static_cast<std::size_t>(nc));
+    for (std::size_t v = 0; v < nv; ++v)
+        if (vcomp[v] >= 0) members[static_cast<std::size_t>(vcomp[v])].push_back(static_cast<Eigen::Index>(v));
+    // Small pieces are passed over before the rest is looked at (hair cards, plates, eyes:
+    // O(own vertices) each), so many-piece meshes pay O(#V) only per large flat piece.
+    const double diag = (mesh.V.colwise().maxCoeff() - mesh.V.colwise().minCoeff()).norm();
     for (int c = 0; c < nc; ++c) {
+        const std::vector<Eigen::Index>& own = members[static_cast<std::size_t>(c)];
+        if (own.size() < 3) continue;
+        Vec3 blo = mesh.V.row(own[0]).transpose(), bhi = blo;
+        for (Eigen::Index v : own) {
+            blo = blo.cwiseMin(mesh.V.row(v).transpose());
+            bhi = bhi.cwiseMax(mesh.V.row(v).transpose());
+        }
+        if ((bhi - blo).norm() < options.min_size * diag) continue;
         // The piece's plane: principal axes of its vertices; the normal is the least spread.
         Vec3 mean = Vec3::Zero();
-        std::size_t n = 0;
-        for (std::size_t v = 0; v < nv; ++v)
-            if (vcomp[v] == c) mean += mesh.V.row(static_cast<Eigen::Index>(v)).transpose(), ++n;
-        if (n < 3) continue;
-        mean /= double(n);
+        for (Eigen::Index v : own) mean += mesh.V.row(v).transpose();
+        mean /= double(own.size());
         Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
-        for (std::size_t v = 0; v < nv; ++v)
-            if (vcomp[v] == c) {
-                const Vec3 d = mesh.V.row(static_cast<Eigen::Index>(v)).transpose() - mean;
-                cov += d * d.transpose();
-            }
+        for (Eigen::Index v : own) {
+            const Vec3 d = mesh.V.row(v).transpose() - mean;
+            cov += d * d.transpose();
+        }
         const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(cov);
-        Vec3 normal = es.eigenvectors().col(0).normalized();
+        const Vec3 normal = es.eigenvectors().col(0).normalized();
         const Vec3 e1 = es.eigenvectors().col(1), e2 = es.eigenvectors().col(2);
         constexpr double inf = std::numeric_limits<double>::infinity();
-        Vec3 lo(inf, inf, inf), hi(-inf, -inf, -inf); // piece extent along normal, e1, e2
-        Vec3 rlo(inf, inf, inf), rhi(-inf, -inf, -inf); // the rest's
-        for (std::size_t v = 0; v < nv; ++v) {
-            if (vcomp[v] < 0) continue;
-            const Vec3 d = mesh.V.row(static_cast<Eigen::Index>(v)).transpose() - mean;
-            const Vec3 p(d.dot(normal), d.dot(e1), d.dot(e2));
-            Vec3& l = vcomp[v] == c ? lo : rlo;
-            Vec3& h = vcomp[v] == c ? hi : rhi;
-            l = l.cwiseMin(p);
-            h = h.cwiseMax(p);
+        const auto frame = [&](Eigen::Index v) {
+            const Vec3 d = mesh.V.row(v).transpose() - mean;
+            return Vec3(d.dot(normal), d.dot(e1), d.dot(e2));
+        };
+        Vec3 lo(inf, inf, inf), hi(-inf, -inf, -inf); // the piece's extent along normal, e1, e2
+        for (Eigen::Index v : own) {
+            lo = lo.cwiseMin(frame(v));
+            hi = hi.cwiseMax(frame(v));
         }
         const double narrow = std::min(hi.y() - lo.y(), hi.z() - lo.z());
         if (!(narrow > 0) || hi.x() - lo.x() > options.flatness * narrow) continue;
+        Vec3 rlo(inf, inf, inf), rhi(-inf, -inf, -inf); // the rest's
+        for (std::size_t v = 0; v < nv; ++v) {
+            if (vcomp[v] < 0 || vcomp[v] == c) continue;
+            rlo = rlo.cwiseMin(frame(static_cast<Eigen::Index>(v)));
+            rhi = rhi.cwiseMax(frame(static_cast<Eigen::Index>(v)));
+        }
         // The rest on one side: flip the normal towards it.
         double below = rlo.x() - hi.x(), extent = rhi.x() - rlo.x();
         if (!(extent > 0)) continue;
@@ -65,10 +80,9 @@ std::vector<GroundPiece> find_ground(const RepairedMesh& mesh, const GroundOptio
         bool over = true;
         for (std::size_t v = 0; v < nv && over; ++v) {
             if (vcomp[v] < 0 || vcomp[v] == c) continue;
-            const Vec3 d = mesh.V.row(static_cast<Eigen::Index>(v)).transpose() - mean;
-            if (sign * d.dot(normal) > lowest + margin) continue;
-            const double a = d.dot(e1), b = d.dot(e2);
-            over = a >= lo.y() && a <= hi.y() && b >= lo.z() && b <= hi.z();
+            const Vec3 p = frame(static_cast<Eigen::Index>(v));
+            if (sign * p.x() > lowest + margin) continue;
+            over = p.y() >= lo.y() && p.y() <= hi.y() && p.z() >= lo.z() && p.z() <= hi.z();
         }
         if (!over) continue;
         out.push_back({c, sign * normal, faces[static_cast<std::size_t>(c)]});

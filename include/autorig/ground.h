@@ -11,6 +11,9 @@
 namespace autorig {
 
 struct GroundOptions {
+    /// A floor spans both feet at least: pieces whose bounding-box diagonal is below this
+    /// fraction of the whole mesh's are not candidates.
+    double min_size = 0.1;
     /// Flat: thickness along the piece's normal at most this fraction of its narrower side
     /// (a plane, a grid, a disc or slab-like pedestal; not a box or a crate).
     double flatness = 0.25;
