@@ -186,6 +186,7 @@ OrientationReport orient_mesh(RepairedMesh& mesh, const std::string& up, const s
     std::vector<int> pieces;
     for (const GroundPiece& g : ground) pieces.push_back(g.component);
     RepairedMesh body = without_pieces(mesh, pieces);
+    if (body.F.rows() == 0) return resolve_orientation(mesh.V, mesh.F, up, forward, progress, threads);
     // The orientation of the rest decides whether a candidate is under it; when that is
     // unsure, a flat piece everything stands on is itself the best evidence of up.
     HeldLog log(progress);
@@ -211,7 +212,7 @@ OrientationReport orient_mesh(RepairedMesh& mesh, const std::string& up, const s
     if (accepted.empty()) return resolve_orientation(mesh.V, mesh.F, up, forward, progress, threads);
     log.pass_on(progress);
     if (accepted.size() != pieces.size()) body = without_pieces(mesh, accepted);
-    log_warning(progress, source + ": " + std::to_string(accepted.size()) + " flat piece(s) under the character (" +
+    log_warning(progress, (source.empty() ? "" : source + ": ") + std::to_string(accepted.size()) + " flat piece(s) under the character (" +
                               std::to_string(faces) + " faces) taken for the ground: left out of orientation, " +
                               "embedding and skinning, and bound rigidly to the root joint");
     if (!ground_note.empty()) o.notes.push_back(ground_note);
