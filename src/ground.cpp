@@ -91,48 +91,37 @@ std::vector<GroundPiece> find_ground(const RepairedMesh& mesh, const GroundOptio
 }
 
 RepairedMesh without_pieces(const RepairedMesh& mesh, const std::vector<int>& components) {
-    RepairedMesh out;
-    out.report = mesh.report;
-    const int nc = mesh.component.size() > 0 ? mesh.component.maxCoeff() + 1 : 0;
-    std::vector<char> drop(static_cast<std::size_t>(std::max(nc, 0)), 0);
-    for (int c : components)
-        if (c >= 0 && c < nc) drop[static_cast<std::size_t>(c)] = 1;
-    std::vector<int> relabel(drop.size(), -1);
-    int next = 0;
-    for (std::size_t c = 0; c < drop.size(); ++c)
-        if (!drop[c]) relabel[c] = next++;
-    std::vector<int> new_index(static_cast<std::size_t>(mesh.V.rows()), -1);
-    std::vector<Eigen::Index> kept;
-    for (Eigen::Index f = 0; f < mesh.F.rows(); ++f) {
-        if (drop[static_cast<std::size_t>(mesh.component[f])]) continue;
-        kept.push_back(f);
-        for (int k = 0; k < 3; ++k) new_index[static_cast<std::size_t>(mesh.F(f, k))] = 0;
-    }
-    int nv = 0;
-    for (std::size_t v = 0; v < new_index.size(); ++v)
-        if (new_index[v] == 0) {
-            new_index[v] = nv++;
-            out.to_input.push_back(mesh.to_input[v]);
+    // The kept faces through repair itself (nothing left to weld: exact duplicates only),
+    // which compacts the vertices and ranks the components; then its maps are composed
+    // with the mesh's.
+    std::vector<char> drop(static_cast<std::size_t>(mesh.F.rows()), 0);
+    for (Eigen::Index f = 0; f < mesh.F.rows(); ++f)
+        drop[static_cast<std::size_t>(f)] =
+            std::find(components.begin(), components.end(), mesh.component[f]) != components.end();
+    Mesh kept;
+    kept.V = mesh.V;
+    kept.F.resize(static_cast<Eigen::Index>(std::count(drop.begin(), drop.end(), 0)), 3);
+    std::vector<int> kept_face; // face of `mesh` of each kept face
+    for (Eigen::Index f = 0; f < mesh.F.rows(); ++f)
+        if (!drop[static_cast<std::size_t>(f)]) {
+            kept.F.row(static_cast<Eigen::Index>(kept_face.size())) = mesh.F.row(f);
+            kept_face.push_back(static_cast<int>(f));
         }
-    out.V.resize(nv, 3);
-    for (std::size_t v = 0; v < new_index.size(); ++v)
-        if (new_index[v] >= 0) out.V.row(new_index[v]) = mesh.V.row(static_cast<Eigen::Index>(v));
-    out.F.resize(static_cast<Eigen::Index>(kept.size()), 3);
-    out.component.resize(static_cast<Eigen::Index>(kept.size()));
-    for (std::size_t i = 0; i < kept.size(); ++i) {
-        const Eigen::Index f = kept[i];
-        for (int k = 0; k < 3; ++k)
-            out.F(static_cast<Eigen::Index>(i), k) = new_index[static_cast<std::size_t>(mesh.F(f, k))];
-        out.component[static_cast<Eigen::Index>(i)] = relabel[static_cast<std::size_t>(mesh.component[f])];
-        out.face_to_input.push_back(mesh.face_to_input[static_cast<std::size_t>(f)]);
-    }
-    out.from_input.resize(mesh.from_input.size());
+    RepairOptions exact;
+    exact.weld_tolerance = 0.0;
+    RepairedMesh out = repair(kept, exact);
+    out.report = mesh.report;
+    for (int& v : out.to_input) v = mesh.to_input[static_cast<std::size_t>(v)];
+    for (int& f : out.face_to_input) f = mesh.face_to_input[static_cast<std::size_t>(kept_face[static_cast<std::size_t>(f)])];
+    const std::vector<int> from_kept = std::move(out.from_input);
+    out.from_input.assign(mesh.from_input.size(), -1);
     out.grounded = mesh.grounded;
     out.grounded.resize(mesh.from_input.size(), 0);
     for (std::size_t i = 0; i < mesh.from_input.size(); ++i) {
         const int r = mesh.from_input[i];
-        out.from_input[i] = r >= 0 ? new_index[static_cast<std::size_t>(r)] : -1;
-        if (r >= 0 && out.from_input[i] < 0) out.grounded[i] = 1;
+        if (r < 0) continue;
+        out.from_input[i] = from_kept[static_cast<std::size_t>(r)];
+        if (out.from_input[i] < 0) out.grounded[i] = 1;
     }
     return out;
 }
