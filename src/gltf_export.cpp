@@ -272,74 +272,94 @@ void save_gltf(const std::string& path, const Rig& rig, const GltfExportOptions&
     // --- materials and one primitive per material ----------------------------------
     const bool has_materials = mesh.face_material.size() == mesh.F.rows() && !mesh.materials.empty();
     const int nmat = int(mesh.materials.size());
+    // A face is the ground's when its three vertices are (ground pieces are separate).
+    const bool any_ground = rig.ground.size() == std::size_t(nv) &&
+                            std::find(rig.ground.begin(), rig.ground.end(), char(1)) != rig.ground.end();
+    auto ground_face = [&](Eigen::Index f) {
+        for (int c = 0; c < 3; ++c)
+            if (!rig.ground[std::size_t(mesh.F(f, c))]) return false;
+        return true;
+    };
     // Group faces by material (in material order; faces keep their order inside a
-    // group); out-of-range ids go to a last group without material.
-    std::map<int, std::vector<Eigen::Index>> groups;
+    // group); out-of-range ids go to a last group without material. [0]: skinned, [1]: ground.
+    std::map<int, std::vector<Eigen::Index>> groups[2];
     for (Eigen::Index f = 0; f < mesh.F.rows(); ++f) {
         const int a = mesh.F(f, 0), b = mesh.F(f, 1), c = mesh.F(f, 2);
         if (a == b || b == c || a == c) continue; // index-degenerate: draws nothing
         int m = has_materials ? mesh.face_material[f] : -1;
         if (m < 0 || m >= nmat) m = nmat; // sorts last
-        groups[m].push_back(f);
+        groups[any_ground && ground_face(f) ? 1 : 0][m].push_back(f);
     }
-    if (groups.empty()) throw RigError(path + ": every face is degenerate");
-    tinygltf::Mesh gmesh;
-    gmesh.name = "mesh";
+    if (groups[0].empty())
+        throw RigError(path + (groups[1].empty() ? ": every face is degenerate" : ": every face is the ground's"));
     const bool short_index = nv <= 65535; // 65535 is the primitive-restart value
-    for (const auto& [m, faces] : groups) {
-        tinygltf::Primitive prim = proto;
-        if (short_index) {
-            std::vector<std::uint16_t> idx;
-            idx.reserve(faces.size() * 3);
-            for (Eigen::Index f : faces)
-                for (int c = 0; c < 3; ++c) idx.push_back(std::uint16_t(mesh.F(f, c)));
-            prim.indices = buf.add_accessor(idx, TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT, TINYGLTF_TYPE_SCALAR,
-                                            idx.size(), kElementArrayBuffer);
-        } else {
-            std::vector<std::uint32_t> idx;
-            idx.reserve(faces.size() * 3);
-            for (Eigen::Index f : faces)
-                for (int c = 0; c < 3; ++c) idx.push_back(std::uint32_t(mesh.F(f, c)));
-            prim.indices = buf.add_accessor(idx, TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT, TINYGLTF_TYPE_SCALAR,
-                                            idx.size(), kElementArrayBuffer);
-        }
-        if (m < nmat) {
-            const Material& mat = mesh.materials[std::size_t(m)];
-            tinygltf::Material gm;
-            gm.name = mat.name;
-            gm.pbrMetallicRoughness.baseColorFactor = {mat.base_color[0], mat.base_color[1], mat.base_color[2],
-                                                       mat.base_color[3]};
-            gm.pbrMetallicRoughness.metallicFactor = std::clamp(mat.metallic, 0.0, 1.0);
-            gm.pbrMetallicRoughness.roughnessFactor = std::clamp(mat.roughness, 0.0, 1.0);
-            gm.doubleSided = mat.double_sided;
-            if (mat.base_color[3] < 1.0) gm.alphaMode = "BLEND";
-            if (!mat.base_color_image.empty() && mesh.UV.rows() == nv) {
-                tinygltf::Image img;
-                img.name = mat.name;
-                img.mimeType = mat.base_color_mime.empty() ? "image/png" : mat.base_color_mime;
-                img.bufferView = buf.add_view(mat.base_color_image.data(), mat.base_color_image.size(), 0);
-                model.bufferViews.back().target = 0;
-                model.images.push_back(img);
-                if (model.samplers.empty()) {
-                    tinygltf::Sampler smp;
-                    smp.magFilter = TINYGLTF_TEXTURE_FILTER_LINEAR;
-                    smp.minFilter = TINYGLTF_TEXTURE_FILTER_LINEAR_MIPMAP_LINEAR;
-                    model.samplers.push_back(smp);
-                }
-                tinygltf::Texture tex;
-                tex.sampler = 0;
-                tex.source = int(model.images.size()) - 1;
-                model.textures.push_back(tex);
-                gm.pbrMetallicRoughness.baseColorTexture.index = int(model.textures.size()) - 1;
+    std::map<int, int> gltf_material; // Mesh material -> glTF material, shared by both meshes
+    auto material_index = [&](int m) {
+        if (const auto it = gltf_material.find(m); it != gltf_material.end()) return it->second;
+        const Material& mat = mesh.materials[std::size_t(m)];
+        tinygltf::Material gm;
+        gm.name = mat.name;
+        gm.pbrMetallicRoughness.baseColorFactor = {mat.base_color[0], mat.base_color[1], mat.base_color[2],
+                                                   mat.base_color[3]};
+        gm.pbrMetallicRoughness.metallicFactor = std::clamp(mat.metallic, 0.0, 1.0);
+        gm.pbrMetallicRoughness.roughnessFactor = std::clamp(mat.roughness, 0.0, 1.0);
+        gm.doubleSided = mat.double_sided;
+        if (mat.base_color[3] < 1.0) gm.alphaMode = "BLEND";
+        if (!mat.base_color_image.empty() && mesh.UV.rows() == nv) {
+            tinygltf::Image img;
+            img.name = mat.name;
+            img.mimeType = mat.base_color_mime.empty() ? "image/png" : mat.base_color_mime;
+            img.bufferView = buf.add_view(mat.base_color_image.data(), mat.base_color_image.size(), 0);
+            model.bufferViews.back().target = 0;
+            model.images.push_back(img);
+            if (model.samplers.empty()) {
+                tinygltf::Sampler smp;
+                smp.magFilter = TINYGLTF_TEXTURE_FILTER_LINEAR;
+                smp.minFilter = TINYGLTF_TEXTURE_FILTER_LINEAR_MIPMAP_LINEAR;
+                model.samplers.push_back(smp);
             }
-            model.materials.push_back(gm);
-            prim.material = int(model.materials.size()) - 1;
+            tinygltf::Texture tex;
+            tex.sampler = 0;
+            tex.source = int(model.images.size()) - 1;
+            model.textures.push_back(tex);
+            gm.pbrMetallicRoughness.baseColorTexture.index = int(model.textures.size()) - 1;
         }
-        gmesh.primitives.push_back(std::move(prim));
+        model.materials.push_back(gm);
+        return gltf_material[m] = int(model.materials.size()) - 1;
+    };
+    // The ground's primitives read the same vertex buffer without the skin attributes.
+    tinygltf::Primitive ground_proto = proto;
+    for (auto it = ground_proto.attributes.begin(); it != ground_proto.attributes.end();)
+        it = it->first.rfind("JOINTS_", 0) == 0 || it->first.rfind("WEIGHTS_", 0) == 0 ? ground_proto.attributes.erase(it)
+                                                                                      : std::next(it);
+    for (int g = 0; g < 2; ++g) {
+        if (groups[g].empty()) continue;
+        tinygltf::Mesh gmesh;
+        gmesh.name = g == 0 ? "mesh" : "ground";
+        for (const auto& [m, faces] : groups[g]) {
+            tinygltf::Primitive prim = g == 0 ? proto : ground_proto;
+            if (short_index) {
+                std::vector<std::uint16_t> idx;
+                idx.reserve(faces.size() * 3);
+                for (Eigen::Index f : faces)
+                    for (int c = 0; c < 3; ++c) idx.push_back(std::uint16_t(mesh.F(f, c)));
+                prim.indices = buf.add_accessor(idx, TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT, TINYGLTF_TYPE_SCALAR,
+                                                idx.size(), kElementArrayBuffer);
+            } else {
+                std::vector<std::uint32_t> idx;
+                idx.reserve(faces.size() * 3);
+                for (Eigen::Index f : faces)
+                    for (int c = 0; c < 3; ++c) idx.push_back(std::uint32_t(mesh.F(f, c)));
+                prim.indices = buf.add_accessor(idx, TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT, TINYGLTF_TYPE_SCALAR,
+                                                idx.size(), kElementArrayBuffer);
+            }
+            if (m < nmat) prim.material = material_index(m);
+            gmesh.primitives.push_back(std::move(prim));
+        }
+        model.meshes.push_back(std::move(gmesh));
     }
-    model.meshes.push_back(std::move(gmesh));
 
-    // --- nodes: 0 = skinned mesh (scene root, no transform), 1.. = joints ----------
+    // --- nodes: 0 = skinned mesh (scene root, no transform), 1.. = joints, last = ground
     std::vector<Vec3> cj(static_cast<std::size_t>(nj));
     for (int j = 0; j < nj; ++j) {
         cj[std::size_t(j)] = R * skel.joints[std::size_t(j)].position;
@@ -368,6 +388,14 @@ void save_gltf(const std::string& path, const Rig& rig, const GltfExportOptions&
     scene.nodes.push_back(0);
     for (int j = 0; j < nj; ++j)
         if (skel.joints[std::size_t(j)].parent < 0) scene.nodes.push_back(j + 1);
+    if (model.meshes.size() == 2) {
+        // Last, so that joint j stays node j + 1; at the root, outside the skeleton.
+        tinygltf::Node ground_node;
+        ground_node.name = "ground";
+        ground_node.mesh = 1;
+        model.nodes.push_back(ground_node);
+        scene.nodes.push_back(int(model.nodes.size()) - 1);
+    }
     model.scenes.push_back(scene);
     model.defaultScene = 0;
 
@@ -761,19 +789,31 @@ Rig load_rigged_gltf(const std::string& path) {
         if (rig.skeleton.joints[std::size_t(j)].parent < 0) rd.fail("skin joints have more than one root");
 
     // --- mesh: primitives sharing a POSITION accessor share vertices ---------------
-    const tinygltf::Mesh& gm = model.meshes[std::size_t(mnode.mesh)];
+    // Then the ground: unskinned mesh nodes whose primitives read the skinned mesh's
+    // vertex buffer (save_gltf's "ground" node); other unskinned meshes are not the rig's.
+    std::vector<std::pair<int, bool>> meshes{{mnode.mesh, false}};
+    for (std::size_t i = 0; i < nn; ++i)
+        if (model.nodes[i].skin < 0 && model.nodes[i].mesh >= 0 && std::size_t(model.nodes[i].mesh) < model.meshes.size() &&
+            model.nodes[i].mesh != mnode.mesh)
+            meshes.emplace_back(model.nodes[i].mesh, true);
     std::map<int, int> offset_of_position; // POSITION accessor -> first vertex
     std::vector<double> V, N, UV;
     std::vector<std::vector<std::pair<int, double>>> infl;
     std::vector<int> F, FM;
+    std::vector<char> face_ground;
     std::map<int, int> material_of; // glTF material -> Mesh material
     bool any_normals = true, any_uv = true;
-    for (const auto& prim : gm.primitives) {
+    for (const auto& [mesh_index, is_ground] : meshes)
+    for (const auto& prim : model.meshes[std::size_t(mesh_index)].primitives) {
         if (prim.mode != TINYGLTF_MODE_TRIANGLES && prim.mode != -1) continue;
         const auto pit = prim.attributes.find("POSITION");
-        if (pit == prim.attributes.end()) rd.fail("primitive without POSITION");
+        if (pit == prim.attributes.end()) {
+            if (is_ground) continue;
+            rd.fail("primitive without POSITION");
+        }
         int base;
         const auto known = offset_of_position.find(pit->second);
+        if (is_ground && known == offset_of_position.end()) continue;
         const std::size_t count = rd.accessor(pit->second).count;
         if (known != offset_of_position.end()) {
             base = known->second;
@@ -848,6 +888,7 @@ Rig load_rigged_gltf(const std::string& path) {
             F.push_back(base + int(x));
         }
         FM.insert(FM.end(), idx.size() / 3, mat);
+        face_ground.insert(face_ground.end(), idx.size() / 3, char(is_ground));
     }
     const Eigen::Index nv = Eigen::Index(V.size() / 3);
     if (nv == 0 || F.empty()) rd.fail("skinned mesh has no triangles");
@@ -870,6 +911,12 @@ Rig load_rigged_gltf(const std::string& path) {
     if (!rig.mesh.materials.empty()) {
         rig.mesh.face_material.resize(Eigen::Index(FM.size()));
         for (std::size_t f = 0; f < FM.size(); ++f) rig.mesh.face_material[Eigen::Index(f)] = FM[f];
+    }
+    if (std::find(face_ground.begin(), face_ground.end(), char(1)) != face_ground.end()) {
+        rig.ground.assign(std::size_t(nv), 0);
+        for (std::size_t f = 0; f < face_ground.size(); ++f)
+            if (face_ground[f])
+                for (int c = 0; c < 3; ++c) rig.ground[std::size_t(F[f * 3 + std::size_t(c)])] = 1;
     }
 
     // --- weights: merge duplicates, renormalize -----------------------------------

@@ -214,7 +214,7 @@ OrientationReport orient_mesh(RepairedMesh& mesh, const std::string& up, const s
     if (accepted.size() != pieces.size()) body = without_pieces(mesh, accepted);
     log_warning(progress, (source.empty() ? "" : source + ": ") + std::to_string(accepted.size()) + " flat piece(s) under the character (" +
                               std::to_string(faces) + " faces) taken for the ground: left out of orientation, " +
-                              "embedding and skinning, and bound rigidly to the root joint");
+                              "embedding and skinning, and written to its own unskinned node");
     if (!ground_note.empty()) o.notes.push_back(ground_note);
     o.notes.push_back("ground: " + std::to_string(accepted.size()) + " flat piece(s) under the feet set aside");
     o.ground_pieces = accepted.size();
@@ -530,6 +530,10 @@ Rig rig_mesh(const Mesh& mesh, const RigOptions& options, const Progress* caller
     }
     rig.weights = weights_to_input(W, rm, mesh.V, rig.skeleton);
     rig.mesh = mesh;
+    if (std::find(rm.grounded.begin(), rm.grounded.end(), char(1)) != rm.grounded.end()) {
+        rig.ground = rm.grounded;
+        rig.ground.resize(static_cast<std::size_t>(mesh.V.rows()), 0);
+    }
     if (!motion.joints.empty()) {
         ScopedTimer t(&st.times, "motion");
         rig.clips.push_back(retarget_to_rig(motion, rig));

@@ -278,6 +278,10 @@ Points preview_positions(const Rig& rig, PreviewPose pose) {
     Points Q = Points::Zero(P.rows(), 3);
     for (Eigen::Index v = 0; v < P.rows(); ++v) {
         const Vec3 p = P.row(v).transpose();
+        if (std::size_t(v) < rig.ground.size() && rig.ground[std::size_t(v)]) { // its own unskinned node
+            Q.row(v) = p.transpose();
+            continue;
+        }
         Vec3 q(0, 0, 0);
         double wsum = 0;
         for (Weights::InnerIterator it(rig.weights, v); it; ++it) {

@@ -3,16 +3,24 @@
 #include "test_util.h"
 
 #include "autorig/eval.h"
+#include "autorig/gltf_export.h"
 #include "autorig/ground.h"
 #include "autorig/mesh_io.h"
 #include "autorig/normalize.h"
 #include "autorig/pipeline.h"
+#include "autorig/preview.h"
 #include "autorig/repair.h"
 
 #include <catch2/catch.hpp>
+#include <nlohmann/json.hpp>
+
+#include <cstring>
+#include <fstream>
+#include <iterator>
 
 using namespace autorig;
 using autorig::test::data;
+using autorig::test::out;
 
 namespace {
 
@@ -180,4 +188,77 @@ TEST_CASE("a floor decides up when the character alone leaves it unsure") {
     CHECK_FALSE(o.fell_back);
     CHECK(o.up == "+z");
     CHECK(o.forward == "-y");
+}
+
+TEST_CASE("the ground is written to its own unskinned node and holds still when the skeleton moves") {
+    const Reference ref = load_reference(data("characters/cesiumman"));
+    const Mesh floored = on_floor(ref.mesh);
+    const Eigen::Index body_vertices = ref.mesh.V.rows(), body_faces = ref.mesh.F.rows();
+    Mesh authored = floored; // Z-up, so the file's frame rotation applies to both nodes
+    authored.V = floored.V * orientation_rotation(Axis::PosZ, Axis::NegY);
+    RigOptions o;
+    o.motion = data("pinocchio/motions/walk.txt");
+    const Rig rig = rig_mesh(authored, o);
+    REQUIRE(rig.ground.size() == std::size_t(floored.V.rows()));
+    for (Eigen::Index i = 0; i < floored.V.rows(); ++i) CHECK(int(rig.ground[std::size_t(i)]) == int(i >= body_vertices));
+    // The walk moves the root: a floor skinned to it would travel with the hips.
+    REQUIRE(rig.clips.size() == 1);
+    const AnimationClip& walk = rig.clips[0];
+    double root_travel = 0;
+    for (const auto& t : walk.translations) root_travel = std::max(root_travel, (t[0] - walk.translations[0][0]).norm());
+    CHECK(root_travel > 0.1);
+
+    const std::string path = out("ground_node.glb");
+    save_gltf(path, rig);
+    // The file: the body's faces in the skinned mesh, the floor's two in an unskinned
+    // scene-root node "ground" without transform, both reading one POSITION accessor.
+    std::ifstream in(path, std::ios::binary);
+    const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    REQUIRE(bytes.size() > 20);
+    std::uint32_t json_len = 0;
+    std::memcpy(&json_len, bytes.data() + 12, 4);
+    const nlohmann::json j = nlohmann::json::parse(bytes.substr(20, json_len));
+    REQUIRE(j["meshes"].size() == 2);
+    auto index_count = [&](const nlohmann::json& mesh) {
+        std::size_t n = 0;
+        for (const auto& prim : mesh["primitives"]) n += j["accessors"][prim["indices"].get<int>()]["count"].get<std::size_t>();
+        return n;
+    };
+    CHECK(index_count(j["meshes"][0]) == std::size_t(3 * body_faces));
+    CHECK(index_count(j["meshes"][1]) == 6);
+    const int position = j["meshes"][0]["primitives"][0]["attributes"]["POSITION"];
+    for (const auto& prim : j["meshes"][1]["primitives"]) {
+        CHECK(prim["attributes"]["POSITION"] == position);
+        CHECK_FALSE(prim["attributes"].contains("JOINTS_0"));
+    }
+    int ground_node = -1;
+    for (std::size_t n = 0; n < j["nodes"].size(); ++n)
+        if (j["nodes"][n].value("mesh", -1) == 1) ground_node = int(n);
+    REQUIRE(ground_node >= 0);
+    const auto& gn = j["nodes"][ground_node];
+    CHECK(gn["name"] == "ground");
+    CHECK_FALSE(gn.contains("skin"));
+    CHECK_FALSE(gn.contains("translation"));
+    CHECK_FALSE(gn.contains("rotation"));
+    CHECK_FALSE(gn.contains("matrix"));
+    const auto& roots = j["scenes"][0]["nodes"];
+    CHECK(std::find(roots.begin(), roots.end(), ground_node) != roots.end());
+    for (const auto& n : j["nodes"])
+        if (n.contains("children"))
+            for (const auto& c : n["children"]) CHECK(c != ground_node);
+
+    // Read back: the whole mesh in the input's vertex order, the floor flagged again,
+    // and in the test pose the floor is where it was while the body moves.
+    const Rig back = load_rigged_gltf(path);
+    REQUIRE(back.mesh.V.rows() == floored.V.rows());
+    CHECK(back.mesh.F.rows() == floored.F.rows());
+    CHECK(back.ground == rig.ground);
+    const Points rest = preview_positions(back, PreviewPose::Rest), posed = preview_positions(back, PreviewPose::Test);
+    double floor_moved = 0, body_moved = 0;
+    for (Eigen::Index i = 0; i < rest.rows(); ++i) {
+        const double d = (posed.row(i) - rest.row(i)).norm();
+        (i >= body_vertices ? floor_moved : body_moved) = std::max(i >= body_vertices ? floor_moved : body_moved, d);
+    }
+    CHECK(floor_moved == 0.0);
+    CHECK(body_moved > 0.05);
 }

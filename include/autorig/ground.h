@@ -3,7 +3,8 @@
 // common extra in downloaded characters). Left in, it outweighs the feet in the
 // orientation vote, fills the space under the soles for the embedding, and is skinned to
 // the nearest foot, so that a walk tears the floor. Set aside, it is left out of all
-// three and bound rigidly to the root joint.
+// three; the weights bind it rigidly to the root joint, and the glTF writer puts its
+// faces in a node of their own outside the skin, so that it stays put (rig.h).
 #include "autorig/repair.h"
 #include "autorig/types.h"
 #include <vector>

@@ -12,6 +12,11 @@ struct Rig {
     Skeleton skeleton;  ///< joints in the input's units and frame (space == SkeletonSpace::Mesh)
     Weights weights;    ///< W  #mesh.V by #skeleton.joints
     std::vector<AnimationClip> clips; ///< local joint transforms in canonical space
+    /// #mesh.V, 1 for the vertices of pieces set aside as the ground (ground.h), or empty.
+    /// Faces whose three vertices are ground are written to an unskinned "ground" node,
+    /// so that a floor or base stays put when the skeleton moves; their weights (1 on the
+    /// root) are only what the shared vertex buffer holds.
+    std::vector<char> ground;
 };
 
 } // namespace autorig

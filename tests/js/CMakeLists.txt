@@ -30,7 +30,8 @@ set_tests_properties(js:make_files PROPERTIES FIXTURES_SETUP autorig_gltf_files 
 set(AUTORIG_JS_FILES
   ${AUTORIG_JS_OUT}/cesiumman.glb ${AUTORIG_JS_OUT}/brainstem.glb ${AUTORIG_JS_OUT}/riggedfigure.glb
   ${AUTORIG_JS_OUT}/fox.glb ${AUTORIG_JS_OUT}/cesiumman_zup.glb ${AUTORIG_JS_OUT}/cesiumman_7influences.glb
-  ${AUTORIG_JS_OUT}/cesiumman_animated.glb ${AUTORIG_JS_OUT}/riggedfigure_319joints.glb)
+  ${AUTORIG_JS_OUT}/cesiumman_animated.glb ${AUTORIG_JS_OUT}/riggedfigure_319joints.glb
+  ${AUTORIG_JS_OUT}/cesiumman_ground.glb)
 
 add_test(NAME js:validate
   COMMAND ${AUTORIG_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/validate.mjs ${AUTORIG_JS_FILES}

@@ -1,7 +1,8 @@
 // three.js checks of rigged glTF files, with GLTFLoader under Node (no DOM):
 //  1. skinning at the bind pose reproduces the rest positions (1e-4 of the size);
 //  2. rotating a joint moves exactly the vertices weighted to it or its descendants;
-//  3. every animation clip binds to the joints and plays with finite, moving vertices.
+//  3. every animation clip binds to the joints and plays with finite, moving vertices,
+//     while unskinned meshes (a ground piece's node) stay where they are.
 // three.js skins with JOINTS_0/WEIGHTS_0 only; files with JOINTS_1 are skinned here
 // with all eight slots from three's bone matrices instead.
 // Usage: node skin_check.mjs [--require-animation] FILE.glb|FILE.gltf ...
@@ -200,6 +201,11 @@ async function check(file) {
 
   // 3. Animations.
   if (requireAnimation && gltf.animations.length === 0) fail(file, 'no animation clip');
+  const statics = [];
+  scene.traverse((o) => { if (o.isMesh && !o.isSkinnedMesh) statics.push(o); });
+  for (const o of statics)
+    for (let a = o.parent; a; a = a.parent) if (a.isBone) fail(file, `unskinned mesh ${o.name} hangs under joint ${a.name}`);
+  const staticRest = statics.map((o) => o.matrixWorld.clone());
   for (const clip of gltf.animations) {
     for (const track of clip.tracks) {
       const node = track.name.slice(0, track.name.lastIndexOf('.'));
@@ -221,6 +227,9 @@ async function check(file) {
         b.expandByPoint(new THREE.Vector3(p[3 * i], p[3 * i + 1], p[3 * i + 2]));
         maxMove = Math.max(maxMove, Math.hypot(p[3 * i] - bind[3 * i], p[3 * i + 1] - bind[3 * i + 1], p[3 * i + 2] - bind[3 * i + 2]));
       }
+      statics.forEach((o, k) => {
+        if (!o.matrixWorld.equals(staticRest[k])) fail(file, `clip ${clip.name}: unskinned mesh ${o.name} moves`);
+      });
       // The body keeps its size (no exploding limbs); it may travel.
       const size = b.getSize(new THREE.Vector3()).length();
       if (!(size < 2.5 * diag)) fail(file, `clip ${clip.name}: posed size ${size} vs rest ${diag} at t=${mixer.time}`);
@@ -230,7 +239,7 @@ async function check(file) {
     mixer.uncacheRoot(scene);
     console.log(`${file}: clip ${clip.name}: ${clip.tracks.length} tracks, ${clip.duration.toFixed(2)} s, max move ${(maxMove / diag).toFixed(3)} of size`);
   }
-  console.log(`${file}: ${n} vertices, ${bones.length} joints, bind error ${(worst / diag).toExponential(2)} of size, ${checked} joints rotated, ${gltf.animations.length} clips: ok`);
+  console.log(`${file}: ${n} vertices, ${bones.length} joints, bind error ${(worst / diag).toExponential(2)} of size, ${checked} joints rotated, ${gltf.animations.length} clips, ${statics.length} unskinned meshes: ok`);
 }
 
 let failed = false;
