@@ -422,16 +422,12 @@ EmbeddingProblem::EmbeddingProblem(const SphereGraph& graph, const Skeleton& ske
         const int j = m.red.joint[r];
         if (m.pin_of[j] >= 0) {
             const Vec3 target = options.pins[m.pin_of[j]].position;
-            int best = m.main[0];
-            double best_d = kInf;
-            for (int s : m.main) {
-                double d = (m.center(s) - target).norm();
-                if (d < best_d) {
-                    best_d = d;
-                    best = s;
-                }
-            }
-            m.cands[r] = {best};
+            std::vector<std::pair<double, int>> near;
+            for (int s : m.main) near.push_back({(m.center(s) - target).norm(), s});
+            const std::size_t k = std::min(near.size(), std::size_t(std::max(1, options.pin_candidates)));
+            std::partial_sort(near.begin(), near.begin() + std::ptrdiff_t(k), near.end()); // ties: lower index
+            m.cands[r].clear();
+            for (std::size_t i = 0; i < k; ++i) m.cands[r].push_back(near[i].second);
         } else if (skeleton.joints[j].fat) {
             m.cands[r] = fat;
         } else if (m.red.leaf[r]) {

@@ -376,32 +376,43 @@ Points embed_and_refine(const Points& U, const Triangles& F, const Discretizatio
     // The second search with every pin. Pins can leave no embedding the search reaches
     // within its budget, weighted searches included (BrainStem scaled by 10: float
     // rounding gave a poorer first pass, roots read off it 0.01 of the box higher, and
-    // 60,000 expansions ending in a greedy completion); then again with the user's and
-    // the roots' pins only, and failing that the first pass stands, an optimal embedding
-    // of its own problem. A discarded search's warnings are not passed on.
+    // 60,000 expansions ending in a greedy completion), or none at all: a pinned joint
+    // takes the sphere nearest its pin, and when every path from there leaves through a
+    // thin sphere that another bone's path takes, everything is pruned (BrainStem
+    // jittered by 1e-7 of its box, hips and a leg root: 2 of 8 jitters). So each pin set
+    // is tried with the nearest sphere, then with any of the 8 nearest; first with every
+    // pin, then with the user's and the roots' only; failing all, the first pass stands,
+    // an optimal embedding of its own problem. A discarded search's warnings are not
+    // passed on.
     const Embedding first = *embedding;
     HeldLog log(progress);
-    for (int attempt = 0; attempt < 2; ++attempt) {
-        if (attempt == 1) {
-            if (again.pins.size() == root_pins) break;
-            again.pins.resize(root_pins);
-        }
+    const std::vector<JointPin> all_pins = again.pins;
+    for (int attempt = 0; attempt < 4; ++attempt) {
+        // 0, 1: every pin; 2, 3: the user's and the roots' only. Odd: each pinned joint
+        // may take any of the 8 spheres nearest its pin (EmbeddingOptions::pin_candidates).
+        if (attempt >= 2 && all_pins.size() == root_pins) break;
+        again.pins = all_pins;
+        if (attempt >= 2) again.pins.resize(root_pins);
+        again.pin_candidates = attempt % 2 == 0 ? eopt.pin_candidates : 8;
         log.held.clear();
-        {
+        try {
             ScopedTimer t(times, "embedding");
             *embedding = embed_skeleton(disc, wide, bounds, again, &log.quiet);
+        } catch (const RigError&) { // every embedding pruned with these pins
+            check_cancel(progress);
+            continue;
         }
         check_cancel(progress);
         if (embedding->bound_weight == 0.0 && first.bound_weight != 0.0) continue;
         log.pass_on(progress);
-        if (attempt == 1)
-            log_info(progress, "embedding: the search with the wrists, knees and head placed from the shape ran out of "
-                               "budget; they were left to the template");
+        if (attempt >= 2)
+            log_info(progress, "embedding: the search with the wrists, knees and head placed from the shape found no "
+                               "embedding within its budget; they were left to the template");
         ScopedTimer t(times, "refinement");
         return refine_embedding(disc, wide, *embedding, ropt, progress);
     }
-    log_warning(progress, "embedding: the second search, with the limb roots placed from the shape, ran out of budget; "
-                          "the first pass is kept");
+    log_warning(progress, "embedding: the second search, with the limb roots placed from the shape, found no embedding "
+                          "within its budget; the first pass is kept");
     *embedding = first;
     return joints;
 }

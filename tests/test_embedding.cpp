@@ -12,6 +12,7 @@
 #include "autorig/skeleton_io.h"
 
 #include <catch2/catch.hpp>
+#include <random>
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
@@ -693,6 +694,50 @@ TEST_CASE("BrainStem rescaled: the second search never ends in a greedy completi
         CHECK(r.embedding.bound_weight > 0.0);
         for (Eigen::Index j = 0; j < r.unit.rows(); ++j)
             if (!sk.joints[static_cast<std::size_t>(j)].tip) CHECK(p.disc.field.distance(r.unit.row(j).transpose()) < 0.0);
+    }
+}
+
+TEST_CASE("BrainStem jittered by 1e-7 of its box: every jitter rigs and the pinned second search holds") {
+    // A jitter far below any file's precision moves a few of BrainStem's medial samples
+    // (728-742 spheres) and with them the sphere a pin picks. Seeds 14 and 29 left every
+    // pinned embedding pruned (the hips' or a leg root's nearest sphere reached the rest
+    // only through a thin sphere the spine's path takes), and the rig failed: "every
+    // embedding was pruned". Now 14 holds its pins with the 8 spheres nearest each, and 29
+    // keeps its first pass.
+    const Skeleton sk = template_skeleton("human");
+    const Mesh original = load_mesh(character("brainstem.obj"));
+    const auto gt = ground_truth("brainstem");
+    const double height = original.V.col(1).maxCoeff() - original.V.col(1).minCoeff();
+    const double box = (original.V.colwise().maxCoeff() - original.V.colwise().minCoeff()).maxCoeff();
+    for (const unsigned seed : {14u, 29u}) {
+        Mesh m = original;
+        std::mt19937 gen(seed);
+        for (Eigen::Index i = 0; i < m.V.rows(); ++i)
+            for (int c = 0; c < 3; ++c) m.V(i, c) += (double(gen()) / 4294967296.0 * 2.0 - 1.0) * 1e-7 * box;
+        Prepared p;
+        p.mesh = repair(m);
+        p.frame = normalize(p.mesh.V, NormalizeOptions{});
+        p.U = p.frame.to_unit(p.mesh.V);
+        p.disc = discretize(p.U, p.mesh.F);
+        p.bounds = Eigen::AlignedBox3d(p.U.colwise().minCoeff().transpose(), p.U.colwise().maxCoeff().transpose());
+        Result r;
+        REQUIRE_NOTHROW(r = run(p, sk));
+        double sum = 0, worst = 0;
+        for (const auto& [joint, at] : gt) {
+            const double e = (r.input.row(sk.find(joint)).transpose() - at).norm() / height;
+            sum += e;
+            worst = std::max(worst, e);
+        }
+        const auto held = std::count(r.embedding.pinned.begin(), r.embedding.pinned.end(), true);
+        INFO("seed " << seed << ": mean joint error " << sum / gt.size() << ", worst " << worst << ", " << held
+                     << " joints pinned");
+        CHECK(worst < 0.2);
+        for (Eigen::Index j = 0; j < r.unit.rows(); ++j)
+            if (!sk.joints[static_cast<std::size_t>(j)].tip) CHECK(p.disc.field.distance(r.unit.row(j).transpose()) < 0.0);
+        if (seed == 14) {
+            CHECK(held >= 4); // both leg roots and the hips, at least
+            CHECK(sum / gt.size() < 0.055);
+        }
     }
 }
 

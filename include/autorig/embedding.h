@@ -57,6 +57,11 @@ struct EmbeddingOptions {
     std::size_t max_expansions = 20000;
     /// Joints fixed by the user.
     std::vector<JointPin> pins;
+    /// Spheres a pinned joint may take in the search: the this many centres nearest to
+    /// the pin, nearest first (the joint itself is placed at the pin afterwards). 1 is
+    /// the sharpest; more let the search go round a nearest sphere that every path
+    /// leaves through a thin sphere another bone's path takes.
+    int pin_candidates = 1;
     int threads = 0; ///< 0 = all cores; the result does not depend on it
 };
 
