@@ -28,7 +28,7 @@ Command add_learn_command(CLI::App& app) {
                     "Examples: NAME.obj with NAME.joints.json + NAME.map.json beside it, or a rigged .glb/.gltf")
         ->required();
     sub->add_option("-o,--output", opts->output, "Penalty-weights file to write (JSON)")->required();
-    sub->add_option("--skeleton", opts->skeleton,
+    sub->add_option("--skeleton,-s", opts->skeleton,
                     "Template for examples whose map.json names none (glTF examples)")->capture_default_str();
     sub->add_option("--restarts", opts->restarts, "Random starts of the downhill simplex")
         ->check(CLI::Range(1, 10000))

@@ -11,7 +11,7 @@
 namespace autorig::cli {
 
 void add_rig_flags(CLI::App* app, RigFlags& f, bool batch) {
-    app->add_option("--skeleton", f.skeleton,
+    app->add_option("--skeleton,-s", f.skeleton,
                     "human|quadruped|horse|centaur, a skeleton file, or auto (built from the shape)")
         ->capture_default_str();
     if (!batch) {
