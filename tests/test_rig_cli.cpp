@@ -63,3 +63,14 @@ TEST_CASE("rig the Pinocchio demo meshes") {
     for (const char* m : {"test", "cheb", "human_male", "human_female", "anime_male", "anime_female"})
         check_rig(data(std::string("pinocchio/meshes/") + m + ".obj"), "human", 23);
 }
+
+TEST_CASE("rig and batch take -s for the template as embed does") {
+    for (const char* sub : {"rig", "batch", "embed"}) {
+        INFO(sub);
+        const auto r = run_cli(std::string(sub) + " " + quote(data("pinocchio/meshes/test.obj")) + " -s no_such_template -o " +
+                               quote(out(std::string("short_flag_") + sub + (std::string(sub) == "rig" ? ".glb" : ""))));
+        // Read as the template (exit 2 naming it), not refused as an unknown option (exit 1).
+        CHECK(r.exit_code != 1);
+        CHECK(r.err.find("no_such_template") != std::string::npos);
+    }
+}
