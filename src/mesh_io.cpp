@@ -971,6 +971,7 @@ Mesh load_gltf(const std::string& path, const std::string& ext, const LoadOption
 
     std::vector<Vec3> P, N;
     std::vector<Eigen::Vector2d> T;
+    std::vector<std::pair<std::array<int, 3>, int>> shared_vertices; // accessors -> first vertex
     std::vector<std::array<int, 3>> tris;
     std::vector<int> tri_mat;
     bool any_normal = false, any_uv = false;
@@ -1008,36 +1009,56 @@ Mesh load_gltf(const std::string& path, const std::string& ext, const LoadOption
             if (pos_it == prim.attributes.end()) continue;
             std::size_t nv = 0;
             const auto pos = read_accessor(path, model, pos_it->second, 3, &nv);
-            const int base = static_cast<int>(P.size());
+            const auto nit = prim.attributes.find("NORMAL");
+            const auto tit = prim.attributes.find("TEXCOORD_0");
+            // Primitives that read the same vertex accessors, placed alike, share their
+            // vertices (a rigged file's materials and its ground node: docs/gltf.md), so that
+            // the file's vertex buffer comes back once, in its order.
+            const std::array<int, 3> key{pos_it->second, nit == prim.attributes.end() ? -1 : nit->second,
+                                         tit == prim.attributes.end() ? -1 : tit->second};
+            std::vector<Vec3> placed(nv);
+            double extent = 0.0;
             for (std::size_t i = 0; i < nv; ++i) {
                 const Eigen::Vector4d p(pos[3 * i], pos[3 * i + 1], pos[3 * i + 2], 1.0);
-                P.push_back((M * p).head<3>());
+                placed[i] = (M * p).head<3>();
+                extent = std::max(extent, placed[i].cwiseAbs().maxCoeff());
             }
-            auto nit = prim.attributes.find("NORMAL");
-            if (nit != prim.attributes.end()) {
-                std::size_t cnt = 0;
-                const auto nrm = read_accessor(path, model, nit->second, 3, &cnt);
-                if (cnt != nv) fail(path, "NORMAL count differs from POSITION count");
-                for (std::size_t i = 0; i < nv; ++i) {
-                    Vec3 v = NM * Vec3(nrm[3 * i], nrm[3 * i + 1], nrm[3 * i + 2]);
-                    const double len = v.norm();
-                    N.push_back(len > 0 ? Vec3(v / len) : v);
+            int base = -1;
+            for (const auto& [k, b] : shared_vertices) {
+                if (k != key || base >= 0) continue;
+                bool same = true;
+                for (std::size_t i = 0; i < nv && same; ++i)
+                    same = (P[static_cast<std::size_t>(b) + i] - placed[i]).cwiseAbs().maxCoeff() <= 1e-6 * (1.0 + extent);
+                if (same) base = b;
+            }
+            if (base < 0) { // new vertices, with their normals and UVs
+                base = static_cast<int>(P.size());
+                shared_vertices.emplace_back(key, base);
+                P.insert(P.end(), placed.begin(), placed.end());
+                if (nit != prim.attributes.end()) {
+                    std::size_t cnt = 0;
+                    const auto nrm = read_accessor(path, model, nit->second, 3, &cnt);
+                    if (cnt != nv) fail(path, "NORMAL count differs from POSITION count");
+                    for (std::size_t i = 0; i < nv; ++i) {
+                        Vec3 v = NM * Vec3(nrm[3 * i], nrm[3 * i + 1], nrm[3 * i + 2]);
+                        const double len = v.norm();
+                        N.push_back(len > 0 ? Vec3(v / len) : v);
+                    }
+                    any_normal = true;
+                } else {
+                    all_normal = false;
+                    N.resize(P.size(), Vec3::Zero());
                 }
-                any_normal = true;
-            } else {
-                all_normal = false;
-                N.resize(P.size(), Vec3::Zero());
-            }
-            auto tit = prim.attributes.find("TEXCOORD_0");
-            if (tit != prim.attributes.end()) {
-                std::size_t cnt = 0;
-                const auto uv = read_accessor(path, model, tit->second, 2, &cnt);
-                if (cnt != nv) fail(path, "TEXCOORD_0 count differs from POSITION count");
-                for (std::size_t i = 0; i < nv; ++i) T.emplace_back(uv[2 * i], uv[2 * i + 1]);
-                any_uv = true;
-            } else {
-                all_uv = false;
-                T.resize(P.size(), Eigen::Vector2d::Zero());
+                if (tit != prim.attributes.end()) {
+                    std::size_t cnt = 0;
+                    const auto uv = read_accessor(path, model, tit->second, 2, &cnt);
+                    if (cnt != nv) fail(path, "TEXCOORD_0 count differs from POSITION count");
+                    for (std::size_t i = 0; i < nv; ++i) T.emplace_back(uv[2 * i], uv[2 * i + 1]);
+                    any_uv = true;
+                } else {
+                    all_uv = false;
+                    T.resize(P.size(), Eigen::Vector2d::Zero());
+                }
             }
             std::vector<std::size_t> idx;
             if (prim.indices >= 0) {

@@ -2,6 +2,7 @@
 // (The Khronos validator and three.js checks of the same files are in tests/js/.)
 #include "autorig/errors.h"
 #include "autorig/gltf_export.h"
+#include "autorig/mesh_io.h"
 #include "autorig/motion.h"
 #include "autorig/pinocchio_export.h"
 #include "autorig/retarget.h"
@@ -315,6 +316,65 @@ TEST_CASE("Materials and UVs: one primitive per material over one vertex buffer"
     for (Eigen::Index f = 0; f < back.mesh.F.rows(); ++f)
         after.insert({back.mesh.F(f, 0), back.mesh.F(f, 1), back.mesh.F(f, 2), back.mesh.materials[std::size_t(back.mesh.face_material[f])].name == "b"});
     CHECK(before == after);
+    // Read as a plain mesh (re-rigging a rigged file): the shared buffer comes back once,
+    // in its order, not once per primitive.
+    const Mesh plain = load_mesh(out_path("materials.glb"));
+    REQUIRE(plain.V.rows() == nv);
+    CHECK((plain.V - rig.mesh.V).cwiseAbs().maxCoeff() < 1e-6);
+    CHECK(plain.F.rows() == rig.mesh.F.rows());
+    REQUIRE(plain.UV.rows() == nv);
+    CHECK((plain.UV - rig.mesh.UV).cwiseAbs().maxCoeff() < 1e-6);
+}
+
+TEST_CASE("A ground piece is an unskinned node over the same vertex buffer, read back as the ground", "[gltf]") {
+    Rig rig = autorig_test::character_rig(kData, "riggedfigure");
+    const Eigen::Index nv = rig.mesh.V.rows(), nf = rig.mesh.F.rows();
+    const double y = rig.mesh.V.col(1).minCoeff() - 0.01;
+    rig.mesh.V.conservativeResize(nv + 4, 3);
+    rig.mesh.V.bottomRows(4) << -1, y, -1, 1, y, -1, 1, y, 1, -1, y, 1;
+    rig.mesh.F.conservativeResize(nf + 2, 3);
+    rig.mesh.F.bottomRows(2) << int(nv), int(nv + 2), int(nv + 1), int(nv), int(nv + 3), int(nv + 2);
+    rig.mesh.N.resize(0, 3);
+    rig.ground.assign(std::size_t(nv + 4), 0);
+    std::vector<Eigen::Triplet<double>> t;
+    for (Eigen::Index v = 0; v < nv; ++v)
+        for (Weights::InnerIterator it(rig.weights, v); it; ++it) t.emplace_back(int(v), int(it.col()), it.value());
+    for (Eigen::Index v = nv; v < nv + 4; ++v) {
+        rig.ground[std::size_t(v)] = 1;
+        t.emplace_back(int(v), 0, 1.0);
+    }
+    rig.weights.resize(nv + 4, rig.weights.cols());
+    rig.weights.setFromTriplets(t.begin(), t.end());
+    save_gltf(out_path("ground.glb"), rig);
+    const Glb g = parse_glb(slurp(out_path("ground.glb")));
+    REQUIRE(g.json["meshes"].size() == 2);
+    CHECK(g.json["meshes"][1]["name"] == "ground");
+    const auto& body = g.json["meshes"][0]["primitives"][0]["attributes"];
+    const auto& floor = g.json["meshes"][1]["primitives"][0]["attributes"];
+    CHECK(floor["POSITION"] == body["POSITION"]);
+    CHECK(floor["NORMAL"] == body["NORMAL"]);
+    CHECK_FALSE(floor.contains("JOINTS_0"));
+    CHECK_FALSE(floor.contains("WEIGHTS_0"));
+    const auto& node = g.json["nodes"].back();
+    CHECK(node["name"] == "ground");
+    CHECK(node["mesh"] == 1);
+    CHECK_FALSE(node.contains("skin"));
+    // Joint j stays node j + 1.
+    for (std::size_t j = 0; j < rig.skeleton.joints.size(); ++j)
+        CHECK(g.json["nodes"][j + 1]["name"] == rig.skeleton.joints[j].name);
+    const Rig back = load_rigged_gltf(out_path("ground.glb"));
+    CHECK(back.mesh.V.rows() == nv + 4);
+    CHECK(back.mesh.F.rows() == nf + 2);
+    CHECK(back.ground == rig.ground);
+    const Mesh plain = load_mesh(out_path("ground.glb"));
+    CHECK(plain.V.rows() == nv + 4);
+    CHECK(plain.F.rows() == nf + 2);
+    // Without ground flags the file is as before: one mesh, one mesh node.
+    rig.ground.clear();
+    save_gltf(out_path("no_ground.glb"), rig);
+    const Glb h = parse_glb(slurp(out_path("no_ground.glb")));
+    CHECK(h.json["meshes"].size() == 1);
+    CHECK(load_rigged_gltf(out_path("no_ground.glb")).ground.empty());
 }
 
 TEST_CASE("Animation clips: strictly increasing times, unit quaternions, round trip", "[gltf]") {

@@ -20,7 +20,9 @@ struct LoadOptions {
 
 /// Reads OBJ (autorig's reader, OpenMesh's for what it does not handle), OFF, PLY, STL
 /// (OpenMesh IO) or glTF/GLB (tinygltf: every triangle
-/// primitive of the default scene, node transforms applied, UVs/normals/materials kept).
+/// primitive of the default scene, node transforms applied, UVs/normals/materials kept;
+/// primitives that read the same POSITION/NORMAL/TEXCOORD_0 accessors and land in the
+/// same place share those vertices, so a file's vertex buffer comes back once, in order).
 /// Polygons are fan-triangulated. Texture coordinates follow glTF (origin top-left):
 /// OBJ/PLY/OFF coordinates are flipped vertically on reading.
 /// Throws InputError naming the file and the reason for an unknown extension,
