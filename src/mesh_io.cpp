@@ -15,7 +15,9 @@
 #include <cstdlib>
 #include <cmath>
 #include <cstring>
+#include <array>
 #include <filesystem>
+#include <map>
 #include <mutex>
 #include <sstream>
 
@@ -971,7 +973,7 @@ Mesh load_gltf(const std::string& path, const std::string& ext, const LoadOption
 
     std::vector<Vec3> P, N;
     std::vector<Eigen::Vector2d> T;
-    std::vector<std::pair<std::array<int, 3>, int>> shared_vertices; // accessors -> first vertex
+    std::map<std::array<int, 3>, int> shared_vertices; // accessors -> first vertex of their first placement
     std::vector<std::array<int, 3>> tris;
     std::vector<int> tri_mat;
     bool any_normal = false, any_uv = false;
@@ -1023,17 +1025,20 @@ Mesh load_gltf(const std::string& path, const std::string& ext, const LoadOption
                 placed[i] = (M * p).head<3>();
                 extent = std::max(extent, placed[i].cwiseAbs().maxCoeff());
             }
+            // Only the accessors' first placement is compared: instances placed elsewhere
+            // stay linear in their number.
             int base = -1;
-            for (const auto& [k, b] : shared_vertices) {
-                if (k != key || base >= 0) continue;
+            const auto first = shared_vertices.find(key);
+            if (first != shared_vertices.end()) {
                 bool same = true;
                 for (std::size_t i = 0; i < nv && same; ++i)
-                    same = (P[static_cast<std::size_t>(b) + i] - placed[i]).cwiseAbs().maxCoeff() <= 1e-6 * (1.0 + extent);
-                if (same) base = b;
+                    same = (P[static_cast<std::size_t>(first->second) + i] - placed[i]).cwiseAbs().maxCoeff() <=
+                           1e-6 * (1.0 + extent);
+                if (same) base = first->second;
             }
             if (base < 0) { // new vertices, with their normals and UVs
                 base = static_cast<int>(P.size());
-                shared_vertices.emplace_back(key, base);
+                shared_vertices.emplace(key, base); // keeps the first
                 P.insert(P.end(), placed.begin(), placed.end());
                 if (nit != prim.attributes.end()) {
                     std::size_t cnt = 0;
