@@ -382,8 +382,11 @@ Points embed_and_refine(const Points& U, const Triangles& F, const Discretizatio
     // jittered by 1e-7 of its box, hips and a leg root: 2 of 8 jitters). So each pin set
     // is tried with the nearest sphere, then with any of the 8 nearest; first with every
     // pin, then with the user's and the roots' only; failing all, the first pass stands,
-    // an optimal embedding of its own problem. A discarded search's warnings are not
-    // passed on.
+    // an optimal embedding of its own problem. A greedy completion is kept only from the
+    // 8-sphere searches, and only when feasible (penalty within max_penalty): there it
+    // beat the first pass every time it was measured (BrainStem 10x 0.0450 against
+    // 0.0700, two jitters 0.041-0.042 against 0.070), while through single nearest spheres
+    // it had put two joints on one sphere. A discarded search's warnings are not passed on.
     const Embedding first = *embedding;
     HeldLog log(progress);
     const std::vector<JointPin> all_pins = again.pins;
@@ -403,7 +406,8 @@ Points embed_and_refine(const Points& U, const Triangles& F, const Discretizatio
             continue;
         }
         check_cancel(progress);
-        if (embedding->bound_weight == 0.0 && first.bound_weight != 0.0) continue;
+        const bool greedy = embedding->bound_weight == 0.0 && first.bound_weight != 0.0;
+        if (greedy && !(again.pin_candidates > 1 && embedding->penalty <= again.max_penalty)) continue;
         log.pass_on(progress);
         if (attempt >= 2)
             log_info(progress, "embedding: the search with the wrists, knees and head placed from the shape found no "

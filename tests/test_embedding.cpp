@@ -667,12 +667,16 @@ TEST_CASE("a search that runs out of budget: weighted searches within their boun
     CHECK(weighted > 0);
 }
 
-TEST_CASE("BrainStem rescaled: the second search never ends in a greedy completion") {
-    // Float rounding of the rescaled file moves BrainStem's sphere graph slightly; at 10x
-    // the limb roots read off its first pass left the second search nothing it reached in
-    // three budgets, and at 0.01x the optimum took 21,712 expansions (the budget is 20,000).
+TEST_CASE("BrainStem rescaled: the second search holds the shape's pins") {
+    // Float rounding of the rescaled file moves BrainStem's sphere graph slightly. At
+    // 0.01x the optimum took 21,712 expansions (the budget is 20,000): the weighted search
+    // reaches it. At 10x the limb roots read off a poorer first pass leave the second
+    // search nothing it reaches in three budgets with one sphere per pin; with 8 spheres
+    // per pin its greedy completion is feasible, and it is kept over that first pass
+    // (0.0450 of the height against 0.0700, measured 2026-12-14).
     const Skeleton sk = template_skeleton("human");
     const Mesh original = load_mesh(character("brainstem.obj"));
+    const auto gt = ground_truth("brainstem");
     for (const double scale : {0.01, 10.0}) {
         // As a file rescaled by a script and read back: 7 significant digits, then float.
         Mesh m = original;
@@ -682,6 +686,7 @@ TEST_CASE("BrainStem rescaled: the second search never ends in a greedy completi
                 std::snprintf(text, sizeof text, "%.7g", m.V(i, c) * scale);
                 m.V(i, c) = static_cast<double>(std::strtof(text, nullptr));
             }
+        const double height = m.V.col(1).maxCoeff() - m.V.col(1).minCoeff();
         Prepared p;
         p.mesh = repair(m);
         p.frame = normalize(p.mesh.V, NormalizeOptions{});
@@ -689,9 +694,14 @@ TEST_CASE("BrainStem rescaled: the second search never ends in a greedy completi
         p.disc = discretize(p.U, p.mesh.F);
         p.bounds = Eigen::AlignedBox3d(p.U.colwise().minCoeff().transpose(), p.U.colwise().maxCoeff().transpose());
         const Result r = run(p, sk);
+        double sum = 0;
+        for (const auto& [joint, at] : gt) sum += (r.input.row(sk.find(joint)).transpose() - scale * at).norm() / height;
+        const auto held = std::count(r.embedding.pinned.begin(), r.embedding.pinned.end(), true);
         INFO("scale " << scale << ": weight " << r.embedding.bound_weight << ", " << r.embedding.expansions
-                      << " expansions");
-        CHECK(r.embedding.bound_weight > 0.0);
+                      << " expansions, " << held << " joints pinned, mean joint error " << sum / gt.size());
+        if (scale < 1.0) CHECK(r.embedding.bound_weight > 0.0);
+        CHECK(held >= 2);
+        CHECK(sum / gt.size() < 0.05);
         for (Eigen::Index j = 0; j < r.unit.rows(); ++j)
             if (!sk.joints[static_cast<std::size_t>(j)].tip) CHECK(p.disc.field.distance(r.unit.row(j).transpose()) < 0.0);
     }
