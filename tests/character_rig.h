@@ -55,6 +55,30 @@ inline autorig::Rig character_rig(const std::string& data_dir, const std::string
     return rig;
 }
 
+/// Appends a square floor of half-width `half` just under the lowest vertex of a +Y-up
+/// rig, flagged as its ground (Rig::ground) and weighted 1 to the root joint, as the
+/// pipeline leaves a ground piece it has set aside.
+inline void add_ground_quad(autorig::Rig& rig, double half) {
+    using namespace autorig;
+    const Eigen::Index n = rig.mesh.V.rows(), nf = rig.mesh.F.rows();
+    const double y = rig.mesh.V.col(1).minCoeff() - 0.002;
+    rig.mesh.V.conservativeResize(n + 4, 3);
+    rig.mesh.V.bottomRows(4) << -half, y, -half, half, y, -half, half, y, half, -half, y, half;
+    rig.mesh.F.conservativeResize(nf + 2, 3);
+    rig.mesh.F.bottomRows(2) << int(n), int(n + 2), int(n + 1), int(n), int(n + 3), int(n + 2);
+    rig.mesh.N.resize(0, 3);
+    rig.ground.assign(std::size_t(n + 4), 0);
+    std::vector<Eigen::Triplet<double>> t;
+    for (Eigen::Index v = 0; v < n; ++v)
+        for (Weights::InnerIterator it(rig.weights, v); it; ++it) t.emplace_back(int(v), int(it.col()), it.value());
+    for (Eigen::Index v = n; v < n + 4; ++v) {
+        rig.ground[std::size_t(v)] = 1;
+        t.emplace_back(int(v), 0, 1.0);
+    }
+    rig.weights.resize(n + 4, rig.weights.cols());
+    rig.weights.setFromTriplets(t.begin(), t.end());
+}
+
 /// The four artist-rigged characters.
 inline const std::vector<std::string>& character_names() {
     static const std::vector<std::string> names{"cesiumman", "brainstem", "riggedfigure", "fox"};

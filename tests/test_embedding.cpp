@@ -36,21 +36,26 @@ struct Prepared {
 };
 
 // Discretization is the slow part; each mesh is discretized once per test run.
+// Repaired, normalized (up, forward given) and discretized, as the pipeline does it.
+Prepared prepare_mesh(const Mesh& m, Axis up = Axis::PosY, Axis forward = Axis::PosZ) {
+    Prepared p;
+    p.mesh = repair(m);
+    NormalizeOptions no;
+    no.up = up;
+    no.forward = forward;
+    p.frame = normalize(p.mesh.V, no);
+    p.U = p.frame.to_unit(p.mesh.V);
+    p.disc = discretize(p.U, p.mesh.F);
+    p.bounds = Eigen::AlignedBox3d(p.U.colwise().minCoeff().transpose(), p.U.colwise().maxCoeff().transpose());
+    return p;
+}
+
 const Prepared& prepare(const std::string& path, Axis up = Axis::PosY, Axis forward = Axis::PosZ) {
     static std::map<std::string, std::unique_ptr<Prepared>> cache;
     const std::string key = path + to_string(up) + to_string(forward);
     auto it = cache.find(key);
     if (it != cache.end()) return *it->second;
-    auto p = std::make_unique<Prepared>();
-    Mesh m = load_mesh(path);
-    p->mesh = repair(m);
-    NormalizeOptions no;
-    no.up = up;
-    no.forward = forward;
-    p->frame = normalize(p->mesh.V, no);
-    p->U = p->frame.to_unit(p->mesh.V);
-    p->disc = discretize(p->U, p->mesh.F);
-    p->bounds = Eigen::AlignedBox3d(p->U.colwise().minCoeff().transpose(), p->U.colwise().maxCoeff().transpose());
+    auto p = std::make_unique<Prepared>(prepare_mesh(load_mesh(path), up, forward));
     return *cache.emplace(key, std::move(p)).first->second;
 }
 
@@ -687,12 +692,7 @@ TEST_CASE("BrainStem rescaled: the second search holds the shape's pins") {
                 m.V(i, c) = static_cast<double>(std::strtof(text, nullptr));
             }
         const double height = m.V.col(1).maxCoeff() - m.V.col(1).minCoeff();
-        Prepared p;
-        p.mesh = repair(m);
-        p.frame = normalize(p.mesh.V, NormalizeOptions{});
-        p.U = p.frame.to_unit(p.mesh.V);
-        p.disc = discretize(p.U, p.mesh.F);
-        p.bounds = Eigen::AlignedBox3d(p.U.colwise().minCoeff().transpose(), p.U.colwise().maxCoeff().transpose());
+        const Prepared p = prepare_mesh(m);
         const Result r = run(p, sk);
         double sum = 0;
         for (const auto& [joint, at] : gt) sum += (r.input.row(sk.find(joint)).transpose() - scale * at).norm() / height;
@@ -724,12 +724,7 @@ TEST_CASE("BrainStem jittered by 1e-7 of its box: every jitter rigs and the pinn
         std::mt19937 gen(seed);
         for (Eigen::Index i = 0; i < m.V.rows(); ++i)
             for (int c = 0; c < 3; ++c) m.V(i, c) += (double(gen()) / 4294967296.0 * 2.0 - 1.0) * 1e-7 * box;
-        Prepared p;
-        p.mesh = repair(m);
-        p.frame = normalize(p.mesh.V, NormalizeOptions{});
-        p.U = p.frame.to_unit(p.mesh.V);
-        p.disc = discretize(p.U, p.mesh.F);
-        p.bounds = Eigen::AlignedBox3d(p.U.colwise().minCoeff().transpose(), p.U.colwise().maxCoeff().transpose());
+        const Prepared p = prepare_mesh(m);
         Result r;
         REQUIRE_NOTHROW(r = run(p, sk));
         double sum = 0, worst = 0;

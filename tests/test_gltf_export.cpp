@@ -329,22 +329,7 @@ TEST_CASE("Materials and UVs: one primitive per material over one vertex buffer"
 TEST_CASE("A ground piece is an unskinned node over the same vertex buffer, read back as the ground", "[gltf]") {
     Rig rig = autorig_test::character_rig(kData, "riggedfigure");
     const Eigen::Index nv = rig.mesh.V.rows(), nf = rig.mesh.F.rows();
-    const double y = rig.mesh.V.col(1).minCoeff() - 0.01;
-    rig.mesh.V.conservativeResize(nv + 4, 3);
-    rig.mesh.V.bottomRows(4) << -1, y, -1, 1, y, -1, 1, y, 1, -1, y, 1;
-    rig.mesh.F.conservativeResize(nf + 2, 3);
-    rig.mesh.F.bottomRows(2) << int(nv), int(nv + 2), int(nv + 1), int(nv), int(nv + 3), int(nv + 2);
-    rig.mesh.N.resize(0, 3);
-    rig.ground.assign(std::size_t(nv + 4), 0);
-    std::vector<Eigen::Triplet<double>> t;
-    for (Eigen::Index v = 0; v < nv; ++v)
-        for (Weights::InnerIterator it(rig.weights, v); it; ++it) t.emplace_back(int(v), int(it.col()), it.value());
-    for (Eigen::Index v = nv; v < nv + 4; ++v) {
-        rig.ground[std::size_t(v)] = 1;
-        t.emplace_back(int(v), 0, 1.0);
-    }
-    rig.weights.resize(nv + 4, rig.weights.cols());
-    rig.weights.setFromTriplets(t.begin(), t.end());
+    autorig_test::add_ground_quad(rig, 1.0);
     save_gltf(out_path("ground.glb"), rig);
     const Glb g = parse_glb(slurp(out_path("ground.glb")));
     REQUIRE(g.json["meshes"].size() == 2);

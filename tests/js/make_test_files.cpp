@@ -147,27 +147,7 @@ int main(int argc, char** argv) {
 
             // A floor under the feet set aside as the ground (Rig::ground): its own
             // unskinned node, which must stay put while the walk plays.
-            const Eigen::Index n = rig.mesh.V.rows(), nf = rig.mesh.F.rows();
-            const double y = rig.mesh.V.col(1).minCoeff() - 0.002;
-            rig.mesh.V.conservativeResize(n + 4, 3);
-            rig.mesh.V.row(n + 0) << -0.75, y, -0.75;
-            rig.mesh.V.row(n + 1) << 0.75, y, -0.75;
-            rig.mesh.V.row(n + 2) << 0.75, y, 0.75;
-            rig.mesh.V.row(n + 3) << -0.75, y, 0.75;
-            rig.mesh.F.conservativeResize(nf + 2, 3);
-            rig.mesh.F.row(nf + 0) << int(n), int(n + 2), int(n + 1);
-            rig.mesh.F.row(nf + 1) << int(n), int(n + 3), int(n + 2);
-            rig.mesh.N.resize(0, 3);
-            rig.ground.assign(std::size_t(n + 4), 0);
-            std::vector<Eigen::Triplet<double>> t;
-            for (Eigen::Index v = 0; v < n; ++v)
-                for (Weights::InnerIterator it(rig.weights, v); it; ++it) t.emplace_back(int(v), int(it.col()), it.value());
-            for (Eigen::Index v = n; v < n + 4; ++v) {
-                rig.ground[std::size_t(v)] = 1;
-                t.emplace_back(int(v), 0, 1.0);
-            }
-            rig.weights.resize(n + 4, rig.weights.cols());
-            rig.weights.setFromTriplets(t.begin(), t.end());
+            autorig_test::add_ground_quad(rig, 0.75);
             rig.clips.resize(1);
             save_gltf(out + "/cesiumman_ground.glb", rig);
         }
