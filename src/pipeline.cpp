@@ -379,7 +379,7 @@ Points embed_and_refine(const Points& U, const Triangles& F, const Discretizatio
     // 60,000 expansions ending in a greedy completion), or none at all: a pinned joint
     // takes the sphere nearest its pin, and when every path from there leaves through a
     // thin sphere that another bone's path takes, everything is pruned (BrainStem
-    // jittered by 1e-7 of its box, hips and a leg root: 2 of 8 jitters). So each pin set
+    // jittered by 1e-7 of its box, hips and a leg root: 6 of 36 jitters). So each pin set
     // is tried with the nearest sphere, then with any of the 8 nearest; first with every
     // pin, then with the user's and the roots' only; failing all, the first pass stands,
     // an optimal embedding of its own problem. A greedy completion is kept only from the
