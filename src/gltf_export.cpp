@@ -233,6 +233,9 @@ void save_gltf(const std::string& path, const Rig& rig, const GltfExportOptions&
             buf.add_accessor(uv, TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC2, std::size_t(nv), kArrayBuffer);
     }
 
+    // A ground piece's primitives read the same vertex buffer without the skin attributes.
+    const tinygltf::Primitive ground_proto = proto;
+
     // Skin attributes: 4 slots per set, 1 or 2 sets.
     const int sets = k > 4 ? 2 : 1;
     const bool short_joints = nj > 256;
@@ -327,32 +330,21 @@ void save_gltf(const std::string& path, const Rig& rig, const GltfExportOptions&
         model.materials.push_back(gm);
         return gltf_material[m] = int(model.materials.size()) - 1;
     };
-    // The ground's primitives read the same vertex buffer without the skin attributes.
-    tinygltf::Primitive ground_proto = proto;
-    for (auto it = ground_proto.attributes.begin(); it != ground_proto.attributes.end();)
-        it = it->first.rfind("JOINTS_", 0) == 0 || it->first.rfind("WEIGHTS_", 0) == 0 ? ground_proto.attributes.erase(it)
-                                                                                      : std::next(it);
     for (int g = 0; g < 2; ++g) {
         if (groups[g].empty()) continue;
         tinygltf::Mesh gmesh;
         gmesh.name = g == 0 ? "mesh" : "ground";
         for (const auto& [m, faces] : groups[g]) {
             tinygltf::Primitive prim = g == 0 ? proto : ground_proto;
-            if (short_index) {
-                std::vector<std::uint16_t> idx;
+            auto add_indices = [&](auto zero, int component_type) {
+                std::vector<decltype(zero)> idx;
                 idx.reserve(faces.size() * 3);
                 for (Eigen::Index f : faces)
-                    for (int c = 0; c < 3; ++c) idx.push_back(std::uint16_t(mesh.F(f, c)));
-                prim.indices = buf.add_accessor(idx, TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT, TINYGLTF_TYPE_SCALAR,
-                                                idx.size(), kElementArrayBuffer);
-            } else {
-                std::vector<std::uint32_t> idx;
-                idx.reserve(faces.size() * 3);
-                for (Eigen::Index f : faces)
-                    for (int c = 0; c < 3; ++c) idx.push_back(std::uint32_t(mesh.F(f, c)));
-                prim.indices = buf.add_accessor(idx, TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT, TINYGLTF_TYPE_SCALAR,
-                                                idx.size(), kElementArrayBuffer);
-            }
+                    for (int c = 0; c < 3; ++c) idx.push_back(decltype(zero)(mesh.F(f, c)));
+                return buf.add_accessor(idx, component_type, TINYGLTF_TYPE_SCALAR, idx.size(), kElementArrayBuffer);
+            };
+            prim.indices = short_index ? add_indices(std::uint16_t(0), TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT)
+                                       : add_indices(std::uint32_t(0), TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT);
             if (m < nmat) prim.material = material_index(m);
             gmesh.primitives.push_back(std::move(prim));
         }

@@ -545,10 +545,7 @@ Rig rig_mesh(const Mesh& mesh, const RigOptions& options, const Progress* caller
     }
     rig.weights = weights_to_input(W, rm, mesh.V, rig.skeleton);
     rig.mesh = mesh;
-    if (std::find(rm.grounded.begin(), rm.grounded.end(), char(1)) != rm.grounded.end()) {
-        rig.ground = rm.grounded;
-        rig.ground.resize(static_cast<std::size_t>(mesh.V.rows()), 0);
-    }
+    if (std::find(rm.grounded.begin(), rm.grounded.end(), char(1)) != rm.grounded.end()) rig.ground = rm.grounded;
     if (!motion.joints.empty()) {
         ScopedTimer t(&st.times, "motion");
         rig.clips.push_back(retarget_to_rig(motion, rig));
