@@ -126,6 +126,7 @@ Discretization discretize(const Points& V, const Triangles& F, const DiscretizeO
     for (const auto& list : d.graph.adjacency) r.edges += list.size();
     r.edges /= 2;
     r.bridges = d.graph.bridges;
+    r.links = d.graph.links;
     std::vector<std::size_t> per_component;
     for (int c : d.graph.component) {
         if (c >= static_cast<int>(per_component.size())) per_component.resize(c + 1, 0);

@@ -103,6 +103,7 @@ SphereGraph build_sphere_graph(const MedialSamples& spheres, const DistanceField
     check_cancel(progress);
 
     // 2. Components, ranked by volume so that 0 is the main body.
+    std::vector<double> component_volume; // by rank, after each labelling
     auto label_components = [&]() {
         std::vector<int> raw(n, -1);
         std::vector<double> volume;
@@ -129,9 +130,11 @@ SphereGraph build_sphere_graph(const MedialSamples& spheres, const DistanceField
         std::vector<int> relabel(volume.size());
         for (std::size_t k = 0; k < rank.size(); ++k) relabel[rank[k]] = static_cast<int>(k);
         for (int s = 0; s < n; ++s) g.component[s] = relabel[raw[s]];
+        component_volume.assign(volume.size(), 0.0);
+        for (std::size_t k = 0; k < rank.size(); ++k) component_volume[k] = volume[rank[k]];
         return static_cast<int>(volume.size());
     };
-    const int components = label_components();
+    int components = label_components();
 
     // 2b. Bridges between components: sphere pairs whose segment is outside the mesh
     //     for at most bridge_gap.
@@ -192,8 +195,61 @@ SphereGraph build_sphere_graph(const MedialSamples& spheres, const DistanceField
             aj.insert(std::lower_bound(aj.begin(), aj.end(), c.i), c.i);
             ++bridges;
         }
-        if (bridges > 0) label_components();
+        if (bridges > 0) components = label_components();
         g.bridges = bridges;
+    }
+
+    // 2c. Detached limbs: a component with a real share of the body's volume (a robot's
+    //     arm whose shoulder plate has come apart in a pose, a cartoon's floating hands)
+    //     is linked to the main body by one edge, the pair of its nearest spheres (by
+    //     surface gap, within bridge_reach) whose segment runs outside least. Nearest
+    //     component first, so a hand can link through the forearm linked before it.
+    if (options.detached_volume > 0.0 && options.bridge_reach > 0.0) {
+        const double body_volume = component_volume.empty() ? 0.0 : component_volume[0];
+        while (components > 1) {
+            struct Pair {
+                double gap;
+                int i, j;
+                bool operator<(const Pair& o) const { return gap != o.gap ? gap < o.gap : (i != o.i ? i < o.i : j < o.j); }
+            };
+            // Per large component, its sphere pairs with the main body, nearest first.
+            std::vector<std::vector<Pair>> near(static_cast<std::size_t>(components));
+            for (int i = 0; i < n; ++i) {
+                const int c = g.component[i];
+                if (c == 0 || component_volume[c] < options.detached_volume * body_volume) continue;
+                for (int j = 0; j < n; ++j) {
+                    if (g.component[j] != 0) continue;
+                    const double gap = (g.centers.row(i) - g.centers.row(j)).norm() - g.radii[i] - g.radii[j];
+                    if (gap <= options.bridge_reach) near[c].push_back({gap, i, j});
+                }
+            }
+            int best = -1;
+            for (int c = 1; c < components; ++c) {
+                if (near[c].empty()) continue;
+                std::sort(near[c].begin(), near[c].end());
+                if (best < 0 || near[c].front() < near[best].front()) best = c;
+            }
+            if (best < 0) break;
+            auto& pairs = near[best];
+            pairs.resize(std::min(pairs.size(), std::size_t(std::max(1, options.bridge_candidates))));
+            double least = std::numeric_limits<double>::infinity();
+            Pair link = pairs.front();
+            for (const Pair& p : pairs) {
+                const Vec3 a = g.centers.row(p.i).transpose(), b = g.centers.row(p.j).transpose();
+                const double length = (b - a).norm();
+                const int samples = std::max(2, static_cast<int>(std::ceil(length / step)));
+                double outside = 0.0;
+                for (int s = 0; s <= samples; ++s)
+                    if (field.distance(a + (b - a) * (double(s) / samples)) >= 0.0) outside += length / samples;
+                if (outside < least) least = outside, link = p; // pairs are in gap order: ties keep the nearer
+            }
+            auto& ai = g.adjacency[link.i];
+            auto& aj = g.adjacency[link.j];
+            ai.insert(std::lower_bound(ai.begin(), ai.end(), link.j), link.j);
+            aj.insert(std::lower_bound(aj.begin(), aj.end(), link.i), link.i);
+            ++g.links;
+            components = label_components();
+        }
     }
 
     // 3. Shortest paths: Dijkstra from every sphere, each writing only its own column

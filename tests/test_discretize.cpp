@@ -420,7 +420,51 @@ TEST_CASE("pieces that nearly touch are bridged into one body, far pieces are no
     CHECK(df.report.bridges == 0);
     DiscretizeOptions off;
     off.graph.bridge_gap = 0.0;
+    off.graph.detached_volume = 0.0; // else the two, equal in size, are linked by one edge
     CHECK(discretize(near.V, near.F, off).report.components == 2);
+    off.graph.detached_volume = 0.01;
+    const Discretization linked = discretize(near.V, near.F, off);
+    CHECK(linked.report.components == 1);
+    CHECK(linked.report.links == 1);
+}
+
+TEST_CASE("a large piece a little beyond a bridge is linked to the body and a small one is not", "[discretize]") {
+    // Two capsules end to end (an upper arm and a forearm whose plates came apart in a
+    // pose), 0.04 apart: more than bridge_gap outside, within bridge_reach. A small ball
+    // as far from the body (an eye, under 1% of the body's volume) stays apart.
+    const double r = 0.08, half = 0.15, gap = 0.04, reach = half + r;
+    const Vec3 left(0.5 - 0.5 * gap - reach, 0.5, 0.5), right(0.5 + 0.5 * gap + reach, 0.5, 0.5);
+    test::Shape s = join_shapes(test::capsule(left, half, r), test::capsule(right, half, r));
+    s = join_shapes(s, test::sphere(Vec3(0.3, 0.5 + r + gap + 0.02, 0.5), 0.02, 16, 32));
+    const Discretization d = discretize(s.V, s.F);
+    CHECK(d.report.mesh_pieces == 3);
+    CHECK(d.report.bridges == 0);
+    CHECK(d.report.links == 1);
+    CHECK(d.report.components == 2);
+    const auto& g = d.graph;
+    int a = 0, b = 0;
+    for (int i = 0; i < g.centers.rows(); ++i) {
+        if (g.component[i] == 0 && g.centers(i, 0) < g.centers(a, 0)) a = i;
+        if (g.component[i] == 0 && g.centers(i, 0) > g.centers(b, 0)) b = i;
+        // The ball's spheres are the small piece.
+        if (g.centers(i, 1) > 0.5 + r) CHECK(g.component[i] == 1);
+    }
+    // Tip to tip along the axis, through the one link.
+    CHECK(g.centers(a, 0) < 0.5 - reach);
+    CHECK(g.centers(b, 0) > 0.5 + reach);
+    CHECK(g.path(a, b) < 1.2 * (g.centers.row(a) - g.centers.row(b)).norm());
+    // The link is one edge between the two capsules' facing ends.
+    int crossing = 0;
+    for (int i = 0; i < g.centers.rows(); ++i)
+        for (int j : g.adjacency[i])
+            if (j > i && (g.centers(i, 0) < 0.5) != (g.centers(j, 0) < 0.5)) ++crossing;
+    CHECK(crossing == 1);
+
+    DiscretizeOptions off;
+    off.graph.detached_volume = 0.0;
+    const Discretization o = discretize(s.V, s.F, off);
+    CHECK(o.report.links == 0);
+    CHECK(o.report.components == 3);
 }
 
 TEST_CASE("a robot of 391 open plates gives one main body", "[discretize]") {

@@ -36,6 +36,7 @@ struct DiscretizeReport {
     std::size_t spheres = 0;
     std::size_t edges = 0;
     std::size_t bridges = 0;         ///< of those, edges joining nearly touching pieces
+    std::size_t links = 0;           ///< of those, edges linking detached large pieces to the body
     std::size_t components = 0;      ///< graph components
     std::size_t main_spheres = 0;    ///< spheres in component 0 (the main body)
     /// Spheres of each other component (small pieces: eyes, buttons, thin parts), largest first.

@@ -16,6 +16,7 @@ struct SphereGraph {
     Eigen::MatrixXd path;         ///< D  #S by #S shortest-path lengths along edges; +inf if disconnected
     std::vector<int> component;   ///< #S connected component of each sphere, 0 = the largest
     std::size_t bridges = 0;      ///< edges joining pieces across small gaps (SphereGraphOptions::bridge_gap)
+    std::size_t links = 0;        ///< edges joining detached large pieces to the body (SphereGraphOptions::detached_volume)
 };
 
 class TriangleBVH;
@@ -38,12 +39,18 @@ struct SphereGraphOptions {
     /// Sphere pairs tested per pair of components (those with the smallest surface gap),
     /// so bridges follow the seam where two pieces meet without testing every pair.
     int bridge_candidates = 16;
+    /// A piece still apart after bridging whose volume (sum of r^3) is at least this share
+    /// of the main body's, and whose spheres come within bridge_reach of the body's, is
+    /// linked to it by one edge (a limb whose plates came apart, floating hands); smaller
+    /// pieces (eyes, buttons) stay apart. 0 turns linking off.
+    double detached_volume = 0.01;
     int threads = 0; ///< 0 = all cores; the result does not depend on it
 };
 
 /// Stage 1d: edges between overlapping spheres (|ci - cj| < ri + rj) whose connecting
 /// segment crosses no triangle of `bvh`, plus the Gabriel edges above. Then bridges
-/// between components (see bridge_gap); all-pairs shortest paths along the edges
+/// between components (see bridge_gap) and links of detached large pieces (see
+/// detached_volume); all-pairs shortest paths along the edges
 /// (Euclidean edge lengths, Dijkstra from every sphere); components ranked by volume
 /// (sum of r^3), so component 0 is the main body.
 /// Precondition: spheres in the unit box of the mesh of `bvh` and `field`, e.g. from pack_spheres.
