@@ -285,11 +285,13 @@ Points embed_and_refine(const Points& U, const Triangles& F, const Discretizatio
     const double scale = tnorm > 0.0 ? scaled.row(far).norm() / tnorm : 1.0;
     Skeleton wide = templ;
     EmbeddingOptions again = eopt;
+    std::vector<char> leg_pin(eopt.pins.size(), 0); // per pin of `again`: a leg root's or the hips'
     for (const Pair& pr : pairs) {
         const double half = 0.5 * std::abs(pr.at[0].x() - pr.at[1].x()) / scale;
         for (int s = 0; s < 2; ++s) {
             const int j = pr.side[s]->joint;
             again.pins.push_back({joint(j).name, pr.at[s]});
+            leg_pin.push_back(pr.side[s]->leg);
             const double dx = (joint(j).position.x() >= 0 ? half : -half) - joint(j).position.x();
             std::vector<char> below(templ.joints.size(), 0); // j and its descendants (parents come first)
             below[static_cast<std::size_t>(j)] = 1;
@@ -312,6 +314,7 @@ Points embed_and_refine(const Points& U, const Triangles& F, const Discretizatio
         const Vec3 tmid = 0.5 * (joint(pr.side[0]->joint).position + joint(pr.side[1]->joint).position);
         again.pins.push_back(
             {joint(parent).name, step_inside(disc.field, mid + (joint(parent).position - tmid) * scale, 0.0, 1e-3, 32)});
+        leg_pin.push_back(1);
     }
     const std::size_t root_pins = again.pins.size(); // the user's, the roots', the hips'
     // Wrists where the hands widen (limb_roots.h), for arms whose roots are pinned, when
@@ -381,21 +384,33 @@ Points embed_and_refine(const Points& U, const Triangles& F, const Discretizatio
     // thin sphere that another bone's path takes, everything is pruned (BrainStem
     // jittered by 1e-7 of its box, hips and a leg root: 6 of 36 jitters). So each pin set
     // is tried with the nearest sphere, then with any of the 8 nearest; first with every
-    // pin, then with the user's and the roots' only; failing all, the first pass stands,
-    // an optimal embedding of its own problem. A greedy completion is kept only from the
-    // 8-sphere searches, and only when feasible (penalty within max_penalty): there it
-    // beat the first pass every time it was measured (BrainStem 10x 0.0450 against
-    // 0.0700, two jitters 0.041-0.042 against 0.070), while through single nearest spheres
-    // it had put two joints on one sphere. A discarded search's warnings are not passed on.
+    // pin, then with the user's and the roots' only, then with the user's and the legs'
+    // roots and hips only, then the arms' (an arm root read off a poor first pass can
+    // leave its arm no direction the template allows: BrainStem posed with its arms 10
+    // degrees up or its legs 10 degrees apart, bench/repose.py); failing all, the first
+    // pass stands, an optimal embedding of its own problem. A greedy completion is kept
+    // only from the 8-sphere searches with every pin or every root, and only when feasible
+    // (penalty within max_penalty): there it beat the first pass every time it was
+    // measured (BrainStem 10x 0.0450 against 0.0700, two jitters 0.041-0.042 against
+    // 0.070), while through single nearest spheres it had put two joints on one sphere,
+    // and with one limb group's pins a joint 0.30 off (BrainStem jitter seed 29, legs
+    // pinned; its first pass 0.073 mean). A discarded search's warnings are not passed on.
     const Embedding first = *embedding;
     HeldLog log(progress);
     const std::vector<JointPin> all_pins = again.pins;
-    for (int attempt = 0; attempt < 4; ++attempt) {
-        // 0, 1: every pin; 2, 3: the user's and the roots' only. Odd: each pinned joint
-        // may take any of the 8 spheres nearest its pin (EmbeddingOptions::pin_candidates).
-        if (attempt >= 2 && all_pins.size() == root_pins) break;
-        again.pins = all_pins;
-        if (attempt >= 2) again.pins.resize(root_pins);
+    std::vector<std::vector<JointPin>> pin_sets{all_pins};
+    if (all_pins.size() > root_pins) pin_sets.emplace_back(all_pins.begin(), all_pins.begin() + std::ptrdiff_t(root_pins));
+    const std::size_t whole_sets = pin_sets.size(); // every pin, every root; then one limb group each
+    for (const char legs : {1, 0}) {
+        std::vector<JointPin> set(eopt.pins);
+        for (std::size_t k = eopt.pins.size(); k < root_pins; ++k)
+            if (leg_pin[k] == legs) set.push_back(all_pins[k]);
+        if (set.size() > eopt.pins.size() && set.size() < root_pins) pin_sets.push_back(std::move(set));
+    }
+    for (std::size_t attempt = 0; attempt < 2 * pin_sets.size(); ++attempt) {
+        // Odd: each pinned joint may take any of the 8 spheres nearest its pin
+        // (EmbeddingOptions::pin_candidates).
+        again.pins = pin_sets[attempt / 2];
         again.pin_candidates = attempt % 2 == 0 ? eopt.pin_candidates : 8;
         log.held.clear();
         try {
@@ -407,11 +422,17 @@ Points embed_and_refine(const Points& U, const Triangles& F, const Discretizatio
         }
         check_cancel(progress);
         const bool greedy = embedding->bound_weight == 0.0 && first.bound_weight != 0.0;
-        if (greedy && !(again.pin_candidates > 1 && embedding->penalty <= again.max_penalty)) continue;
+        const bool whole = attempt / 2 < whole_sets;
+        if (greedy && !(whole && again.pin_candidates > 1 && embedding->penalty <= again.max_penalty)) continue;
         log.pass_on(progress);
-        if (attempt >= 2)
-            log_info(progress, "embedding: the search with the wrists, knees and head placed from the shape found no "
-                               "embedding within its budget; they were left to the template");
+        if (again.pins.size() < all_pins.size()) {
+            std::string left;
+            for (const JointPin& p : all_pins)
+                if (std::none_of(again.pins.begin(), again.pins.end(), [&](const JointPin& q) { return q.joint == p.joint; }))
+                    left += (left.empty() ? "" : ", ") + p.joint;
+            log_info(progress, "embedding: the search with every joint placed from the shape found no embedding within "
+                               "its budget; " + left + " were left to the template");
+        }
         ScopedTimer t(times, "refinement");
         return refine_embedding(disc, wide, *embedding, ropt, progress);
     }

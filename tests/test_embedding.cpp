@@ -712,8 +712,9 @@ TEST_CASE("BrainStem jittered by 1e-7 of its box: every jitter rigs and the pinn
     // (728-742 spheres) and with them the sphere a pin picks. Seeds 14 and 29 left every
     // pinned embedding pruned (the hips' or a leg root's nearest sphere reached the rest
     // only through a thin sphere the spine's path takes), and the rig failed: "every
-    // embedding was pruned". Now 14 holds its pins with the 8 spheres nearest each, and 29
-    // keeps its first pass.
+    // embedding was pruned". Now 14 holds its pins with the 8 spheres nearest each; 29's
+    // searches with every pin and every root all fail, and it kept its first pass (0.068)
+    // until one limb group's pins were tried alone (its arm roots: 0.039).
     const Skeleton sk = template_skeleton("human");
     const Mesh original = load_mesh(character("brainstem.obj"));
     const auto gt = ground_truth("brainstem");
@@ -742,6 +743,9 @@ TEST_CASE("BrainStem jittered by 1e-7 of its box: every jitter rigs and the pinn
         if (seed == 14) {
             CHECK(held >= 4); // both leg roots and the hips, at least
             CHECK(sum / gt.size() < 0.055);
+        } else {
+            CHECK(held >= 2);
+            CHECK(sum / gt.size() < 0.05);
         }
     }
 }
