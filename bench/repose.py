@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Rig quality in other poses: each human character of data/characters re-posed through its
+"""Rig quality in other poses: each character of data/characters re-posed through its
 artist's own skin (linear blend skinning with the artist's weights and joints), rigged from the
 posed OBJ with `autorig rig` and scored with `autorig eval` against the posed artist joints.
 
@@ -21,6 +21,17 @@ import tempfile
 
 HERE = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 UP, FWD = (0.0, 1.0, 0.0), (0.0, 0.0, 1.0)
+# Per template, the limbs each pose turns: (root, next joint of its chain, toward).
+# A quadruped's "arms" swing its front legs forward, its "elbows" bend the front knees
+# back and its "knees" the hocks forward.
+LIMBS = {
+    "human": {"arms": [("UpperArm", "LowerArm", "down")], "elbows": [("LowerArm", "Hand", "forward")],
+              "legs": [("UpperLeg", "LowerLeg", "outward")], "knees": [("LowerLeg", "Foot", "backward")]},
+    "quadruped": {"arms": [("FrontUpperLeg", "FrontLowerLeg", "forward")],
+                  "elbows": [("FrontLowerLeg", "FrontFoot", "backward")],
+                  "legs": [("FrontUpperLeg", "FrontLowerLeg", "outward"), ("HindUpperLeg", "HindLowerLeg", "outward")],
+                  "knees": [("HindLowerLeg", "HindFoot", "forward")]},
+}
 
 
 def sub(a, b): return tuple(x - y for x, y in zip(a, b))
@@ -101,24 +112,20 @@ def pose_rotations(ref, pose):
         return scale(ref_left, side)
 
     # Character-left from the artist joints the map calls left.
-    la, ra = ref.index("leftUpperLeg"), ref.index("rightUpperLeg")
+    leg_root = "UpperLeg" if ref.index("leftUpperLeg") is not None else "HindUpperLeg"
+    la, ra = ref.index("left" + leg_root), ref.index("right" + leg_root)
     ref_left = unit(sub(ref.pos[la], ref.pos[ra]))
+    targets = {"down": down, "forward": forward, "backward": backward, "outward": outward}
 
-    def arms(degrees):  # positive: lowered
-        for s in ("left", "right"):
-            turn(s + "UpperArm", s + "LowerArm", down, degrees)
+    def limbs(kind, degrees):
+        for root, nxt, target in LIMBS[ref.map["template"]][kind]:
+            for s in ("left", "right"):
+                turn(s + root, s + nxt, targets[target], degrees)
 
-    def elbows(degrees):
-        for s in ("left", "right"):
-            turn(s + "LowerArm", s + "Hand", forward, degrees)
-
-    def legs(degrees):
-        for s in ("left", "right"):
-            turn(s + "UpperLeg", s + "LowerLeg", outward, degrees)
-
-    def knees(degrees):
-        for s in ("left", "right"):
-            turn(s + "LowerLeg", s + "Foot", backward, degrees)
+    arms = lambda d: limbs("arms", d)
+    elbows = lambda d: limbs("elbows", d)
+    legs = lambda d: limbs("legs", d)
+    knees = lambda d: limbs("knees", d)
 
     def head(degrees):
         j = ref.index("head")
@@ -209,7 +216,7 @@ def main():
     work = sys.argv[2] if len(sys.argv) > 2 else tempfile.mkdtemp()
     os.makedirs(work, exist_ok=True)
     poses = os.environ.get("POSES", "rest arms20 arms-20 arms40 elbows30 elbows60 legs10 knees25 head30 mixed").split()
-    names = os.environ.get("CHARACTERS", "cesiumman brainstem riggedfigure").split()
+    names = os.environ.get("CHARACTERS", "cesiumman brainstem riggedfigure fox").split()
     print("| character | pose | mean | max (joint) | embedded | agreement | rig |")
     print("|---|---|---:|---|---|---:|---|")
     for name in names:

@@ -247,9 +247,14 @@ OrientationResult detect_orientation(const Points& V, const Triangles& F, const 
         }
         head_signal = (top_pos - top_neg) / H;
     }
-    // Toes are decisive for upright characters; the head for long ones.
-    const double w_head = L > 0.9 * H ? 1.0 : 0.0;
-    const double s = toe_signal * 4.0 + w_head * head_signal;
+    // Toes are decisive for upright characters; the head for long ones. A four-legged
+    // body's paws sit nearly under its shins (the Fox: 0.02 of its length ahead), and one
+    // paw off the ground (a front leg swung forward 20 degrees, as in a walk) leaves the
+    // lowest slab to the hind paws and puts the front paw among the shins: -0.22, which
+    // at the upright weight outvoted a head end 0.43 of the height higher.
+    const bool long_body = L > 0.9 * H;
+    const double w_head = long_body ? 1.0 : 0.0;
+    const double s = toe_signal * (long_body ? 1.0 : 4.0) + w_head * head_signal;
     bool forward_positive = s >= 0;
     if (options.fixed_forward && axis_index(options.forward) == fwd) forward_positive = axis_positive(options.forward);
     res.forward = make_axis(fwd, forward_positive);

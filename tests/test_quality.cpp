@@ -194,3 +194,22 @@ TEST_CASE("BrainStem with its arms raised 10 degrees keeps its right arm: the pl
     const Discretization o = discretize(U, rm.F, off);
     CHECK(o.report.main_spheres < 0.95 * o.report.spheres); // the arm apart without the links
 }
+
+TEST_CASE("the Fox with its front legs swung forward is still found facing forward and embeds as at rest") {
+    // Swung 20 degrees forward (a stride), the front paws leave the lowest slab: the toes
+    // cue then read the hind paws against the front ones (-0.22 of the length), and at the
+    // upright weight it outvoted the head end (0.43 of the height higher): the Fox was
+    // "found" facing -Z with confidence 0.95 and rigged back to front (mean error 0.72).
+    const Reference ref = load_reference(data("characters/fox"));
+    const Run rest = embed_and_score(ref, Axis::PosY, Axis::PosZ);
+    const Reference p =
+        posed(ref, turn_pair(ref, "FrontUpperLeg", "FrontLowerLeg", 20.0, [](const std::string&) { return Vec3(0, 0, 1); }));
+    const Run r = embed_and_score(p, Axis::PosY, Axis::PosZ);
+    INFO("at rest " << rest.mean_error << "; swung: found up " << r.orientation.up << ", forward "
+                    << r.orientation.forward << ", mean joint error " << r.mean_error << ", max " << r.max_error << " ("
+                    << r.worst << ")");
+    CHECK(r.orientation.up == "+y");
+    CHECK(r.orientation.forward == "+z");
+    CHECK(r.mean_error <= rest.mean_error + 0.01);
+    CHECK(r.max_error <= 0.10);
+}
