@@ -201,6 +201,23 @@ std::vector<LimbRoot> find_limb_roots(const Points& V, const Triangles& F, const
         // thighs together); left to the template.
         if (arc[k] < (arm ? options.min_fraction : options.min_fraction_leg) * length) continue;
         Vec3 at = pts[k];
+        if (arm) {
+            // An arm hanging more than 45 degrees meets the body at an armpit far below its
+            // shoulder (CesiumMan's arms lowered 40 degrees: upper arms 0.10 of the height
+            // low); its pivot also sits one half-thickness under the top of the surface
+            // above it. Half-thickness across the arm: the columns are vertical, and a
+            // lowered arm's vertical chord is longer by 1 / cos of its angle.
+            Vec3 along = Vec3::Zero();
+            for (std::size_t q = 1; q < pts.size(); ++q)
+                if (arc[q] >= 0.1 * length && arc[q] <= 0.5 * length) along += pts[q] - pts[q - 1];
+            const double flat = along.norm() > 0.0 ? std::hypot(along.x(), along.z()) / along.norm() : 1.0;
+            const double c0 = at.x() - 0.5 * options.step, c1 = at.x() + 0.5 * options.step;
+            double lo = 0, hi = 0;
+            if (flat < vertical &&
+                run_through(slab_intervals(V, F, bins.near(c0, c1), probe, slab, c0, c1), at.y(), options.step, &lo, &hi) &&
+                hi - r * flat > at.y())
+                at.y() = hi - r * flat;
+        }
         // A leg's root sits between the body's front and back: the path's z is the first
         // pass's, which the large spheres of the belly or buttocks pull either way
         // (RiggedFigure's were 0.025 of its height forward). The middle of the chord along z

@@ -136,7 +136,10 @@ TEST_CASE("rotated characters are found by auto orientation and embed as well as
 TEST_CASE("human characters re-posed through their artists' skins embed near the posed joints") {
     // Arms raised and lowered 20 degrees, legs 10 degrees apart: CesiumMan and RiggedFigure
     // (A-pose) stay within 0.025 of their height on mean joint error (upright 0.013-0.014;
-    // measured 0.013-0.017). BrainStem (T-pose, 391 plates) is the hard one: with its legs
+    // measured 0.013-0.017). Lowered 40 degrees (67 below horizontal, nearly at the sides)
+    // their armpits are far under their shoulders and the arm roots were found there
+    // (upper arms 0.104 and 0.107 off) until a hanging arm's root was also held one
+    // half-thickness under the shoulder's top (0.053 and 0.076). BrainStem (T-pose, 391 plates) is the hard one: with its legs
     // 10 degrees apart the arm roots read off its first pass leave an arm no allowed
     // direction and every pinned search failed (0.080, first pass kept) until the legs'
     // pins were tried alone (0.037). Its other poses swing with round-off as its own file
@@ -154,6 +157,7 @@ TEST_CASE("human characters re-posed through their artists' skins embed near the
         if (!brainstem) {
             poses.emplace_back("arms up 20", turn_pair(ref, "UpperArm", "LowerArm", 20.0, upward));
             poses.emplace_back("arms down 20", turn_pair(ref, "UpperArm", "LowerArm", -20.0, upward));
+            poses.emplace_back("arms down 40", turn_pair(ref, "UpperArm", "LowerArm", -40.0, upward));
         }
         poses.emplace_back("legs apart 10", turn_pair(ref, "UpperLeg", "LowerLeg", 10.0, outward));
         for (const auto& [pose, turn] : poses) {
@@ -163,8 +167,9 @@ TEST_CASE("human characters re-posed through their artists' skins embed near the
                       << ", mean joint error " << r.mean_error << ", max " << r.max_error << " (" << r.worst << ")");
             CHECK(r.orientation.up == "+y");
             CHECK(r.orientation.forward == "+z");
-            CHECK(r.mean_error <= (brainstem ? 0.05 : 0.025));
-            CHECK(r.max_error <= 0.10);
+            const bool low = pose == "arms down 40";
+            CHECK(r.mean_error <= (brainstem ? 0.05 : low ? 0.03 : 0.025));
+            CHECK(r.max_error <= (low ? 0.09 : 0.10));
         }
     }
 }

@@ -52,7 +52,9 @@ struct LimbRoot {
 /// the parent's x for legs) without a gap. On the limb that is its half-thickness r (the
 /// median over 10-50 % of the way); where three steps in a row reach
 /// max(depth_ratio r, r + min_gain), the body starts. An arm's root is pivot_offset r back
-/// out along the path, a leg's is there, moved to the middle of the surface's chord along z
+/// out along the path, and for an arm that hangs more than 45 degrees below horizontal (its
+/// path over 10-50 % of the way) at least r across the arm under the top of the surface
+/// above it (the shoulder's; the armpit of a lowered arm is far below it); a leg's is there, moved to the middle of the surface's chord along z
 /// (front to back) through it. Surface only, so open, hollow and many-piece meshes work. Roots within min_fraction (legs: min_fraction_leg) of the path from its
 /// start, or with no body found, are left out.
 /// V  #V by 3 unit-box positions (+Y up, facing +Z, the character's left at +X), F  #F by 3;
