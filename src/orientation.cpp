@@ -72,11 +72,110 @@ double trimmed_mean(std::vector<double> v, double keep) {
 
 double clamp01(double x) { return std::max(0.0, std::min(1.0, x)); }
 
+struct UnionFind {
+    std::vector<int> parent;
+    explicit UnionFind(std::size_t n) : parent(n) {
+        for (std::size_t i = 0; i < n; ++i) parent[i] = static_cast<int>(i);
+    }
+    int find(int a) {
+        while (parent[static_cast<std::size_t>(a)] != a)
+            a = parent[static_cast<std::size_t>(a)] = parent[static_cast<std::size_t>(parent[static_cast<std::size_t>(a)])];
+        return a;
+    }
+    void join(int a, int b) {
+        a = find(a), b = find(b);
+        if (a != b) parent[static_cast<std::size_t>(std::max(a, b))] = std::min(a, b);
+    }
+};
+
+// The faces of the largest cluster (by area) of pieces whose bounding boxes come within
+// `gap` of each other, when it holds at least half the area and not all of it; else all
+// of F. *pieces, *apart_share report the pieces left out and their share of the area.
+Triangles standing_together(const Points& V, const Triangles& F, double gap, std::size_t* left_out, double* share) {
+    *left_out = 0;
+    *share = 0;
+    if (!(gap > 0.0)) return F;
+    UnionFind verts(static_cast<std::size_t>(V.rows()));
+    for (Eigen::Index f = 0; f < F.rows(); ++f) {
+        verts.join(F(f, 0), F(f, 1));
+        verts.join(F(f, 0), F(f, 2));
+    }
+    std::vector<int> piece_of_root(static_cast<std::size_t>(V.rows()), -1), piece(static_cast<std::size_t>(F.rows()));
+    std::vector<Eigen::AlignedBox3d> box;
+    std::vector<double> area;
+    for (Eigen::Index f = 0; f < F.rows(); ++f) {
+        int& p = piece_of_root[static_cast<std::size_t>(verts.find(F(f, 0)))];
+        if (p < 0) {
+            p = static_cast<int>(box.size());
+            box.emplace_back();
+            area.push_back(0.0);
+        }
+        piece[static_cast<std::size_t>(f)] = p;
+        const Vec3 a = V.row(F(f, 0)), b = V.row(F(f, 1)), c = V.row(F(f, 2));
+        box[static_cast<std::size_t>(p)].extend(a).extend(b).extend(c);
+        area[static_cast<std::size_t>(p)] += 0.5 * (b - a).cross(c - a).norm();
+    }
+    const std::size_t n = box.size();
+    if (n < 2) return F;
+    // Sweep along x: only pieces whose x ranges (grown by the gap) overlap are compared.
+    std::vector<int> order(n);
+    for (std::size_t i = 0; i < n; ++i) order[i] = static_cast<int>(i);
+    std::sort(order.begin(), order.end(), [&](int a, int b) {
+        const double xa = box[static_cast<std::size_t>(a)].min().x(), xb = box[static_cast<std::size_t>(b)].min().x();
+        return xa != xb ? xa < xb : a < b;
+    });
+    UnionFind pieces(n);
+    for (std::size_t i = 0; i < n; ++i) {
+        const auto& bi = box[static_cast<std::size_t>(order[i])];
+        for (std::size_t k = i + 1; k < n; ++k) {
+            const auto& bk = box[static_cast<std::size_t>(order[k])];
+            if (bk.min().x() > bi.max().x() + gap) break;
+            if (bk.min().y() <= bi.max().y() + gap && bi.min().y() <= bk.max().y() + gap &&
+                bk.min().z() <= bi.max().z() + gap && bi.min().z() <= bk.max().z() + gap)
+                pieces.join(order[i], order[k]);
+        }
+    }
+    std::vector<double> cluster_area(n, 0.0);
+    double total = 0;
+    for (std::size_t p = 0; p < n; ++p) cluster_area[static_cast<std::size_t>(pieces.find(static_cast<int>(p)))] += area[p], total += area[p];
+    const auto best = static_cast<int>(std::max_element(cluster_area.begin(), cluster_area.end()) - cluster_area.begin());
+    if (!(total > 0.0) || cluster_area[static_cast<std::size_t>(best)] < 0.5 * total ||
+        cluster_area[static_cast<std::size_t>(best)] >= total)
+        return F;
+    for (std::size_t p = 0; p < n; ++p)
+        if (pieces.find(static_cast<int>(p)) != best) ++*left_out;
+    *share = 1.0 - cluster_area[static_cast<std::size_t>(best)] / total;
+    Triangles out(F.rows(), 3);
+    Eigen::Index m = 0;
+    for (Eigen::Index f = 0; f < F.rows(); ++f)
+        if (pieces.find(piece[static_cast<std::size_t>(f)]) == best) out.row(m++) = F.row(f);
+    out.conservativeResize(m, 3);
+    return out;
+}
+
 } // namespace
 
 OrientationResult detect_orientation(const Points& V, const Triangles& F, const OrientationOptions& options) {
     if (F.rows() == 0) throw InputError("orientation: mesh has no faces");
     OrientationResult res;
+    std::size_t left_out = 0;
+    double apart_share = 0;
+    {
+        Eigen::AlignedBox3d all;
+        for (Eigen::Index v = 0; v < V.rows(); ++v) all.extend(Vec3(V.row(v).transpose()));
+        const Triangles T = standing_together(V, F, options.apart * all.diagonal().norm(), &left_out, &apart_share);
+        if (left_out > 0) {
+            std::ostringstream n;
+            n << left_out << " piece(s) standing apart (" << static_cast<int>(100 * apart_share + 0.5)
+              << "% of the area) left out";
+            res.notes.push_back(n.str());
+            OrientationOptions o = options;
+            o.apart = 0.0;
+            OrientationResult r = detect_orientation(V, T, o);
+            r.notes.insert(r.notes.begin(), res.notes.begin(), res.notes.end());
+            return r;
+        }
+    }
     std::vector<Vec3> SN;
     const std::vector<Vec3> S = sample_surface(V, F, options.samples, &SN);
     if (S.empty()) throw InputError("orientation: mesh has no area");

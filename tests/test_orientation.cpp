@@ -45,3 +45,55 @@ TEST_CASE("auto orientation honours a fixed up axis and is deterministic") {
     const auto b = detect_orientation(r.V, r.F, o);
     CHECK(a.confidence == b.confidence);
 }
+
+namespace {
+// V, F with a box of half-size h centred at c appended as a separate piece (outward faces).
+void add_box(Points& V, Triangles& F, const Vec3& c, const Vec3& h) {
+    const Eigen::Index n = V.rows();
+    V.conservativeResize(n + 8, 3);
+    for (int k = 0; k < 8; ++k)
+        V.row(n + k) = (c + Vec3((k & 1) ? h.x() : -h.x(), (k & 2) ? h.y() : -h.y(), (k & 4) ? h.z() : -h.z())).transpose();
+    const int quads[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4}, {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
+    const Eigen::Index m = F.rows();
+    F.conservativeResize(m + 12, 3);
+    for (int q = 0; q < 6; ++q) {
+        const auto& a = quads[q];
+        F.row(m + 2 * q) << int(n) + a[0], int(n) + a[1], int(n) + a[2];
+        F.row(m + 2 * q + 1) << int(n) + a[0], int(n) + a[2], int(n) + a[3];
+    }
+}
+} // namespace
+
+TEST_CASE("a crate standing apart from the character does not decide its orientation") {
+    // A 0.24 m crate 6 cm beside CesiumMan's right hand, at knee height: 18% of the surface,
+    // one-sided, so the mirror plane across x no longer fits and front-back (z) did better:
+    // the character was taken to stand on its side (up -x, forward -y) at confidence 0.51.
+    // Pieces that stand apart are left out; the crate's pieces then read as on the file alone.
+    const RepairedMesh r = repair(load_mesh(data("characters/cesiumman.obj")));
+    Points V = r.V;
+    Triangles F = r.F;
+    const double side = V.col(0).minCoeff();
+    add_box(V, F, Vec3(side - 0.06 - 0.12, 0.3, 0.0), Vec3(0.12, 0.12, 0.12));
+    const OrientationResult alone = detect_orientation(r.V, r.F);
+    const std::pair<Axis, Axis> frames[] = {{Axis::PosY, Axis::PosZ}, {Axis::PosZ, Axis::NegY}, {Axis::PosY, Axis::PosX}};
+    for (const auto& [up, forward] : frames) {
+        INFO("authored with up " << to_string(up) << ", facing " << to_string(forward));
+        const Points P = posed_as(V, up, forward);
+        const OrientationResult o = detect_orientation(P, F);
+        CHECK(o.up == up);
+        CHECK(o.forward == forward);
+        CHECK(o.confidence == Approx(alone.confidence).epsilon(1e-6));
+        REQUIRE(!o.notes.empty());
+        CHECK(o.notes.front().find("1 piece(s) standing apart") != std::string::npos);
+        OrientationOptions all;
+        all.apart = 0.0; // read every piece: the crate tips the character over
+        const OrientationResult w = detect_orientation(P, F, all);
+        CHECK_FALSE((w.up == up && w.forward == forward));
+    }
+    // Touching the body, the crate is part of it (a prop held against the side).
+    Points T = r.V;
+    Triangles G = r.F;
+    add_box(T, G, Vec3(side - 0.005 - 0.12, 0.85, 0.0), Vec3(0.12, 0.12, 0.12));
+    const OrientationResult t = detect_orientation(T, G);
+    CHECK(t.notes.front().find("standing apart") == std::string::npos);
+}

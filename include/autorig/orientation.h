@@ -26,6 +26,11 @@ struct OrientationOptions {
     bool fixed_forward = false;
     Axis forward = Axis::PosZ; ///< used when fixed_forward
     int threads = 0;           ///< 0 = all cores; the result does not depend on it
+    /// Pieces (vertex-connected) whose bounding boxes come within this fraction of the
+    /// mesh's diagonal of each other stand together; orientation reads the largest such
+    /// cluster by area when it holds at least half the area, so a prop standing apart (a
+    /// crate beside the character) does not decide the mirror plane. 0 reads everything.
+    double apart = 0.02;
 };
 
 struct OrientationResult {
@@ -41,6 +46,7 @@ struct OrientationResult {
 
 /// V  #V by 3, F  #F by 3 (any units and frame; the repaired mesh is best).
 /// Precondition: #F > 0, V finite.
+/// Reads the largest cluster of pieces standing together (OrientationOptions::apart).
 OrientationResult detect_orientation(const Points& V, const Triangles& F, const OrientationOptions& options = {});
 
 } // namespace autorig
