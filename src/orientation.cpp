@@ -190,16 +190,38 @@ OrientationResult detect_orientation(const Points& V, const Triangles& F, const 
     const double diag = ext.norm();
     const TriangleBVH bvh(V, F);
 
-    // 1. Symmetry: left-right axis.
-    std::array<double, 3> err{};
-    for (int a = 0; a < 3; ++a) {
-        std::vector<double> d((S.size() + 1) / 2);
+    // 1. Symmetry: left-right axis. Each sample's mirror distance counts up to `cap` and
+    //    the worst 10% not at all, so a prop held on one side (a sword, a shield: 10-25% of
+    //    the surface) weighs little; and the plane is sought near the centroid, which the
+    //    prop pulls aside (a sword in CesiumMan's right hand: 4 cm), by the least error.
+    const double cap = 0.03;
+    auto mirror_error = [&](int a, double plane, std::size_t stride) {
+        std::vector<double> d((S.size() + stride - 1) / stride);
         parallel_for(d.size(), options.threads, [&](std::size_t i) {
-            Vec3 m = S[2 * i];
-            m[a] = 2 * centroid[a] - m[a];
-            d[i] = std::sqrt(bvh.closest_point(m).distance_sq) / diag;
+            Vec3 m = S[stride * i];
+            m[a] = 2 * plane - m[a];
+            d[i] = std::min(cap, std::sqrt(bvh.closest_point(m).distance_sq) / diag);
         });
-        err[static_cast<std::size_t>(a)] = trimmed_mean(d, 0.9); // a prop on one side may not mirror
+        return trimmed_mean(d, 0.9);
+    };
+    std::array<double, 3> err{};
+    Vec3 plane = centroid;
+    for (int a = 0; a < 3; ++a) {
+        // Coarse then fine, on every 16th sample, unless the centroid's plane mirrors well
+        // already; ties keep the offset nearer the centroid.
+        double best_t = 0.0, best = mirror_error(a, centroid[a], 16);
+        for (const double step : {0.04, 0.005}) {
+            if (best <= 0.1 * cap) break;
+            const double around = best_t;
+            for (int k = -4; k <= 4; ++k) {
+                const double t = around + k * step;
+                if (k == 0 || std::abs(t) > 0.16 + 1e-12) continue;
+                const double e = mirror_error(a, centroid[a] + t * ext[a], 16);
+                if (e < best || (e == best && std::abs(t) < std::abs(best_t))) best = e, best_t = t;
+            }
+        }
+        plane[a] = centroid[a] + best_t * ext[a];
+        err[static_cast<std::size_t>(a)] = mirror_error(a, plane[a], 2);
     }
     int fixed_axes[2] = {-1, -1};
     if (options.fixed_up) fixed_axes[0] = axis_index(options.up);
@@ -239,6 +261,24 @@ OrientationResult detect_orientation(const Points& V, const Triangles& F, const 
         res.notes.push_back(n.str());
     }
 
+    // The body's proportions for the prior below come from the samples that mirror (a
+    // one-sided prop does not): a sword held forward made CesiumMan as long as it is tall.
+    Vec3 body_ext = ext;
+    {
+        std::vector<char> mirrors(S.size(), 0);
+        parallel_for(S.size(), options.threads, [&](std::size_t i) {
+            if (i % 2) return; // every other sample
+            Vec3 m = S[i];
+            m[left] = 2 * plane[left] - m[left];
+            mirrors[i] = std::sqrt(bvh.closest_point(m).distance_sq) / diag <= 0.5 * cap;
+        });
+        Vec3 blo = Vec3::Constant(1e300), bhi = Vec3::Constant(-1e300);
+        std::size_t count = 0;
+        for (std::size_t i = 0; i < S.size(); ++i)
+            if (mirrors[i]) blo = blo.cwiseMin(S[i]), bhi = bhi.cwiseMax(S[i]), ++count;
+        if (4 * count >= S.size()) body_ext = (bhi - blo).cwiseMax(1e-12); // half of those read
+    }
+
     // 2. Up: the lowest slab should stand on feet, away from the symmetry plane.
     const double mid_band = 0.06 * ext[left];
     struct Cand {
@@ -267,10 +307,10 @@ OrientationResult detect_orientation(const Points& V, const Triangles& F, const 
                 ++n;
                 // soles are flat and face the ground; heads, hands, noses and toes are round
                 if ((positive ? -SN[i][b] : SN[i][b]) > 0.9) ++flat;
-                if (std::abs(p[left] - centroid[left]) < mid_band) ++mid;
-                gap = std::min(gap, std::abs(p[left] - centroid[left]));
+                if (std::abs(p[left] - plane[left]) < mid_band) ++mid;
+                gap = std::min(gap, std::abs(p[left] - plane[left]));
                 lmin = std::min(lmin, p[left]);
-                if (p[left] < centroid[left]) ++n_left_side;
+                if (p[left] < plane[left]) ++n_left_side;
                 lmax = std::max(lmax, p[left]);
                 wmin = std::min(wmin, p[w]);
                 wmax = std::max(wmax, p[w]);
@@ -283,7 +323,7 @@ OrientationResult detect_orientation(const Points& V, const Triangles& F, const 
             const double f = n ? static_cast<double>(flat) / static_cast<double>(n) : 0.0;
             // Bodies are thin front to back (bipeds: up is the longer of the two axes) or long
             // and low (quadrupeds: up is the shorter); the ratio tells which kind this is.
-            const double ext_b = ext[b], ext_w = ext[w];
+            const double ext_b = body_ext[b], ext_w = body_ext[w];
             const double ratio = std::min(ext_b, ext_w) / std::max(ext_b, ext_w);
             const bool b_longer = ext_b >= ext_w;
             const bool prefer_b = ratio < 0.45 ? b_longer : !b_longer;

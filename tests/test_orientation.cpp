@@ -66,9 +66,9 @@ void add_box(Points& V, Triangles& F, const Vec3& c, const Vec3& h) {
 
 TEST_CASE("a crate standing apart from the character does not decide its orientation") {
     // A 0.24 m crate 6 cm beside CesiumMan's right hand, at knee height: 18% of the surface,
-    // one-sided, so the mirror plane across x no longer fits and front-back (z) did better:
+    // one-sided, so the mirror plane across x no longer fitted and front-back (z) did better:
     // the character was taken to stand on its side (up -x, forward -y) at confidence 0.51.
-    // Pieces that stand apart are left out; the crate's pieces then read as on the file alone.
+    // Pieces that stand apart are left out; the character then reads as its file alone.
     const RepairedMesh r = repair(load_mesh(data("characters/cesiumman.obj")));
     Points V = r.V;
     Triangles F = r.F;
@@ -85,10 +85,12 @@ TEST_CASE("a crate standing apart from the character does not decide its orienta
         CHECK(o.confidence == Approx(alone.confidence).epsilon(1e-6));
         REQUIRE(!o.notes.empty());
         CHECK(o.notes.front().find("1 piece(s) standing apart") != std::string::npos);
+        // Read with every piece, the capped mirror distances (next test) find it too.
         OrientationOptions all;
-        all.apart = 0.0; // read every piece: the crate tips the character over
+        all.apart = 0.0;
         const OrientationResult w = detect_orientation(P, F, all);
-        CHECK_FALSE((w.up == up && w.forward == forward));
+        CHECK(w.up == up);
+        CHECK(w.forward == forward);
     }
     // Touching the body, the crate is part of it (a prop held against the side).
     Points T = r.V;
@@ -96,4 +98,37 @@ TEST_CASE("a crate standing apart from the character does not decide its orienta
     add_box(T, G, Vec3(side - 0.005 - 0.12, 0.85, 0.0), Vec3(0.12, 0.12, 0.12));
     const OrientationResult t = detect_orientation(T, G);
     CHECK(t.notes.front().find("standing apart") == std::string::npos);
+}
+
+TEST_CASE("a sword held forward or a shield at the side does not tip the character over") {
+    // Held props are part of the body's piece cluster and one-sided. A 0.9 m sword held
+    // forward from CesiumMan's right hand (10% of the surface) pulled the centroid's mirror
+    // plane 4 cm aside and made the body look long and low; a 0.5 m shield against its
+    // side (25%) made front-to-back the better mirror. Both fell back unsure (confidence
+    // 0.10 and 0.00). Mirror distances now count up to a cap, the plane is sought near the
+    // centroid, and the proportions come from the samples that mirror.
+    const RepairedMesh r = repair(load_mesh(data("characters/cesiumman.obj")));
+    const double side = r.V.col(0).minCoeff();
+    Eigen::Index hand = 0;
+    r.V.col(0).minCoeff(&hand); // the right hand's outermost vertex
+    const Vec3 h = r.V.row(hand).transpose();
+    struct Prop {
+        const char* name;
+        Vec3 centre, half;
+    };
+    const Prop props[] = {{"sword", Vec3(h.x() + 0.02, h.y() - 0.02, h.z() + 0.45), Vec3(0.015, 0.03, 0.45)},
+                          {"shield", Vec3(side - 0.03, 0.8, 0.05), Vec3(0.02, 0.25, 0.25)}};
+    const std::pair<Axis, Axis> frames[] = {{Axis::PosY, Axis::PosZ}, {Axis::PosZ, Axis::NegY}, {Axis::PosY, Axis::PosX}};
+    for (const Prop& prop : props) {
+        Points V = r.V;
+        Triangles F = r.F;
+        add_box(V, F, prop.centre, prop.half);
+        for (const auto& [up, forward] : frames) {
+            INFO(prop.name << ", authored with up " << to_string(up) << ", facing " << to_string(forward));
+            const OrientationResult o = detect_orientation(posed_as(V, up, forward), F);
+            CHECK(o.up == up);
+            CHECK(o.forward == forward);
+            CHECK(o.confidence >= OrientationResult::kConfident);
+        }
+    }
 }
