@@ -90,7 +90,7 @@ struct UnionFind {
 
 // The faces of the largest cluster (by area) of pieces whose bounding boxes come within
 // `gap` of each other, when it holds at least half the area and not all of it; else all
-// of F. *pieces, *apart_share report the pieces left out and their share of the area.
+// of F. *left_out and *share report the pieces left out and their share of the area.
 Triangles standing_together(const Points& V, const Triangles& F, double gap, std::size_t* left_out, double* share) {
     *left_out = 0;
     *share = 0;
@@ -376,8 +376,9 @@ OrientationResult detect_orientation(const Points& V, const Triangles& F, const 
     double toe_signal = 0;
     if (nf && ns) toe_signal = (foot / static_cast<double>(nf) - shin / static_cast<double>(ns)) / L;
     // (b) a long body's head end is higher than its tail end
+    const bool long_body = body_ext[fwd] > 0.9 * body_ext[up.axis]; // proportions as in step 2
     double head_signal = 0;
-    if (L > 0.9 * H) {
+    if (long_body) {
         double top_pos = 0, top_neg = 0;
         for (const auto& p : S) {
             const double t = (p[fwd] - lo[fwd]) / L;
@@ -391,7 +392,6 @@ OrientationResult detect_orientation(const Points& V, const Triangles& F, const 
     // paw off the ground (a front leg swung forward 20 degrees, as in a walk) leaves the
     // lowest slab to the hind paws and puts the front paw among the shins: -0.22, which
     // at the upright weight outvoted a head end 0.43 of the height higher.
-    const bool long_body = L > 0.9 * H;
     const double w_head = long_body ? 1.0 : 0.0;
     const double s = toe_signal * (long_body ? 1.0 : 4.0) + w_head * head_signal;
     bool forward_positive = s >= 0;
