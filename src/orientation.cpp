@@ -195,16 +195,20 @@ OrientationResult detect_orientation(const Points& V, const Triangles& F, const 
     //    the surface) weighs little; and the plane is sought near the centroid, which the
     //    prop pulls aside (a sword in CesiumMan's right hand: 4 cm), by the least error.
     const double cap = 0.03;
-    auto mirror_error = [&](int a, double plane, std::size_t stride) {
+    // `raw`, when given, keeps each sample's uncapped distance.
+    auto mirror_error = [&](int a, double plane, std::size_t stride, std::vector<double>* raw = nullptr) {
         std::vector<double> d((S.size() + stride - 1) / stride);
         parallel_for(d.size(), options.threads, [&](std::size_t i) {
             Vec3 m = S[stride * i];
             m[a] = 2 * plane - m[a];
-            d[i] = std::min(cap, std::sqrt(bvh.closest_point(m).distance_sq) / diag);
+            d[i] = std::sqrt(bvh.closest_point(m).distance_sq) / diag;
         });
+        if (raw) *raw = d;
+        for (double& x : d) x = std::min(cap, x);
         return trimmed_mean(d, 0.9);
     };
     std::array<double, 3> err{};
+    std::array<std::vector<double>, 3> mirrored; // every other sample's distance at the chosen plane
     Vec3 plane = centroid;
     for (int a = 0; a < 3; ++a) {
         // Coarse then fine, on every 16th sample, unless the centroid's plane mirrors well
@@ -221,7 +225,7 @@ OrientationResult detect_orientation(const Points& V, const Triangles& F, const 
             }
         }
         plane[a] = centroid[a] + best_t * ext[a];
-        err[static_cast<std::size_t>(a)] = mirror_error(a, plane[a], 2);
+        err[static_cast<std::size_t>(a)] = mirror_error(a, plane[a], 2, &mirrored[static_cast<std::size_t>(a)]);
     }
     int fixed_axes[2] = {-1, -1};
     if (options.fixed_up) fixed_axes[0] = axis_index(options.up);
@@ -265,18 +269,12 @@ OrientationResult detect_orientation(const Points& V, const Triangles& F, const 
     // one-sided prop does not): a sword held forward made CesiumMan as long as it is tall.
     Vec3 body_ext = ext;
     {
-        std::vector<char> mirrors(S.size(), 0);
-        parallel_for(S.size(), options.threads, [&](std::size_t i) {
-            if (i % 2) return; // every other sample
-            Vec3 m = S[i];
-            m[left] = 2 * plane[left] - m[left];
-            mirrors[i] = std::sqrt(bvh.closest_point(m).distance_sq) / diag <= 0.5 * cap;
-        });
+        const std::vector<double>& d = mirrored[static_cast<std::size_t>(left)]; // samples 0, 2, 4, ...
         Vec3 blo = Vec3::Constant(1e300), bhi = Vec3::Constant(-1e300);
         std::size_t count = 0;
-        for (std::size_t i = 0; i < S.size(); ++i)
-            if (mirrors[i]) blo = blo.cwiseMin(S[i]), bhi = bhi.cwiseMax(S[i]), ++count;
-        if (4 * count >= S.size()) body_ext = (bhi - blo).cwiseMax(1e-12); // half of those read
+        for (std::size_t i = 0; i < d.size(); ++i)
+            if (d[i] <= 0.5 * cap) blo = blo.cwiseMin(S[2 * i]), bhi = bhi.cwiseMax(S[2 * i]), ++count;
+        if (2 * count >= d.size()) body_ext = (bhi - blo).cwiseMax(1e-12);
     }
 
     // 2. Up: the lowest slab should stand on feet, away from the symmetry plane.

@@ -136,6 +136,20 @@ SphereGraph build_sphere_graph(const MedialSamples& spheres, const DistanceField
     };
     int components = label_components();
 
+    // Length of the segment between two sphere centres that runs outside the mesh (by the
+    // field's sign, whose inside the spheres were packed in), sampled at half a finest
+    // cell; sampling stops once it exceeds `stop`.
+    auto outside_length = [&](int i, int j, double stop) {
+        const Vec3 a = g.centers.row(i).transpose(), b = g.centers.row(j).transpose();
+        const double length = (g.centers.row(i) - g.centers.row(j)).norm();
+        const int samples = std::max(2, static_cast<int>(std::ceil(length / step)));
+        const double piece = length / samples;
+        double outside = 0.0;
+        for (int s = 0; s <= samples && outside <= stop; ++s)
+            if (field.distance(a + (b - a) * (double(s) / samples)) >= 0.0) outside += piece;
+        return outside;
+    };
+
     // 2b. Bridges between components: sphere pairs whose segment is outside the mesh
     //     for at most bridge_gap.
     if (options.bridge_gap > 0.0 && components > 1) {
@@ -173,13 +187,7 @@ SphereGraph build_sphere_graph(const MedialSamples& spheres, const DistanceField
         }
         parallel_for(candidates.size(), options.threads, [&](std::size_t k) {
             Candidate& c = candidates[k];
-            const Vec3 a = g.centers.row(c.i).transpose(), b = g.centers.row(c.j).transpose();
-            const int samples = std::max(2, static_cast<int>(std::ceil(c.length / step)));
-            const double piece = c.length / samples;
-            double outside = 0.0;
-            for (int s = 0; s <= samples && outside <= options.bridge_gap; ++s)
-                if (field.distance(a + (b - a) * (double(s) / samples)) >= 0.0) outside += piece;
-            c.outside = outside;
+            c.outside = outside_length(c.i, c.j, options.bridge_gap);
         });
         std::vector<Candidate> kept;
         for (const Candidate& c : candidates)
@@ -235,12 +243,7 @@ SphereGraph build_sphere_graph(const MedialSamples& spheres, const DistanceField
             double least = std::numeric_limits<double>::infinity();
             Pair link = pairs.front();
             for (const Pair& p : pairs) {
-                const Vec3 a = g.centers.row(p.i).transpose(), b = g.centers.row(p.j).transpose();
-                const double length = (b - a).norm();
-                const int samples = std::max(2, static_cast<int>(std::ceil(length / step)));
-                double outside = 0.0;
-                for (int s = 0; s <= samples; ++s)
-                    if (field.distance(a + (b - a) * (double(s) / samples)) >= 0.0) outside += length / samples;
+                const double outside = outside_length(p.i, p.j, std::numeric_limits<double>::infinity());
                 if (outside < least) least = outside, link = p; // pairs are in gap order: ties keep the nearer
             }
             auto& ai = g.adjacency[link.i];
