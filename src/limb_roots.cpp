@@ -341,6 +341,87 @@ std::vector<ShapeJoint> find_wrists(const Points& V, const Triangles& F, const S
     return out;
 }
 
+std::vector<ShapeJoint> find_elbows(const Points& V, const Triangles& F, const Skeleton& templ,
+                                    const Points& joints, const std::vector<LimbRoot>& roots,
+                                    const std::vector<ShapeJoint>& wrists, const ElbowOptions& options) {
+    std::vector<ShapeJoint> out;
+    const int J = static_cast<int>(templ.joints.size());
+    if (joints.rows() != J || F.rows() == 0) return out;
+    std::vector<char> used(static_cast<std::size_t>(V.rows()), 0);
+    for (Eigen::Index f = 0; f < F.rows(); ++f)
+        for (int c = 0; c < 3; ++c) used[static_cast<std::size_t>(F(f, c))] = 1;
+    for (const LimbRoot& root : roots) {
+        if (root.leg || root.joint < 0 || root.joint >= J) continue;
+        const std::vector<int> below = templ.children(root.joint);
+        if (below.size() != 1 || templ.children(below[0]).size() != 1) continue;
+        const int elbow = below[0], wrist = templ.children(elbow)[0];
+        Vec3 w_at = joints.row(wrist).transpose();
+        for (const ShapeJoint& s : wrists)
+            if (s.joint == wrist) w_at = s.position;
+        const Vec3 a = root.position, axis = w_at - a;
+        const double L = axis.norm();
+        if (!(L > 0.0)) continue;
+        const Vec3 d = axis / L;
+        Vec3 u = Vec3::UnitZ() - d * d.z();
+        if (u.norm() < 0.1) u = Vec3::UnitY() - d * d.y();
+        u.normalize();
+        const Vec3 w = d.cross(u);
+        // Distinct positions (split vertices count once) in the window, in axis coordinates.
+        // Those outside it keep their distance along the axis, to see that the loop stands alone.
+        std::vector<Vec3> ring;
+        std::vector<double> beside;
+        for (Eigen::Index v = 0; v < V.rows(); ++v) {
+            if (!used[static_cast<std::size_t>(v)]) continue;
+            const Vec3 r = V.row(v).transpose() - a;
+            const Vec3 q(r.dot(d), r.dot(u), r.dot(w));
+            if (std::hypot(q.y(), q.z()) > options.cap * L) continue;
+            if (q.x() < options.from * L || q.x() > options.to * L)
+                beside.push_back(q.x());
+            else
+                ring.push_back(q);
+        }
+        std::sort(ring.begin(), ring.end(), [](const Vec3& p, const Vec3& q) {
+            return std::lexicographical_compare(p.data(), p.data() + 3, q.data(), q.data() + 3);
+        });
+        ring.erase(std::unique(ring.begin(), ring.end()), ring.end());
+        if (static_cast<int>(ring.size()) < options.min_vertices) continue;
+        double t_lo = std::numeric_limits<double>::infinity(), t_hi = -t_lo, t_sum = 0.0;
+        Eigen::Vector2d lo(t_lo, t_lo), hi(t_hi, t_hi);
+        for (const Vec3& q : ring) {
+            t_lo = std::min(t_lo, q.x());
+            t_hi = std::max(t_hi, q.x());
+            t_sum += q.x();
+            lo = lo.cwiseMin(q.tail<2>());
+            hi = hi.cwiseMax(q.tail<2>());
+        }
+        const Eigen::Vector2d mid = 0.5 * (lo + hi);
+        // Around the first pass's elbow, which lies inside the arm: the axis itself can
+        // pass outside a loop (RiggedFigure's, from a root pinned high at the shoulder).
+        const Vec3 e = joints.row(elbow).transpose() - a;
+        const Eigen::Vector2d inside(e.dot(u), e.dot(w));
+        double radius = 0.0;
+        std::vector<double> angle;
+        for (const Vec3& q : ring) {
+            radius += (q.tail<2>() - mid).norm();
+            const Eigen::Vector2d r = q.tail<2>() - inside;
+            angle.push_back(std::atan2(r.y(), r.x()));
+        }
+        radius /= static_cast<double>(ring.size());
+        if (!(t_hi - t_lo <= radius)) continue; // vertices along the arm, not one loop
+        // Bare arm for at least the loop's radius on either side: on a short axis (a hand
+        // bent back to the elbow) the window of a dense arm can hold one slice of it.
+        if (std::any_of(beside.begin(), beside.end(),
+                        [&](double t) { return t > t_lo - radius && t < t_hi + radius; }))
+            continue;
+        std::sort(angle.begin(), angle.end());
+        double gap = angle.front() + 2.0 * 3.14159265358979323846 - angle.back();
+        for (std::size_t k = 1; k < angle.size(); ++k) gap = std::max(gap, angle[k] - angle[k - 1]);
+        if (!(gap < 3.14159265358979323846)) continue; // not around the arm
+        out.push_back({elbow, a + d * (t_sum / static_cast<double>(ring.size())) + u * mid.x() + w * mid.y()});
+    }
+    return out;
+}
+
 std::vector<ShapeJoint> find_heads(const Points& V, const Triangles& F, const Skeleton& templ,
                                    const Points& joints, const HeadOptions& options) {
     std::vector<ShapeJoint> out;

@@ -349,6 +349,17 @@ Points embed_and_refine(const Points& U, const Triangles& F, const Discretizatio
         }
     };
     pin_pairs(wrists);
+    // Elbows at a low-poly arm's one vertex loop (limb_roots.h); otherwise the elbow
+    // follows at the template's share of shoulder -> wrist.
+    if (!arm_roots.empty()) {
+        ScopedTimer t(times, "limb_roots");
+        std::vector<LimbRoot> at_pins = arm_roots; // the axis from the pinned root
+        for (LimbRoot& r : at_pins)
+            for (const Pair& pr : pairs)
+                for (int s = 0; s < 2; ++s)
+                    if (pr.side[s]->joint == r.joint) r.position = pr.at[s];
+        pin_pairs(find_elbows(U, F, templ, joints, at_pins, wrists));
+    }
     // Knees at the corner of a bent leg's centre line (limb_roots.h), for legs whose roots
     // are pinned, when both knees of a pair show one and the user pinned neither.
     const std::vector<LimbRoot> leg_roots = pinned_roots(true);

@@ -203,6 +203,24 @@ FirstPass first_pass(const std::string& name, const Skeleton& sk) {
     return fp;
 }
 
+// Joints found from the shape, each a `part` joint (LowerLeg, LowerArm), within `within`
+// of the height of the artist's and nearer it than `ratio` times the first pass's joint.
+void check_nearer(const FirstPass& fp, const std::string& name, const Skeleton& sk,
+                  const std::vector<ShapeJoint>& found_joints, const std::string& part, double within, double ratio) {
+    const auto truth = ground_truth(name);
+    for (const ShapeJoint& k : found_joints) {
+        const std::string& joint = sk.joints[static_cast<std::size_t>(k.joint)].name;
+        INFO(joint);
+        REQUIRE(joint.find(part) != std::string::npos);
+        const double found = (fp.p->frame.to_input(k.position) - truth.at(joint)).norm() / fp.height;
+        const double before =
+            (fp.p->frame.to_input(fp.joints.row(k.joint).transpose()) - truth.at(joint)).norm() / fp.height;
+        INFO("found " << found << ", first pass " << before);
+        CHECK(found < within);
+        CHECK(found < ratio * before);
+    }
+}
+
 struct BoxMesh {
     Points V = Points(0, 3);
     Triangles F = Triangles(0, 3);
@@ -224,6 +242,31 @@ void box(BoxMesh& m, double x0, double x1, double h0, double h1, double w0, doub
         m.F.row(f + 2 * k) << int(b + q[k][0]), int(b + q[k][1]), int(b + q[k][2]);
         m.F.row(f + 2 * k + 1) << int(b + q[k][0]), int(b + q[k][2]), int(b + q[k][3]);
     }
+}
+
+// Square rings of half-size h through `centre` (corners centre -/+ h a -/+ h b), joined
+// ring to ring and closed at the ends.
+BoxMesh tube(const std::vector<Vec3>& centre, const Vec3& a, const Vec3& b, double h) {
+    BoxMesh m;
+    const int n = static_cast<int>(centre.size());
+    m.V.resize(4 * n, 3);
+    for (int i = 0; i < n; ++i)
+        for (int c = 0; c < 4; ++c)
+            m.V.row(4 * i + c) = (centre[i] + a * (c == 1 || c == 2 ? h : -h) + b * (c >= 2 ? h : -h)).transpose();
+    std::vector<Eigen::Vector3i> tris;
+    for (int i = 0; i + 1 < n; ++i)
+        for (int c = 0; c < 4; ++c) {
+            const int p = 4 * i + c, q = 4 * i + (c + 1) % 4;
+            tris.emplace_back(p, q, q + 4);
+            tris.emplace_back(p, q + 4, p + 4);
+        }
+    for (int end : {0, n - 1}) {
+        tris.emplace_back(4 * end, 4 * end + 1, 4 * end + 2);
+        tris.emplace_back(4 * end, 4 * end + 2, 4 * end + 3);
+    }
+    m.F.resize(static_cast<Eigen::Index>(tris.size()), 3);
+    for (std::size_t t = 0; t < tris.size(); ++t) m.F.row(static_cast<Eigen::Index>(t)) = tris[t].transpose();
+    return m;
 }
 
 } // namespace
@@ -414,47 +457,13 @@ TEST_CASE("knees: at the corner of a bent leg, nearer the artist's knees than th
         const FirstPass fp = first_pass(name, sk);
         const std::vector<ShapeJoint> knees = find_knees(fp.p->U, fp.p->mesh.F, sk, fp.joints, fp.roots);
         REQUIRE(knees.size() == 2);
-        const auto truth = ground_truth(name);
-        for (const ShapeJoint& k : knees) {
-            const std::string& joint = sk.joints[static_cast<std::size_t>(k.joint)].name;
-            INFO(joint);
-            REQUIRE(joint.find("LowerLeg") != std::string::npos);
-            const double found = (fp.p->frame.to_input(k.position) - truth.at(joint)).norm() / fp.height;
-            const double before =
-                (fp.p->frame.to_input(fp.joints.row(k.joint).transpose()) - truth.at(joint)).norm() / fp.height;
-            INFO("found " << found << ", first pass " << before);
-            CHECK(found < 0.012);
-            CHECK(found < 0.6 * before);
-        }
+        check_nearer(fp, name, sk, knees, "LowerLeg", 0.012, 0.6);
     }
 }
 
 TEST_CASE("knees: a square leg bent at y = 0.35 gives its knee there, a straight one none") {
-    // Horizontal square rings of half-size 0.045 through hip -> knee -> ankle, closed at the ends.
-    auto leg = [](const std::vector<Vec3>& centre) {
-        BoxMesh m;
-        const double h = 0.045;
-        const int n = static_cast<int>(centre.size());
-        m.V.resize(4 * n, 3);
-        for (int i = 0; i < n; ++i)
-            for (int c = 0; c < 4; ++c)
-                m.V.row(4 * i + c) << centre[i].x() + (c == 1 || c == 2 ? h : -h), centre[i].y(),
-                    centre[i].z() + (c >= 2 ? h : -h);
-        std::vector<Eigen::Vector3i> tris;
-        for (int i = 0; i + 1 < n; ++i)
-            for (int c = 0; c < 4; ++c) {
-                const int a = 4 * i + c, b = 4 * i + (c + 1) % 4;
-                tris.emplace_back(a, b, b + 4);
-                tris.emplace_back(a, b + 4, a + 4);
-            }
-        for (int end : {0, n - 1}) {
-            tris.emplace_back(4 * end, 4 * end + 1, 4 * end + 2);
-            tris.emplace_back(4 * end, 4 * end + 2, 4 * end + 3);
-        }
-        m.F.resize(static_cast<Eigen::Index>(tris.size()), 3);
-        for (std::size_t t = 0; t < tris.size(); ++t) m.F.row(static_cast<Eigen::Index>(t)) = tris[t].transpose();
-        return m;
-    };
+    // Horizontal square rings of half-size 0.045 through hip -> knee -> ankle.
+    const auto leg = [](const std::vector<Vec3>& centre) { return tube(centre, Vec3::UnitX(), Vec3::UnitZ(), 0.045); };
     const BoxMesh bent = leg({{0, 0.62, 0}, {0, 0.35, 0.06}, {0, 0.05, 0}});
     const BoxMesh straight = leg({{0, 0.62, 0}, {0, 0.35, 0.0}, {0, 0.05, 0}});
     std::vector<JointSpec> specs(5);
@@ -478,6 +487,74 @@ TEST_CASE("knees: a square leg bent at y = 0.35 gives its knee there, a straight
     CHECK(find_knees(straight.V, straight.F, sk, joints, {root}).empty());
     // Arms are not legs.
     CHECK(find_knees(bent.V, bent.F, sk, joints, {LimbRoot{1, at[1], false}}).empty());
+}
+
+TEST_CASE("elbows: a low-poly arm's one vertex loop gives the elbow, a dense arm none") {
+    // An arm along +X, square rings of half-size 0.04 at the shoulder (x = 0), at the
+    // elbow (x = 0.3, its middle 0.01 behind the axis) and at the wrist (x = 0.55); the
+    // chain shoulder -> elbow -> wrist -> tip, with the first pass's elbow at x = 0.26.
+    const Vec3 elbow(0.3, 0.5, -0.01);
+    const BoxMesh low = tube({{0, 0.5, 0}, elbow, {0.55, 0.5, 0}}, Vec3::UnitY(), Vec3::UnitZ(), 0.04);
+    std::vector<Vec3> many;
+    for (int i = 0; i <= 11; ++i) many.emplace_back(0.05 * i, 0.5, 0.0);
+    const BoxMesh dense = tube(many, Vec3::UnitY(), Vec3::UnitZ(), 0.04);
+    // The loop tilted by 25 degrees about the forward axis (a bent elbow's tilts by half
+    // the bend), and one flattened onto a side (a fin, not around the axis).
+    BoxMesh tilted = low, flat = low;
+    for (int c = 4; c < 8; ++c) {
+        const double dy = tilted.V(c, 1) - 0.5;
+        tilted.V(c, 0) += dy * std::tan(25.0 * M_PI / 180.0);
+        flat.V(c, 2) = 0.03 + 0.001 * c;
+    }
+    std::vector<JointSpec> specs(5);
+    const char* names[] = {"root", "upper", "elbow", "hand", "tip"};
+    const double xs[] = {-0.1, 0.0, 0.26, 0.55, 0.65};
+    Points joints(5, 3);
+    for (int j = 0; j < 5; ++j) {
+        specs[j].name = names[j];
+        specs[j].parent = j > 0 ? names[j - 1] : "";
+        specs[j].position = Vec3(xs[j], 0.5, 0.0);
+        specs[j].tip = j == 4 ? 1 : 0;
+        joints.row(j) << xs[j], 0.5, 0.0;
+    }
+    const Skeleton sk = build_skeleton("arm", specs, SkeletonSpace::Template, "test arm");
+    const LimbRoot root{1, Vec3(0, 0.5, 0), false};
+    const std::vector<ShapeJoint> e = find_elbows(low.V, low.F, sk, joints, {root}, {});
+    REQUIRE(e.size() == 1);
+    CHECK(e[0].joint == 2);
+    INFO("elbow at " << e[0].position.transpose());
+    CHECK((e[0].position - elbow).norm() < 1e-9);
+    // The axis ends at a found wrist when there is one: with the wrist 0.1 higher the
+    // loop is off the axis and askew to it, and its middle is still the elbow.
+    const std::vector<ShapeJoint> w = find_elbows(low.V, low.F, sk, joints, {root}, {ShapeJoint{3, Vec3(0.55, 0.6, 0)}});
+    REQUIRE(w.size() == 1);
+    CHECK((w[0].position - elbow).norm() < 0.01);
+    const std::vector<ShapeJoint> t = find_elbows(tilted.V, tilted.F, sk, joints, {root}, {});
+    REQUIRE(t.size() == 1);
+    CHECK(std::abs(t[0].position.x() - 0.3) < 1e-9);
+    CHECK(find_elbows(dense.V, dense.F, sk, joints, {root}, {}).empty());
+    // A hand bent back near the elbow shortens the axis: its window then holds one of the
+    // dense arm's rings (x = 0.05) alone, with others 0.05 away on either side.
+    CHECK(find_elbows(dense.V, dense.F, sk, joints, {root}, {ShapeJoint{3, Vec3(0.1, 0.5, 0)}}).empty());
+    CHECK(find_elbows(flat.V, flat.F, sk, joints, {root}, {}).empty());
+    // Legs are not arms.
+    CHECK(find_elbows(low.V, low.F, sk, joints, {LimbRoot{1, root.position, true}}, {}).empty());
+}
+
+TEST_CASE("elbows: RiggedFigure's elbow loops give its artist's elbows, the dense characters' arms none") {
+    const Skeleton sk = template_skeleton("human");
+    for (const char* name : {"cesiumman", "brainstem", "riggedfigure"}) {
+        INFO(name);
+        const FirstPass fp = first_pass(name, sk);
+        const std::vector<ShapeJoint> wrists = find_wrists(fp.p->U, fp.p->mesh.F, sk, fp.joints, fp.roots);
+        const std::vector<ShapeJoint> elbows = find_elbows(fp.p->U, fp.p->mesh.F, sk, fp.joints, fp.roots, wrists);
+        if (std::string(name) != "riggedfigure") {
+            CHECK(elbows.empty());
+            continue;
+        }
+        REQUIRE(elbows.size() == 2);
+        check_nearer(fp, name, sk, elbows, "LowerArm", 0.006, 0.5);
+    }
 }
 
 TEST_CASE("quadruped template on the fox") {
@@ -762,8 +839,9 @@ TEST_CASE("autorig embed writes a mesh-space skeleton, bad skeletons exit 2") {
     // In the OBJ's units: the head is above the hips by a good part of 1.45 m.
     CHECK(sk.joints[sk.find("head")].position.y() - sk.joints[sk.find("hips")].position.y() > 0.3);
 
-    // --json names the joints the limb-root pass fixed (and the wrists); a user's pin of one
-    // arm keeps that pair out of it, wrists too (and stays where pinned).
+    // --json names the joints the limb-root pass fixed (and the wrists, and RiggedFigure's
+    // elbow loops); a user's pin of one arm keeps that pair out of it, wrists and elbows
+    // too (and stays where pinned).
     const std::string report = std::string(AUTORIG_TEST_OUT) + "/embed_cli_report.json";
     std::string cj = cli + " embed " + character("riggedfigure.obj") + " --skeleton human -o " + out + " --json > " +
                      report;
@@ -773,9 +851,9 @@ TEST_CASE("autorig embed writes a mesh-space skeleton, bad skeletons exit 2") {
         const nlohmann::json j = nlohmann::json::parse(in);
         std::vector<std::string> shape = j["placed_from_shape"].get<std::vector<std::string>>();
         std::sort(shape.begin(), shape.end());
-        CHECK(shape == std::vector<std::string>{"head", "hips", "leftHand", "leftLowerLeg", "leftUpperArm",
-                                                "leftUpperLeg", "rightHand", "rightLowerLeg", "rightUpperArm",
-                                                "rightUpperLeg"});
+        CHECK(shape == std::vector<std::string>{"head", "hips", "leftHand", "leftLowerArm", "leftLowerLeg",
+                                                "leftUpperArm", "leftUpperLeg", "rightHand", "rightLowerArm",
+                                                "rightLowerLeg", "rightUpperArm", "rightUpperLeg"});
     }
     cj = cli + " embed " + character("riggedfigure.obj") + " --skeleton human --pin leftUpperArm=0.15,1.07,0 -o " +
          out + " --json > " + report;

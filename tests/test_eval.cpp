@@ -273,3 +273,25 @@ TEST_CASE("autorig eval on an autorig rig of CesiumMan: embedded, sensible numbe
         CHECK(usage.exit_code == 1); // --reference is required: a usage error
     }
 }
+
+TEST_CASE("RiggedFigure from its raw OBJ and from its original glb: the issue's 65 percent part agreement") {
+    // Issue 8's target for RiggedFigure's own embedding. Its arms are low-poly boxes whose
+    // only vertices between shoulder and wrist are the elbow loops (limb_roots.h
+    // find_elbows); with the elbows at the template's share of the arm instead, 0.009-0.012
+    // of the height out along the forearm, it was 60.6 % and 64.0 %.
+    for (const char* input : {"riggedfigure.obj", "riggedfigure.orig.glb"}) {
+        INFO(input);
+        const std::string glb = out(std::string("eval_target_") + input + ".glb");
+        const auto rig = run_cli("rig " + quote(data(std::string("characters/") + input)) + " --skeleton human -o " +
+                                 quote(glb) + " --quiet");
+        INFO(rig.err);
+        REQUIRE(rig.exit_code == 0);
+        const auto res = run_cli("eval " + quote(glb) + " --reference " + quote(reference("riggedfigure")) + " --json");
+        INFO(res.err);
+        REQUIRE(res.exit_code == 0);
+        const auto j = nlohmann::json::parse(res.out);
+        CHECK(j["embedded_ok"].get<bool>());
+        CHECK(j["joint_error"]["mean"].get<double>() <= 0.04);
+        CHECK(j["part_agreement"].get<double>() >= 0.65);
+    }
+}

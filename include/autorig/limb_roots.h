@@ -101,6 +101,35 @@ std::vector<ShapeJoint> find_wrists(const Points& V, const Triangles& F, const S
                                     const Points& joints, const std::vector<LimbRoot>& roots,
                                     const WristOptions& options = {});
 
+struct ElbowOptions {
+    double from = 0.25;   ///< the loop is sought from here ...
+    double to = 0.75;     ///< ... to here along shoulder -> wrist
+    double cap = 0.5;     ///< vertices farther from the axis are not the arm's (fraction of shoulder -> wrist)
+    int min_vertices = 3; ///< a loop has at least this many distinct positions around the axis
+};
+
+/// Elbows of a low-poly arm: the modeller's one vertex loop between shoulder and wrist.
+/// The template's elbow is a fixed share of shoulder -> wrist, and a straight arm's
+/// surface shows no elbow (no corner, no narrowing that holds across characters). A
+/// low-poly arm does: its only vertices between upper arm and forearm are the loop where
+/// the modeller let it bend, and artists put the elbow at the loop's middle (RiggedFigure:
+/// within 0.005 of the height). For arms whose roots are in `roots` (legs are skipped),
+/// chains root -> elbow -> wrist with one child each: the distinct vertex positions within
+/// cap of the axis from the root's position to the wrist (its entry in `wrists`, else its
+/// `joints` row), from `from` to `to` of the way along it, must all lie in one loop: at
+/// least min_vertices of them, around the arm (no angular gap of half a turn about the
+/// `joints` elbow, which lies inside it; the axis can pass outside the loop), spread
+/// along the axis by no more than their mean distance from it (a loop at a bent elbow
+/// tilts by half the bend), with no other vertex within that distance of it along the
+/// axis (bare arm on both sides). The elbow is the loop's middle: its mean position along the
+/// axis, the middle of its extent across. A dense arm (vertices all along it) or a loop
+/// not around the arm (a pad on the elbow, the torso beside a hanging arm) is left out.
+/// V  #V by 3 unit-box positions, F  #F by 3 (only vertices of triangles count); templ:
+/// the skeleton; joints  #J by 3 unit-box positions. Deterministic; O(#V log #V) per arm.
+std::vector<ShapeJoint> find_elbows(const Points& V, const Triangles& F, const Skeleton& templ,
+                                    const Points& joints, const std::vector<LimbRoot>& roots,
+                                    const std::vector<ShapeJoint>& wrists, const ElbowOptions& options = {});
+
 struct KneeOptions {
     double step = 0.0025;    ///< sampling step along the leg, slab width, bridged gap (unit box)
     double from = 0.15;      ///< the centre line is taken from here ...
