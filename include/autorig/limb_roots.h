@@ -11,7 +11,7 @@
 // the wrist and the hand widens past it: the wrist is where that widening starts. Up the
 // neck, the head widens the same way, and the head joint (the skull base) sits where the
 // neck has widened half-way into it. A leg that stands bent shows its knee as the corner
-// of its centre line.
+// of its centre line, and a low-poly arm its elbow as its one vertex loop.
 #include "autorig/types.h"
 
 #include <vector>
