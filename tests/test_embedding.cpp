@@ -537,6 +537,9 @@ TEST_CASE("elbows: a low-poly arm's one vertex loop gives the elbow, a dense arm
     // dense arm's rings (x = 0.05) alone, with others 0.05 away on either side.
     CHECK(find_elbows(dense.V, dense.F, sk, joints, {root}, {ShapeJoint{3, Vec3(0.1, 0.5, 0)}}).empty());
     CHECK(find_elbows(flat.V, flat.F, sk, joints, {root}, {}).empty());
+    // A loop near the shoulder (0.27 of the way, a biceps loop) is not the elbow.
+    const BoxMesh biceps = tube({{0, 0.5, 0}, {0.15, 0.5, 0}, {0.55, 0.5, 0}}, Vec3::UnitY(), Vec3::UnitZ(), 0.04);
+    CHECK(find_elbows(biceps.V, biceps.F, sk, joints, {root}, {}).empty());
     // Legs are not arms.
     CHECK(find_elbows(low.V, low.F, sk, joints, {LimbRoot{1, root.position, true}}, {}).empty());
 }

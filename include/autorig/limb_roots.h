@@ -102,8 +102,8 @@ std::vector<ShapeJoint> find_wrists(const Points& V, const Triangles& F, const S
                                     const WristOptions& options = {});
 
 struct ElbowOptions {
-    double from = 0.25;   ///< the loop is sought from here ...
-    double to = 0.75;     ///< ... to here along shoulder -> wrist
+    double from = 0.3;    ///< the loop is sought from here ...
+    double to = 0.7;      ///< ... to here along shoulder -> wrist (around the template's share)
     double cap = 0.5;     ///< vertices farther from the axis are not the arm's (fraction of shoulder -> wrist)
     int min_vertices = 3; ///< a loop has at least this many distinct positions around the axis
 };
