@@ -1,5 +1,7 @@
 #include "autorig/limb_roots.h"
 
+#include "autorig/bvh.h"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -350,6 +352,7 @@ std::vector<ShapeJoint> find_elbows(const Points& V, const Triangles& F, const S
     std::vector<char> used(static_cast<std::size_t>(V.rows()), 0);
     for (Eigen::Index f = 0; f < F.rows(); ++f)
         for (int c = 0; c < 3; ++c) used[static_cast<std::size_t>(F(f, c))] = 1;
+    TriangleBVH bvh; // built for the first loop found: low-poly meshes only
     for (const LimbRoot& root : roots) {
         if (root.leg || root.joint < 0 || root.joint >= J) continue;
         const std::vector<int> below = templ.children(root.joint);
@@ -417,6 +420,20 @@ std::vector<ShapeJoint> find_elbows(const Points& V, const Triangles& F, const S
         double gap = angle.front() + 2.0 * 3.14159265358979323846 - angle.back();
         for (std::size_t k = 1; k < angle.size(); ++k) gap = std::max(gap, angle[k] - angle[k - 1]);
         if (!(gap < 3.14159265358979323846)) continue; // not around the arm
+        // The arm's own loop: each vertex seen from the first pass's elbow without crossing
+        // the surface (a hanging arm's loop and a torso loop beside it at the same height
+        // would pass the tests above together, their middle in the air between them).
+        if (bvh.empty()) bvh = TriangleBVH(V, F);
+        const Vec3 from = joints.row(elbow).transpose();
+        const bool seen = std::all_of(ring.begin(), ring.end(), [&](const Vec3& q) {
+            const Vec3 p = a + d * q.x() + u * q.y() + w * q.z();
+            std::vector<int> at_p; // the triangles with a corner there (split vertices too)
+            for (Eigen::Index f = 0; f < F.rows(); ++f)
+                for (int c = 0; c < 3; ++c)
+                    if ((V.row(F(f, c)).transpose() - p).squaredNorm() <= 1e-24) at_p.push_back(static_cast<int>(f));
+            return !bvh.segment_hits(from, p, 1e-9, 1.0 - 1e-9, at_p);
+        });
+        if (!seen) continue;
         out.push_back({elbow, a + d * (t_sum / static_cast<double>(ring.size())) + u * mid.x() + w * mid.y()});
     }
     return out;

@@ -537,6 +537,16 @@ TEST_CASE("elbows: a low-poly arm's one vertex loop gives the elbow, a dense arm
     // dense arm's rings (x = 0.05) alone, with others 0.05 away on either side.
     CHECK(find_elbows(dense.V, dense.F, sk, joints, {root}, {ShapeJoint{3, Vec3(0.1, 0.5, 0)}}).empty());
     CHECK(find_elbows(flat.V, flat.F, sk, joints, {root}, {}).empty());
+    // A torso beside the arm with a loop of its own at the elbow's distance along it: the
+    // two loops together pass every other test, their middle in the air between them.
+    BoxMesh beside = low;
+    const BoxMesh torso = tube({{-0.5, 0.5, 0.15}, {0.3, 0.5, 0.15}, {1.0, 0.5, 0.15}}, Vec3::UnitY(), Vec3::UnitZ(), 0.04);
+    const Eigen::Index nv = beside.V.rows(), nf = beside.F.rows();
+    beside.V.conservativeResize(nv + torso.V.rows(), 3);
+    beside.V.bottomRows(torso.V.rows()) = torso.V;
+    beside.F.conservativeResize(nf + torso.F.rows(), 3);
+    beside.F.bottomRows(torso.F.rows()) = torso.F.array() + static_cast<int>(nv);
+    CHECK(find_elbows(beside.V, beside.F, sk, joints, {root}, {}).empty());
     // A loop near the shoulder (0.27 of the way, a biceps loop) is not the elbow.
     const BoxMesh biceps = tube({{0, 0.5, 0}, {0.15, 0.5, 0}, {0.55, 0.5, 0}}, Vec3::UnitY(), Vec3::UnitZ(), 0.04);
     CHECK(find_elbows(biceps.V, biceps.F, sk, joints, {root}, {}).empty());

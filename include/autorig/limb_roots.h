@@ -121,11 +121,13 @@ struct ElbowOptions {
 /// `joints` elbow, which lies inside it; the axis can pass outside the loop), spread
 /// along the axis by no more than their mean distance from it (a loop at a bent elbow
 /// tilts by half the bend), with no other vertex within that distance of it along the
-/// axis (bare arm on both sides). The elbow is the loop's middle: its mean position along the
+/// axis (bare arm on both sides), and each seen from the `joints` elbow without crossing
+/// the surface (not a torso loop beside a hanging arm's). The elbow is the loop's middle: its mean position along the
 /// axis, the middle of its extent across. A dense arm (vertices all along it) or a loop
 /// not around the arm (a pad on the elbow, the torso beside a hanging arm) is left out.
 /// V  #V by 3 unit-box positions, F  #F by 3 (only vertices of triangles count); templ:
-/// the skeleton; joints  #J by 3 unit-box positions. Deterministic; O(#V log #V) per arm.
+/// the skeleton; joints  #J by 3 unit-box positions. Deterministic; O(#V log #V) per arm,
+/// and O(#F log #F) once (a BVH) when a loop is found.
 std::vector<ShapeJoint> find_elbows(const Points& V, const Triangles& F, const Skeleton& templ,
                                     const Points& joints, const std::vector<LimbRoot>& roots,
                                     const std::vector<ShapeJoint>& wrists, const ElbowOptions& options = {});
