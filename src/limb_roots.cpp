@@ -343,25 +343,25 @@ std::vector<ShapeJoint> find_wrists(const Points& V, const Triangles& F, const S
     return out;
 }
 
-std::vector<ShapeJoint> find_elbows(const Points& V, const Triangles& F, const Skeleton& templ,
-                                    const Points& joints, const std::vector<LimbRoot>& roots,
-                                    const std::vector<ShapeJoint>& wrists, const ElbowOptions& options) {
+std::vector<ShapeJoint> find_limb_loops(const Points& V, const Triangles& F, const Skeleton& templ,
+                                        const Points& joints, const std::vector<LimbRoot>& roots,
+                                        const std::vector<ShapeJoint>& ends, const LoopOptions& options) {
     std::vector<ShapeJoint> out;
     const int J = static_cast<int>(templ.joints.size());
     if (joints.rows() != J || F.rows() == 0) return out;
     std::vector<char> used(static_cast<std::size_t>(V.rows()), 0);
     for (Eigen::Index f = 0; f < F.rows(); ++f)
         for (int c = 0; c < 3; ++c) used[static_cast<std::size_t>(F(f, c))] = 1;
-    TriangleBVH bvh; // built for the first loop found: low-poly meshes only
+    TriangleBVH bvh; // built for the first few-vertex window: low-poly meshes only
     for (const LimbRoot& root : roots) {
-        if (root.leg || root.joint < 0 || root.joint >= J) continue;
+        if (root.joint < 0 || root.joint >= J) continue;
         const std::vector<int> below = templ.children(root.joint);
         if (below.size() != 1 || templ.children(below[0]).size() != 1) continue;
-        const int elbow = below[0], wrist = templ.children(elbow)[0];
-        Vec3 w_at = joints.row(wrist).transpose();
-        for (const ShapeJoint& s : wrists)
-            if (s.joint == wrist) w_at = s.position;
-        const Vec3 a = root.position, axis = w_at - a;
+        const int middle = below[0], end = templ.children(middle)[0];
+        Vec3 end_at = joints.row(end).transpose();
+        for (const ShapeJoint& s : ends)
+            if (s.joint == end) end_at = s.position;
+        const Vec3 a = root.position, axis = end_at - a;
         const double L = axis.norm();
         if (!(L > 0.0)) continue;
         const Vec3 d = axis / L;
@@ -371,7 +371,7 @@ std::vector<ShapeJoint> find_elbows(const Points& V, const Triangles& F, const S
         const Vec3 w = d.cross(u);
         // Distinct positions (split vertices count once) in the window, in axis coordinates.
         // Those outside it keep their distance along the axis, to see that the loop stands alone.
-        std::vector<Vec3> ring;
+        std::vector<Vec3> window;
         std::vector<double> beside;
         for (Eigen::Index v = 0; v < V.rows(); ++v) {
             if (!used[static_cast<std::size_t>(v)]) continue;
@@ -381,12 +381,27 @@ std::vector<ShapeJoint> find_elbows(const Points& V, const Triangles& F, const S
             if (q.x() < options.from * L || q.x() > options.to * L)
                 beside.push_back(q.x());
             else
-                ring.push_back(q);
+                window.push_back(q);
         }
-        std::sort(ring.begin(), ring.end(), [](const Vec3& p, const Vec3& q) {
+        std::sort(window.begin(), window.end(), [](const Vec3& p, const Vec3& q) {
             return std::lexicographical_compare(p.data(), p.data() + 3, q.data(), q.data() + 3);
         });
-        ring.erase(std::unique(ring.begin(), ring.end()), ring.end());
+        window.erase(std::unique(window.begin(), window.end()), window.end());
+        if (window.size() > static_cast<std::size_t>(options.max_vertices)) continue; // a dense limb
+        // The limb's own vertices: those seen from the first pass's joint (inside the limb)
+        // without crossing the surface. The other leg's loop at the knee's height, or a torso
+        // loop beside a hanging arm's, is not; with it the two loops' middle is in the air.
+        if (bvh.empty()) bvh = TriangleBVH(V, F);
+        const Vec3 from = joints.row(middle).transpose();
+        std::vector<Vec3> ring;
+        for (const Vec3& q : window) {
+            const Vec3 p = a + d * q.x() + u * q.y() + w * q.z();
+            std::vector<int> at_p; // the triangles with a corner there (split vertices too)
+            for (Eigen::Index f = 0; f < F.rows(); ++f)
+                for (int c = 0; c < 3; ++c)
+                    if ((V.row(F(f, c)).transpose() - p).squaredNorm() <= 1e-24) at_p.push_back(static_cast<int>(f));
+            if (!bvh.segment_hits(from, p, 1e-9, 1.0 - 1e-9, at_p)) ring.push_back(q);
+        }
         if (static_cast<int>(ring.size()) < options.min_vertices) continue;
         double t_lo = std::numeric_limits<double>::infinity(), t_hi = -t_lo, t_sum = 0.0;
         Eigen::Vector2d lo(t_lo, t_lo), hi(t_hi, t_hi);
@@ -398,9 +413,9 @@ std::vector<ShapeJoint> find_elbows(const Points& V, const Triangles& F, const S
             hi = hi.cwiseMax(q.tail<2>());
         }
         const Eigen::Vector2d mid = 0.5 * (lo + hi);
-        // Around the first pass's elbow, which lies inside the arm: the axis itself can
-        // pass outside a loop (RiggedFigure's, from a root pinned high at the shoulder).
-        const Vec3 e = joints.row(elbow).transpose() - a;
+        // Around the first pass's joint: the axis itself can pass outside a loop
+        // (RiggedFigure's elbow, from a root pinned high at the shoulder).
+        const Vec3 e = from - a;
         const Eigen::Vector2d inside(e.dot(u), e.dot(w));
         double radius = 0.0;
         std::vector<double> angle;
@@ -410,8 +425,8 @@ std::vector<ShapeJoint> find_elbows(const Points& V, const Triangles& F, const S
             angle.push_back(std::atan2(r.y(), r.x()));
         }
         radius /= static_cast<double>(ring.size());
-        if (!(t_hi - t_lo <= radius)) continue; // vertices along the arm, not one loop
-        // Bare arm for at least the loop's radius on either side: on a short axis (a hand
+        if (!(t_hi - t_lo <= radius)) continue; // vertices along the limb, not one loop
+        // Bare limb for at least the loop's radius on either side: on a short axis (a hand
         // bent back to the elbow) the window of a dense arm can hold one slice of it.
         if (std::any_of(beside.begin(), beside.end(),
                         [&](double t) { return t > t_lo - radius && t < t_hi + radius; }))
@@ -419,22 +434,8 @@ std::vector<ShapeJoint> find_elbows(const Points& V, const Triangles& F, const S
         std::sort(angle.begin(), angle.end());
         double gap = angle.front() + 2.0 * 3.14159265358979323846 - angle.back();
         for (std::size_t k = 1; k < angle.size(); ++k) gap = std::max(gap, angle[k] - angle[k - 1]);
-        if (!(gap < 3.14159265358979323846)) continue; // not around the arm
-        // The arm's own loop: each vertex seen from the first pass's elbow without crossing
-        // the surface (a hanging arm's loop and a torso loop beside it at the same height
-        // would pass the tests above together, their middle in the air between them).
-        if (bvh.empty()) bvh = TriangleBVH(V, F);
-        const Vec3 from = joints.row(elbow).transpose();
-        const bool seen = std::all_of(ring.begin(), ring.end(), [&](const Vec3& q) {
-            const Vec3 p = a + d * q.x() + u * q.y() + w * q.z();
-            std::vector<int> at_p; // the triangles with a corner there (split vertices too)
-            for (Eigen::Index f = 0; f < F.rows(); ++f)
-                for (int c = 0; c < 3; ++c)
-                    if ((V.row(F(f, c)).transpose() - p).squaredNorm() <= 1e-24) at_p.push_back(static_cast<int>(f));
-            return !bvh.segment_hits(from, p, 1e-9, 1.0 - 1e-9, at_p);
-        });
-        if (!seen) continue;
-        out.push_back({elbow, a + d * (t_sum / static_cast<double>(ring.size())) + u * mid.x() + w * mid.y()});
+        if (!(gap < 3.14159265358979323846)) continue; // not around the limb
+        out.push_back({middle, a + d * (t_sum / static_cast<double>(ring.size())) + u * mid.x() + w * mid.y()});
     }
     return out;
 }

@@ -349,16 +349,19 @@ Points embed_and_refine(const Points& U, const Triangles& F, const Discretizatio
         }
     };
     pin_pairs(wrists);
-    // Elbows at a low-poly arm's one vertex loop (limb_roots.h); otherwise the elbow
-    // follows at the template's share of shoulder -> wrist.
-    if (!arm_roots.empty()) {
-        ScopedTimer t(times, "limb_roots");
-        std::vector<LimbRoot> at_pins = arm_roots; // the axis from the pinned root
-        for (LimbRoot& r : at_pins)
+    // Low-poly limbs' elbows and knees at their one vertex loop (limb_roots.h), the axis
+    // from the pinned root; otherwise the elbow follows at the template's share of
+    // shoulder -> wrist.
+    const auto at_pins = [&](std::vector<LimbRoot> found) {
+        for (LimbRoot& r : found)
             for (const Pair& pr : pairs)
                 for (int s = 0; s < 2; ++s)
                     if (pr.side[s]->joint == r.joint) r.position = pr.at[s];
-        pin_pairs(find_elbows(U, F, templ, joints, at_pins, wrists));
+        return found;
+    };
+    if (!arm_roots.empty()) {
+        ScopedTimer t(times, "limb_roots");
+        pin_pairs(find_limb_loops(U, F, templ, joints, at_pins(arm_roots), wrists));
     }
     // Knees at the corner of a bent leg's centre line (limb_roots.h), for legs whose roots
     // are pinned, when both knees of a pair show one and the user pinned neither.
@@ -369,6 +372,17 @@ Points embed_and_refine(const Points& U, const Triangles& F, const Discretizatio
         knees = find_knees(U, F, templ, joints, leg_roots);
     }
     pin_pairs(knees);
+    // A straight low-poly leg shows no corner; its knee loop, if it has one (the corner
+    // fit first: on RiggedFigure's bent legs the loop's middle lost 3.6 points of part
+    // agreement to it, docs/quality.md "Elbows and knees of low-poly limbs").
+    std::vector<LimbRoot> straight;
+    for (const LimbRoot& r : leg_roots)
+        if (std::none_of(knees.begin(), knees.end(), [&](const ShapeJoint& k) { return joint(k.joint).parent == r.joint; }))
+            straight.push_back(r);
+    if (!straight.empty()) {
+        ScopedTimer t(times, "limb_roots");
+        pin_pairs(find_limb_loops(U, F, templ, joints, at_pins(straight), {}));
+    }
     // Heads where the neck has widened into them (limb_roots.h), read off the first pass
     // likewise; the template head otherwise sits at a share of the path to the head-top
     // joint, which ends at the top sphere's centre, and falls in the neck (0.010-0.012 of

@@ -485,11 +485,27 @@ TEST_CASE("knees: a square leg bent at y = 0.35 gives its knee there, a straight
     INFO("knee at " << k[0].position.transpose());
     CHECK((k[0].position - Vec3(0, 0.35, 0.06)).norm() < 0.006);
     CHECK(find_knees(straight.V, straight.F, sk, joints, {root}).empty());
+    // Straight, its one loop between hip and ankle is the knee (find_limb_loops); both
+    // legs side by side, each finds its own, not the pair's middle.
+    const std::vector<ShapeJoint> loop = find_limb_loops(straight.V, straight.F, sk, joints, {root}, {});
+    REQUIRE(loop.size() == 1);
+    CHECK(loop[0].joint == 2);
+    CHECK((loop[0].position - Vec3(0, 0.35, 0)).norm() < 1e-9);
+    BoxMesh pair = straight;
+    const Eigen::Index nv = pair.V.rows(), nf = pair.F.rows();
+    pair.V.conservativeResize(2 * nv, 3);
+    pair.V.bottomRows(nv) = straight.V;
+    pair.V.bottomRows(nv).col(0).array() -= 0.14; // the right leg, 0.05 of a gap between
+    pair.F.conservativeResize(2 * nf, 3);
+    pair.F.bottomRows(nf) = straight.F.array() + static_cast<int>(nv);
+    const std::vector<ShapeJoint> left = find_limb_loops(pair.V, pair.F, sk, joints, {root}, {});
+    REQUIRE(left.size() == 1);
+    CHECK((left[0].position - Vec3(0, 0.35, 0)).norm() < 1e-9);
     // Arms are not legs.
     CHECK(find_knees(bent.V, bent.F, sk, joints, {LimbRoot{1, at[1], false}}).empty());
 }
 
-TEST_CASE("elbows: a low-poly arm's one vertex loop gives the elbow, a dense arm none") {
+TEST_CASE("limb loops: a low-poly arm's one vertex loop gives the elbow, a dense arm none") {
     // An arm along +X, square rings of half-size 0.04 at the shoulder (x = 0), at the
     // elbow (x = 0.3, its middle 0.01 behind the axis) and at the wrist (x = 0.55); the
     // chain shoulder -> elbow -> wrist -> tip, with the first pass's elbow at x = 0.26.
@@ -519,26 +535,27 @@ TEST_CASE("elbows: a low-poly arm's one vertex loop gives the elbow, a dense arm
     }
     const Skeleton sk = build_skeleton("arm", specs, SkeletonSpace::Template, "test arm");
     const LimbRoot root{1, Vec3(0, 0.5, 0), false};
-    const std::vector<ShapeJoint> e = find_elbows(low.V, low.F, sk, joints, {root}, {});
+    const std::vector<ShapeJoint> e = find_limb_loops(low.V, low.F, sk, joints, {root}, {});
     REQUIRE(e.size() == 1);
     CHECK(e[0].joint == 2);
     INFO("elbow at " << e[0].position.transpose());
     CHECK((e[0].position - elbow).norm() < 1e-9);
     // The axis ends at a found wrist when there is one: with the wrist 0.1 higher the
     // loop is off the axis and askew to it, and its middle is still the elbow.
-    const std::vector<ShapeJoint> w = find_elbows(low.V, low.F, sk, joints, {root}, {ShapeJoint{3, Vec3(0.55, 0.6, 0)}});
+    const std::vector<ShapeJoint> w = find_limb_loops(low.V, low.F, sk, joints, {root}, {ShapeJoint{3, Vec3(0.55, 0.6, 0)}});
     REQUIRE(w.size() == 1);
     CHECK((w[0].position - elbow).norm() < 0.01);
-    const std::vector<ShapeJoint> t = find_elbows(tilted.V, tilted.F, sk, joints, {root}, {});
+    const std::vector<ShapeJoint> t = find_limb_loops(tilted.V, tilted.F, sk, joints, {root}, {});
     REQUIRE(t.size() == 1);
     CHECK(std::abs(t[0].position.x() - 0.3) < 1e-9);
-    CHECK(find_elbows(dense.V, dense.F, sk, joints, {root}, {}).empty());
+    CHECK(find_limb_loops(dense.V, dense.F, sk, joints, {root}, {}).empty());
     // A hand bent back near the elbow shortens the axis: its window then holds one of the
     // dense arm's rings (x = 0.05) alone, with others 0.05 away on either side.
-    CHECK(find_elbows(dense.V, dense.F, sk, joints, {root}, {ShapeJoint{3, Vec3(0.1, 0.5, 0)}}).empty());
-    CHECK(find_elbows(flat.V, flat.F, sk, joints, {root}, {}).empty());
+    CHECK(find_limb_loops(dense.V, dense.F, sk, joints, {root}, {ShapeJoint{3, Vec3(0.1, 0.5, 0)}}).empty());
+    CHECK(find_limb_loops(flat.V, flat.F, sk, joints, {root}, {}).empty());
     // A torso beside the arm with a loop of its own at the elbow's distance along it: the
-    // two loops together pass every other test, their middle in the air between them.
+    // two loops together would pass every other test, their middle in the air between
+    // them; the torso's is hidden from the first pass's elbow, and the arm's own remains.
     BoxMesh beside = low;
     const BoxMesh torso = tube({{-0.5, 0.5, 0.15}, {0.3, 0.5, 0.15}, {1.0, 0.5, 0.15}}, Vec3::UnitY(), Vec3::UnitZ(), 0.04);
     const Eigen::Index nv = beside.V.rows(), nf = beside.F.rows();
@@ -546,27 +563,34 @@ TEST_CASE("elbows: a low-poly arm's one vertex loop gives the elbow, a dense arm
     beside.V.bottomRows(torso.V.rows()) = torso.V;
     beside.F.conservativeResize(nf + torso.F.rows(), 3);
     beside.F.bottomRows(torso.F.rows()) = torso.F.array() + static_cast<int>(nv);
-    CHECK(find_elbows(beside.V, beside.F, sk, joints, {root}, {}).empty());
+    const std::vector<ShapeJoint> b = find_limb_loops(beside.V, beside.F, sk, joints, {root}, {});
+    REQUIRE(b.size() == 1);
+    CHECK((b[0].position - elbow).norm() < 1e-9);
     // A loop near the shoulder (0.27 of the way, a biceps loop) is not the elbow.
     const BoxMesh biceps = tube({{0, 0.5, 0}, {0.15, 0.5, 0}, {0.55, 0.5, 0}}, Vec3::UnitY(), Vec3::UnitZ(), 0.04);
-    CHECK(find_elbows(biceps.V, biceps.F, sk, joints, {root}, {}).empty());
-    // Legs are not arms.
-    CHECK(find_elbows(low.V, low.F, sk, joints, {LimbRoot{1, root.position, true}}, {}).empty());
+    CHECK(find_limb_loops(biceps.V, biceps.F, sk, joints, {root}, {}).empty());
 }
 
-TEST_CASE("elbows: RiggedFigure's elbow loops give its artist's elbows, the dense characters' arms none") {
+TEST_CASE("limb loops: RiggedFigure's elbow and knee loops give its artist's joints, the dense characters' limbs none") {
     const Skeleton sk = template_skeleton("human");
     for (const char* name : {"cesiumman", "brainstem", "riggedfigure"}) {
         INFO(name);
         const FirstPass fp = first_pass(name, sk);
         const std::vector<ShapeJoint> wrists = find_wrists(fp.p->U, fp.p->mesh.F, sk, fp.joints, fp.roots);
-        const std::vector<ShapeJoint> elbows = find_elbows(fp.p->U, fp.p->mesh.F, sk, fp.joints, fp.roots, wrists);
+        const std::vector<ShapeJoint> loops = find_limb_loops(fp.p->U, fp.p->mesh.F, sk, fp.joints, fp.roots, wrists);
         if (std::string(name) != "riggedfigure") {
-            CHECK(elbows.empty());
+            CHECK(loops.empty());
             continue;
         }
+        REQUIRE(loops.size() == 4);
+        std::vector<ShapeJoint> elbows, knees;
+        for (const ShapeJoint& l : loops)
+            (sk.joints[static_cast<std::size_t>(l.joint)].name.find("Arm") != std::string::npos ? elbows : knees).push_back(l);
         REQUIRE(elbows.size() == 2);
         check_nearer(fp, name, sk, elbows, "LowerArm", 0.006, 0.5);
+        // The knee loop's middle is within 0.002 of the artist's knee (the pipeline keeps
+        // the corner fit's knee for these bent legs, as near).
+        check_nearer(fp, name, sk, knees, "LowerLeg", 0.003, 0.1);
     }
 }
 

@@ -277,7 +277,7 @@ TEST_CASE("autorig eval on an autorig rig of CesiumMan: embedded, sensible numbe
 TEST_CASE("RiggedFigure from its raw OBJ and from its original glb: the issue's 65 percent part agreement") {
     // Issue 8's target for RiggedFigure's own embedding. Its arms are low-poly boxes whose
     // only vertices between shoulder and wrist are the elbow loops (limb_roots.h
-    // find_elbows); with the elbows at the template's share of the arm instead, 0.009-0.012
+    // find_limb_loops); with the elbows at the template's share of the arm instead, 0.009-0.012
     // of the height out along the forearm, it was 60.6 % and 64.0 %.
     for (const char* input : {"riggedfigure.obj", "riggedfigure.orig.glb"}) {
         INFO(input);

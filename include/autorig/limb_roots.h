@@ -11,7 +11,7 @@
 // the wrist and the hand widens past it: the wrist is where that widening starts. Up the
 // neck, the head widens the same way, and the head joint (the skull base) sits where the
 // neck has widened half-way into it. A leg that stands bent shows its knee as the corner
-// of its centre line, and a low-poly arm its elbow as its one vertex loop.
+// of its centre line, and a low-poly limb its elbow or knee as its one vertex loop.
 #include "autorig/types.h"
 
 #include <vector>
@@ -101,36 +101,41 @@ std::vector<ShapeJoint> find_wrists(const Points& V, const Triangles& F, const S
                                     const Points& joints, const std::vector<LimbRoot>& roots,
                                     const WristOptions& options = {});
 
-struct ElbowOptions {
+struct LoopOptions {
     double from = 0.3;    ///< the loop is sought from here ...
-    double to = 0.7;      ///< ... to here along shoulder -> wrist (around the template's share)
-    double cap = 0.5;     ///< vertices farther from the axis are not the arm's (fraction of shoulder -> wrist)
-    int min_vertices = 3; ///< a loop has at least this many distinct positions around the axis
+    double to = 0.7;      ///< ... to here along root -> end (around the template's share)
+    double cap = 0.5;     ///< vertices farther from the axis are not the limb's (fraction of root -> end)
+    int min_vertices = 3; ///< a loop has at least this many distinct positions around the limb ...
+    int max_vertices = 64; ///< ... and a window with more is a dense limb's
 };
 
-/// Elbows of a low-poly arm: the modeller's one vertex loop between shoulder and wrist.
-/// The template's elbow is a fixed share of shoulder -> wrist, and a straight arm's
-/// surface shows no elbow (no corner, no narrowing that holds across characters). A
-/// low-poly arm does: its only vertices between upper arm and forearm are the loop where
-/// the modeller let it bend, and artists put the elbow at the loop's middle (RiggedFigure:
-/// within 0.005 of the height). For arms whose roots are in `roots` (legs are skipped),
-/// chains root -> elbow -> wrist with one child each: the distinct vertex positions within
-/// cap of the axis from the root's position to the wrist (its entry in `wrists`, else its
-/// `joints` row), from `from` to `to` of the way along it, must all lie in one loop: at
-/// least min_vertices of them, around the arm (no angular gap of half a turn about the
-/// `joints` elbow, which lies inside it; the axis can pass outside the loop), spread
-/// along the axis by no more than their mean distance from it (a loop at a bent elbow
-/// tilts by half the bend), with no other vertex within that distance of it along the
-/// axis (bare arm on both sides), and each seen from the `joints` elbow without crossing
-/// the surface (not a torso loop beside a hanging arm's). The elbow is the loop's middle: its mean position along the
-/// axis, the middle of its extent across. A dense arm (vertices all along it) or a loop
-/// not around the arm (a pad on the elbow, the torso beside a hanging arm) is left out.
+/// Elbows and knees of low-poly limbs: the modeller's one vertex loop between the limb's
+/// root and its end. The template's elbow is a fixed share of shoulder -> wrist, and a
+/// straight arm's surface shows no elbow (no corner, no narrowing that holds across
+/// characters). A low-poly limb does: its only vertices between upper and lower part are
+/// the loop where the modeller let it bend, and artists put the joint at the loop's
+/// middle (RiggedFigure's elbows: within 0.004 of the height). For the limbs whose roots
+/// are in `roots`, chains root -> middle -> end with one child each (an arm's shoulder ->
+/// elbow -> wrist, a leg's hip -> knee -> ankle): of the distinct vertex positions within
+/// cap of the axis from the root's position to the end (its entry in `ends`, else its
+/// `joints` row), from `from` to `to` of the way along it, at most max_vertices, those
+/// seen from the `joints` middle joint without crossing the surface (the limb's own: not
+/// the other leg's loop at the same height, nor a torso loop beside a hanging arm's) must
+/// be one loop: at least min_vertices of them, around the limb (no angular gap of half a
+/// turn about the `joints` middle joint, which lies inside it; the axis can pass outside
+/// the loop), spread along the axis by no more than their mean distance from their middle
+/// (a loop at a bent elbow tilts by half the bend), with no other vertex within that
+/// distance of it along the axis (bare limb on both sides). The joint is the loop's
+/// middle: its mean position along the axis, the middle of its extent across. A dense
+/// limb (vertices all along it) or a loop not around the limb (a pad on the elbow) is
+/// left out.
 /// V  #V by 3 unit-box positions, F  #F by 3 (only vertices of triangles count); templ:
-/// the skeleton; joints  #J by 3 unit-box positions. Deterministic; O(#V log #V) per arm,
-/// and O(#F log #F) once (a BVH) when a loop is found.
-std::vector<ShapeJoint> find_elbows(const Points& V, const Triangles& F, const Skeleton& templ,
-                                    const Points& joints, const std::vector<LimbRoot>& roots,
-                                    const std::vector<ShapeJoint>& wrists, const ElbowOptions& options = {});
+/// the skeleton; joints  #J by 3 unit-box positions. Deterministic; O(#V log #V) per limb,
+/// and, for windows of at most max_vertices, a BVH once (O(#F log #F)) and O(#F) per
+/// window vertex.
+std::vector<ShapeJoint> find_limb_loops(const Points& V, const Triangles& F, const Skeleton& templ,
+                                        const Points& joints, const std::vector<LimbRoot>& roots,
+                                        const std::vector<ShapeJoint>& ends, const LoopOptions& options = {});
 
 struct KneeOptions {
     double step = 0.0025;    ///< sampling step along the leg, slab width, bridged gap (unit box)
