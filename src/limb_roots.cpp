@@ -11,6 +11,10 @@ namespace autorig {
 
 namespace {
 
+bool lex_less(const Vec3& p, const Vec3& q) {
+    return std::lexicographical_compare(p.data(), p.data() + 3, q.data(), q.data() + 3);
+}
+
 // Intervals along axis `a` covered by the parts of triangles `faces` within the slab
 // b0 <= coordinate b <= b1: each clipped triangle is convex, so its range along `a` is
 // the range of its clipped vertices. Sorted.
@@ -352,7 +356,10 @@ std::vector<ShapeJoint> find_limb_loops(const Points& V, const Triangles& F, con
     std::vector<char> used(static_cast<std::size_t>(V.rows()), 0);
     for (Eigen::Index f = 0; f < F.rows(); ++f)
         for (int c = 0; c < 3; ++c) used[static_cast<std::size_t>(F(f, c))] = 1;
-    TriangleBVH bvh; // built for the first few-vertex window: low-poly meshes only
+    // Built for the first few-vertex window (low-poly meshes only): the BVH, and each
+    // triangle corner's position with its triangle, sorted, to find a vertex's triangles.
+    TriangleBVH bvh;
+    std::vector<std::pair<Vec3, int>> corner_faces;
     for (const LimbRoot& root : roots) {
         if (root.joint < 0 || root.joint >= J) continue;
         const std::vector<int> below = templ.children(root.joint);
@@ -371,35 +378,41 @@ std::vector<ShapeJoint> find_limb_loops(const Points& V, const Triangles& F, con
         const Vec3 w = d.cross(u);
         // Distinct positions (split vertices count once) in the window, in axis coordinates.
         // Those outside it keep their distance along the axis, to see that the loop stands alone.
-        std::vector<Vec3> window;
+        std::vector<std::pair<Vec3, Vec3>> window; // (axis coordinates, position)
         std::vector<double> beside;
         for (Eigen::Index v = 0; v < V.rows(); ++v) {
             if (!used[static_cast<std::size_t>(v)]) continue;
-            const Vec3 r = V.row(v).transpose() - a;
+            const Vec3 p = V.row(v).transpose(), r = p - a;
             const Vec3 q(r.dot(d), r.dot(u), r.dot(w));
             if (std::hypot(q.y(), q.z()) > options.cap * L) continue;
             if (q.x() < options.from * L || q.x() > options.to * L)
                 beside.push_back(q.x());
             else
-                window.push_back(q);
+                window.emplace_back(q, p);
         }
-        std::sort(window.begin(), window.end(), [](const Vec3& p, const Vec3& q) {
-            return std::lexicographical_compare(p.data(), p.data() + 3, q.data(), q.data() + 3);
-        });
-        window.erase(std::unique(window.begin(), window.end()), window.end());
+        std::sort(window.begin(), window.end(), [](const auto& x, const auto& y) { return lex_less(x.first, y.first); });
+        window.erase(std::unique(window.begin(), window.end(),
+                                 [](const auto& x, const auto& y) { return x.first == y.first; }),
+                     window.end());
         if (window.size() > static_cast<std::size_t>(options.max_vertices)) continue; // a dense limb
         // The limb's own vertices: those seen from the first pass's joint (inside the limb)
         // without crossing the surface. The other leg's loop at the knee's height, or a torso
         // loop beside a hanging arm's, is not; with it the two loops' middle is in the air.
-        if (bvh.empty()) bvh = TriangleBVH(V, F);
+        if (bvh.empty()) {
+            bvh = TriangleBVH(V, F);
+            for (Eigen::Index f = 0; f < F.rows(); ++f)
+                for (int c = 0; c < 3; ++c) corner_faces.emplace_back(V.row(F(f, c)).transpose(), static_cast<int>(f));
+            std::sort(corner_faces.begin(), corner_faces.end(), [](const auto& x, const auto& y) {
+                return lex_less(x.first, y.first) || (x.first == y.first && x.second < y.second);
+            });
+        }
         const Vec3 from = joints.row(middle).transpose();
         std::vector<Vec3> ring;
-        for (const Vec3& q : window) {
-            const Vec3 p = a + d * q.x() + u * q.y() + w * q.z();
+        for (const auto& [q, p] : window) {
             std::vector<int> at_p; // the triangles with a corner there (split vertices too)
-            for (Eigen::Index f = 0; f < F.rows(); ++f)
-                for (int c = 0; c < 3; ++c)
-                    if ((V.row(F(f, c)).transpose() - p).squaredNorm() <= 1e-24) at_p.push_back(static_cast<int>(f));
+            const auto first = std::lower_bound(corner_faces.begin(), corner_faces.end(), p,
+                                                [](const auto& x, const Vec3& y) { return lex_less(x.first, y); });
+            for (auto it = first; it != corner_faces.end() && it->first == p; ++it) at_p.push_back(it->second);
             if (!bvh.segment_hits(from, p, 1e-9, 1.0 - 1e-9, at_p)) ring.push_back(q);
         }
         if (static_cast<int>(ring.size()) < options.min_vertices) continue;

@@ -320,10 +320,11 @@ Points embed_and_refine(const Points& U, const Triangles& F, const Discretizatio
     // Wrists where the hands widen (limb_roots.h), for arms whose roots are pinned, when
     // both wrists of a pair show one and the user pinned neither. They are read off the
     // first pass; the elbow then follows at the template's share of shoulder -> wrist.
-    const auto pinned_roots = [&](bool legs) {
+    const auto pinned_roots = [&](bool legs) { // each at its pin (stepped inside)
         std::vector<LimbRoot> out;
         for (const Pair& pr : pairs)
-            if (pr.side[0]->leg == legs) out.insert(out.end(), {*pr.side[0], *pr.side[1]});
+            if (pr.side[0]->leg == legs)
+                for (int s = 0; s < 2; ++s) out.push_back({pr.side[s]->joint, pr.at[s], pr.side[s]->leg});
         return out;
     };
     const std::vector<LimbRoot> arm_roots = pinned_roots(false);
@@ -352,16 +353,9 @@ Points embed_and_refine(const Points& U, const Triangles& F, const Discretizatio
     // Low-poly limbs' elbows and knees at their one vertex loop (limb_roots.h), the axis
     // from the pinned root; otherwise the elbow follows at the template's share of
     // shoulder -> wrist.
-    const auto at_pins = [&](std::vector<LimbRoot> found) {
-        for (LimbRoot& r : found)
-            for (const Pair& pr : pairs)
-                for (int s = 0; s < 2; ++s)
-                    if (pr.side[s]->joint == r.joint) r.position = pr.at[s];
-        return found;
-    };
     if (!arm_roots.empty()) {
         ScopedTimer t(times, "limb_roots");
-        pin_pairs(find_limb_loops(U, F, templ, joints, at_pins(arm_roots), wrists));
+        pin_pairs(find_limb_loops(U, F, templ, joints, arm_roots, wrists));
     }
     // Knees at the corner of a bent leg's centre line (limb_roots.h), for legs whose roots
     // are pinned, when both knees of a pair show one and the user pinned neither.
@@ -381,7 +375,7 @@ Points embed_and_refine(const Points& U, const Triangles& F, const Discretizatio
             straight.push_back(r);
     if (!straight.empty()) {
         ScopedTimer t(times, "limb_roots");
-        pin_pairs(find_limb_loops(U, F, templ, joints, at_pins(straight), {}));
+        pin_pairs(find_limb_loops(U, F, templ, joints, straight, {}));
     }
     // Heads where the neck has widened into them (limb_roots.h), read off the first pass
     // likewise; the template head otherwise sits at a share of the path to the head-top
