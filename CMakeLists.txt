@@ -27,13 +27,10 @@ endif()
 
 set(AUTORIG_WARNINGS -Wall -Wextra -Wpedantic -Wno-unused-parameter)
 
-# One library: every stage is one src/<stage>.cpp (picked up automatically).
-file(GLOB AUTORIG_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
-# Development aid while stages are in progress: -DAUTORIG_EXCLUDE="a.cpp;b.cpp" leaves files out.
-set(AUTORIG_EXCLUDE "" CACHE STRING "Source file names to leave out of the library (development only)")
-foreach(x ${AUTORIG_EXCLUDE})
-  list(FILTER AUTORIG_SOURCES EXCLUDE REGEX "/${x}$")
-endforeach()
+# One library: every stage is one src/<folder>/<stage>.cpp (picked up automatically); the
+# folders are the pipeline's layers (docs/pipeline.md), src/cli/ is the executable.
+file(GLOB AUTORIG_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*/*.cpp)
+list(FILTER AUTORIG_SOURCES EXCLUDE REGEX "/src/cli/")
 add_library(autorig STATIC ${AUTORIG_SOURCES})
 add_library(autorig::autorig ALIAS autorig)
 target_include_directories(autorig PUBLIC

@@ -6,10 +6,10 @@
 // size's alone. Meshes are shared characters made larger by subdivision: 1-to-4
 // midpoint splits while they fit, then 1-to-3 centroid splits of the first faces
 // up to the exact count (both keep a closed mesh closed).
-#include "autorig/discretize.h"
-#include "autorig/mesh_io.h"
-#include "autorig/normalize.h"
-#include "autorig/repair.h"
+#include "autorig/field/discretize.h"
+#include "autorig/io/mesh_io.h"
+#include "autorig/prep/normalize.h"
+#include "autorig/prep/repair.h"
 #include "subdivide.h"
 
 #include <sys/resource.h>

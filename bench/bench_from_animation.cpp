@@ -7,7 +7,7 @@
 // Prints one JSON line per case.
 #include "../tests/character_rig.h"
 #include "../tests/synthetic_rig.h"
-#include "autorig/skinning_decomposition.h"
+#include "autorig/skin/skinning_decomposition.h"
 
 #include <nlohmann/json.hpp>
 #include <sys/resource.h>

@@ -5,10 +5,11 @@
 // resident memory of the process in MB.
 // The mesh is refined by longest-edge bisection (each split adds one vertex at an edge's
 // midpoint), so the surface and therefore the weights stay those of the original mesh.
-#include "autorig/eval.h"
-#include "autorig/heat_weights.h"
-#include "autorig/repair.h"
-#include "autorig/skeleton.h"
+#include "autorig/tools/eval.h"
+#include "autorig/skin/heat_weights.h"
+#include "autorig/prep/repair.h"
+#include "autorig/core/skeleton.h"
+#include "autorig/embed/templates.h"
 
 #include <sys/resource.h>
 

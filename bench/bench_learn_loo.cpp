@@ -1,8 +1,8 @@
 // Leave-one-out over the shared characters: learn the nine penalty weights on three,
 // embed the fourth with them and with the built-in weights, and print the mean joint
 // error / height (docs/learning.md). Usage: bench_learn_loo [SEED] [RESTARTS] [ROUNDS] [worst|best]
-#include "autorig/errors.h"
-#include "autorig/learn.h"
+#include "autorig/core/errors.h"
+#include "autorig/tools/learn.h"
 
 #include <chrono>
 #include <cmath>

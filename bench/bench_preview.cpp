@@ -1,8 +1,8 @@
 // Preview speed: a 512x512 front view (shaded mesh + skeleton, PNG encoded) of a
 // character subdivided to 100k triangles. Prints JSON with medians of several runs.
-#include "autorig/gltf_export.h"
-#include "autorig/mesh_io.h"
-#include "autorig/preview.h"
+#include "autorig/io/gltf_export.h"
+#include "autorig/io/mesh_io.h"
+#include "autorig/tools/preview.h"
 
 #include "../tests/character_rig.h"
 

@@ -4,12 +4,13 @@
 // the grid point best on the other three, scored on it (docs/learning.md).
 //
 //   bench_refinement_weights
-#include "autorig/eval.h"
-#include "autorig/learn.h"
-#include "autorig/normalize.h"
-#include "autorig/pipeline.h"
-#include "autorig/repair.h"
-#include "autorig/skeleton.h"
+#include "autorig/tools/eval.h"
+#include "autorig/tools/learn.h"
+#include "autorig/prep/normalize.h"
+#include "autorig/pipeline/pipeline.h"
+#include "autorig/prep/repair.h"
+#include "autorig/core/skeleton.h"
+#include "autorig/embed/templates.h"
 
 #include <cstdio>
 #include <string>

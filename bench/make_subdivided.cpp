@@ -2,8 +2,8 @@
 // whole-rig benchmark (bench/bench_rig.sh).
 //
 //   make_subdivided OUTDIR TRIANGLES...   -> OUTDIR/cesiumman_<TRIANGLES>.obj
-#include "autorig/mesh_io.h"
-#include "autorig/repair.h"
+#include "autorig/io/mesh_io.h"
+#include "autorig/prep/repair.h"
 #include "subdivide.h"
 
 #include <cstdio>

@@ -1,7 +1,7 @@
 #pragma once
 // Mesh enlargement for benchmarks: 1-to-4 midpoint splits while they fit, then 1-to-3
 // centroid splits of the first faces up to an exact count (both keep a closed mesh closed).
-#include "autorig/types.h"
+#include "autorig/core/types.h"
 
 #include <map>
 #include <vector>

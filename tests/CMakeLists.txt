@@ -16,10 +16,10 @@ file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/out)
 # quick local run); both .ci/run suites, Release and ASan, run them.
 set(AUTORIG_SLOW_TESTS test_batch test_rig_cli)
 
-# Every tests/test_<name>.cpp is one executable; each TEST_CASE is one ctest entry.
+# Every tests/<folder>/test_<name>.cpp is one executable; each TEST_CASE is one ctest entry.
 # `--warn NoTests` makes an entry whose filter matches no test case fail instead of
 # passing with nothing run (a ';' in a test name once split ten entries that way).
-file(GLOB AUTORIG_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
+file(GLOB AUTORIG_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*/test_*.cpp)
 foreach(src ${AUTORIG_TEST_SOURCES})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src} $<TARGET_OBJECTS:autorig_test_main>)
@@ -38,3 +38,12 @@ endforeach()
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/js/CMakeLists.txt)
   add_subdirectory(js)
 endif()
+
+# The include graph runs one way between the library's layers (tests/layers/check_layers.cmake);
+# the second entry proves the check rejects a tree with an include that runs back up.
+add_test(NAME layers:one_way COMMAND ${CMAKE_COMMAND} -DROOT=${PROJECT_SOURCE_DIR}
+         -P ${CMAKE_CURRENT_SOURCE_DIR}/layers/check_layers.cmake)
+add_test(NAME layers:rejects_upward_include COMMAND ${CMAKE_COMMAND} -DROOT=${CMAKE_CURRENT_SOURCE_DIR}/layers/upward
+         -P ${CMAKE_CURRENT_SOURCE_DIR}/layers/check_layers.cmake)
+set_tests_properties(layers:rejects_upward_include PROPERTIES
+  PASS_REGULAR_EXPRESSION "layer violation: include/autorig/core/upward.h \\(core\\) includes embed/")

@@ -1,8 +1,9 @@
 #pragma once
 // Test helper: a complete Rig from an artist-rigged character in data/characters
 // (NAME.obj + NAME.joints.json + NAME.weights.json), without the rigging pipeline.
-#include "autorig/mesh_io.h"
-#include "autorig/rig.h"
+#include "autorig/io/mesh_io.h"
+#include "autorig/core/rig.h"
+#include "autorig/embed/templates.h"
 
 #include <nlohmann/json.hpp>
 

@@ -2,10 +2,10 @@
 // Shapes and brute-force references for the discretization tests: everything here
 // is independent of the library's BVH and winding-number code, so the tests compare
 // the library against a second, naive computation.
-#include "autorig/mesh_io.h"
-#include "autorig/normalize.h"
-#include "autorig/repair.h"
-#include "autorig/types.h"
+#include "autorig/io/mesh_io.h"
+#include "autorig/prep/normalize.h"
+#include "autorig/prep/repair.h"
+#include "autorig/core/types.h"
 
 #include <algorithm>
 #include <array>

@@ -1,7 +1,7 @@
 #pragma once
 // Synthetic linear-blend-skinning animations with a known rig, shared by
 // tests/test_skinning_decomposition.cpp and bench/bench_from_animation.cpp.
-#include "autorig/types.h"
+#include "autorig/core/types.h"
 
 #include <cmath>
 #include <random>

@@ -1,7 +1,7 @@
 #include "cli_common.h"
 
-#include "autorig/errors.h"
-#include "autorig/mesh_io.h"
+#include "autorig/core/errors.h"
+#include "autorig/io/mesh_io.h"
 
 #include <cstdio>
 #include <iostream>

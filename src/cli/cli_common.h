@@ -1,10 +1,10 @@
 #pragma once
 // Shared pieces of the thin CLI: each src/cli/cmd_<name>.cpp adds one subcommand.
-#include "autorig/normalize.h"
-#include "autorig/pipeline.h"
-#include "autorig/progress.h"
-#include "autorig/repair.h"
-#include "autorig/types.h"
+#include "autorig/prep/normalize.h"
+#include "autorig/pipeline/pipeline.h"
+#include "autorig/core/progress.h"
+#include "autorig/prep/repair.h"
+#include "autorig/core/types.h"
 #include <CLI/CLI.hpp>
 #include <functional>
 #include <memory>

@@ -2,10 +2,10 @@
 #include "cli_common.h"
 #include "rig_flags.h"
 
-#include "autorig/batch.h"
-#include "autorig/batch_report_html.h"
-#include "autorig/errors.h"
-#include "autorig/file_util.h"
+#include "autorig/tools/batch.h"
+#include "autorig/tools/batch_report_html.h"
+#include "autorig/core/errors.h"
+#include "autorig/core/file_util.h"
 
 #include <chrono>
 #include <csignal>

@@ -2,18 +2,19 @@
 // editable skeleton file (space "mesh") that `autorig rig --joints` reads.
 #include "cli_common.h"
 
-#include "autorig/discretize.h"
-#include "autorig/embedding.h"
-#include "autorig/errors.h"
-#include "autorig/file_util.h"
-#include "autorig/learn.h"
-#include "autorig/mesh_io.h"
-#include "autorig/normalize.h"
-#include "autorig/pipeline.h"
-#include "autorig/refinement.h"
-#include "autorig/repair.h"
-#include "autorig/skeleton.h"
-#include "autorig/skeleton_io.h"
+#include "autorig/field/discretize.h"
+#include "autorig/embed/embedding.h"
+#include "autorig/core/errors.h"
+#include "autorig/core/file_util.h"
+#include "autorig/embed/penalty_weights.h"
+#include "autorig/io/mesh_io.h"
+#include "autorig/prep/normalize.h"
+#include "autorig/pipeline/pipeline.h"
+#include "autorig/embed/refinement.h"
+#include "autorig/prep/repair.h"
+#include "autorig/core/skeleton.h"
+#include "autorig/io/skeleton_io.h"
+#include "autorig/embed/templates.h"
 
 #include <algorithm>
 #include <cstdio>

@@ -1,9 +1,9 @@
 // autorig eval RIG.glb --reference DIR/NAME: score a rig against an artist's (docs/eval.md).
 #include "cli_common.h"
 
-#include "autorig/errors.h"
-#include "autorig/eval.h"
-#include "autorig/gltf_export.h"
+#include "autorig/core/errors.h"
+#include "autorig/tools/eval.h"
+#include "autorig/io/gltf_export.h"
 
 #include <cmath>
 #include <cstdio>

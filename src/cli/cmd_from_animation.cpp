@@ -2,11 +2,11 @@
 // weights and one clip (docs/from-animation.md).
 #include "cli_common.h"
 
-#include "autorig/animation_io.h"
-#include "autorig/errors.h"
-#include "autorig/file_util.h"
-#include "autorig/gltf_export.h"
-#include "autorig/skinning_decomposition.h"
+#include "autorig/io/animation_io.h"
+#include "autorig/core/errors.h"
+#include "autorig/core/file_util.h"
+#include "autorig/io/gltf_export.h"
+#include "autorig/skin/skinning_decomposition.h"
 
 #include <chrono>
 #include <cstdio>

@@ -1,10 +1,10 @@
 // autorig info MESH: what the file holds and what repair would do.
 #include "cli_common.h"
 
-#include "autorig/mesh_io.h"
-#include "autorig/normalize.h"
-#include "autorig/pipeline.h"
-#include "autorig/repair.h"
+#include "autorig/io/mesh_io.h"
+#include "autorig/prep/normalize.h"
+#include "autorig/pipeline/pipeline.h"
+#include "autorig/prep/repair.h"
 
 #include <cstdio>
 

@@ -2,9 +2,9 @@
 // separate good from bad embeddings of rigged examples (docs/learning.md).
 #include "cli_common.h"
 
-#include "autorig/errors.h"
-#include "autorig/file_util.h"
-#include "autorig/learn.h"
+#include "autorig/core/errors.h"
+#include "autorig/core/file_util.h"
+#include "autorig/tools/learn.h"
 
 #include <cmath>
 #include <cstdio>

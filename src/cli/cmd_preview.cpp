@@ -1,10 +1,10 @@
 // autorig preview RIG.glb -o OUT.png: a CPU-rendered picture of a rigged file (docs/preview.md).
 #include "cli_common.h"
 
-#include "autorig/errors.h"
-#include "autorig/file_util.h"
-#include "autorig/gltf_export.h"
-#include "autorig/preview.h"
+#include "autorig/core/errors.h"
+#include "autorig/core/file_util.h"
+#include "autorig/io/gltf_export.h"
+#include "autorig/tools/preview.h"
 
 #include <chrono>
 #include <cstdio>

@@ -2,10 +2,10 @@
 #include "cli_common.h"
 #include "rig_flags.h"
 
-#include "autorig/errors.h"
-#include "autorig/file_util.h"
-#include "autorig/gltf_export.h"
-#include "autorig/preview.h"
+#include "autorig/core/errors.h"
+#include "autorig/core/file_util.h"
+#include "autorig/io/gltf_export.h"
+#include "autorig/tools/preview.h"
 
 namespace autorig::cli {
 

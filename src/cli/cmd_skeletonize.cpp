@@ -2,14 +2,14 @@
 // written as a skeleton file in the mesh's frame (docs/skeletonize.md).
 #include "cli_common.h"
 
-#include "autorig/errors.h"
-#include "autorig/file_util.h"
-#include "autorig/mesh_io.h"
-#include "autorig/normalize.h"
-#include "autorig/pipeline.h"
-#include "autorig/repair.h"
-#include "autorig/skeleton_io.h"
-#include "autorig/skeletonize.h"
+#include "autorig/core/errors.h"
+#include "autorig/core/file_util.h"
+#include "autorig/io/mesh_io.h"
+#include "autorig/prep/normalize.h"
+#include "autorig/pipeline/pipeline.h"
+#include "autorig/prep/repair.h"
+#include "autorig/io/skeleton_io.h"
+#include "autorig/embed/skeletonize.h"
 
 #include <cstdio>
 

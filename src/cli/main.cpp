@@ -1,7 +1,7 @@
 // autorig command-line tool: CLI11 parsing -> library calls -> files -> exit codes (docs/cli.md).
 #include "cli_common.h"
 
-#include "autorig/errors.h"
+#include "autorig/core/errors.h"
 
 #include <cstdio>
 #include <exception>

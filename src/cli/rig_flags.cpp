@@ -2,8 +2,8 @@
 
 #include "cli_common.h"
 
-#include "autorig/errors.h"
-#include "autorig/learn.h"
+#include "autorig/core/errors.h"
+#include "autorig/embed/penalty_weights.h"
 
 #include <cmath>
 #include <cstdlib>

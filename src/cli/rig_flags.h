@@ -1,6 +1,6 @@
 #pragma once
 // The rigging options shared by `rig` and `batch`.
-#include "autorig/pipeline.h"
+#include "autorig/pipeline/pipeline.h"
 #include <CLI/CLI.hpp>
 #include <string>
 #include <vector>

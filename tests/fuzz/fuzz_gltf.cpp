@@ -2,9 +2,9 @@
 // or .gltf, bit 1 the reader. Only InputError may come out.
 #include "fuzz_util.h"
 
-#include "autorig/errors.h"
-#include "autorig/gltf_export.h"
-#include "autorig/mesh_io.h"
+#include "autorig/core/errors.h"
+#include "autorig/io/gltf_export.h"
+#include "autorig/io/mesh_io.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     if (size < 1) return 0;

@@ -2,8 +2,8 @@
 // target covers every OpenMesh-backed reader. Only InputError may come out.
 #include "fuzz_util.h"
 
-#include "autorig/errors.h"
-#include "autorig/mesh_io.h"
+#include "autorig/core/errors.h"
+#include "autorig/io/mesh_io.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     if (size < 1) return 0;

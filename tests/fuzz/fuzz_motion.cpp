@@ -2,8 +2,8 @@
 // InputError may come out.
 #include "fuzz_util.h"
 
-#include "autorig/errors.h"
-#include "autorig/motion.h"
+#include "autorig/core/errors.h"
+#include "autorig/io/motion.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     if (size < 1) return 0;

@@ -2,8 +2,8 @@
 // give the same mesh bit for bit, or the same InputError message; anything else aborts.
 #include "fuzz_util.h"
 
-#include "autorig/errors.h"
-#include "autorig/mesh_io.h"
+#include "autorig/core/errors.h"
+#include "autorig/io/mesh_io.h"
 
 #include <cstdlib>
 

@@ -1,7 +1,7 @@
 // Skeleton text through parse_skeleton_json and parse_pinocchio_skeleton (first byte
 // picks). Only InputError may come out.
-#include "autorig/errors.h"
-#include "autorig/skeleton_io.h"
+#include "autorig/core/errors.h"
+#include "autorig/io/skeleton_io.h"
 
 #include <cstdint>
 #include <string>

@@ -2,10 +2,10 @@
 // read: the artist-rigged characters through save_gltf, plus variants that exercise
 // the frame rotation, more than four influences, materials and animation clips.
 // Usage: make_test_files OUT_DIR
-#include "autorig/errors.h"
-#include "autorig/gltf_export.h"
-#include "autorig/motion.h"
-#include "autorig/retarget.h"
+#include "autorig/core/errors.h"
+#include "autorig/io/gltf_export.h"
+#include "autorig/io/motion.h"
+#include "autorig/skin/retarget.h"
 
 #include "../character_rig.h"
 

@@ -1,0 +1,136 @@
+#include "autorig/core/file_util.h"
+
+#include "autorig/core/errors.h"
+
+#include <atomic>
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <sstream>
+#include <sys/stat.h>
+#include <unistd.h>
+
+namespace fs = std::filesystem;
+
+namespace autorig {
+
+namespace {
+
+std::string temp_name_for(const std::string& path) {
+    // Same folder so that rename() is atomic; pid + counter keep parallel writers apart.
+    static std::atomic<unsigned> counter{0};
+    const fs::path p(path);
+    std::ostringstream name;
+    name << "." << p.filename().string() << ".tmp-" << ::getpid() << "-" << counter.fetch_add(1);
+    return (p.parent_path() / name.str()).string();
+}
+
+// The destination's folder must exist and the path must not be a folder.
+void check_destination(const std::string& path) {
+    const fs::path p(path);
+    const fs::path dir = p.parent_path().empty() ? fs::path(".") : p.parent_path();
+    std::error_code ec;
+    if (!fs::is_directory(dir, ec))
+        throw OutputError(path + ": cannot write: folder '" + dir.string() + "' does not exist");
+    if (fs::is_directory(p, ec)) throw OutputError(path + ": cannot write: it is a folder");
+}
+
+} // namespace
+
+void write_atomically(const std::string& path, const std::function<void(const std::string&)>& writer) {
+    check_destination(path);
+    std::error_code ec;
+    const std::string tmp = temp_name_for(path);
+    try {
+        writer(tmp);
+    } catch (...) {
+        std::remove(tmp.c_str());
+        throw;
+    }
+    if (!fs::exists(tmp, ec)) throw OutputError(path + ": cannot write: nothing was written");
+    if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+        const int err = errno;
+        std::remove(tmp.c_str());
+        throw OutputError(path + ": cannot write: " + std::strerror(err));
+    }
+}
+
+void check_output_writable(const std::string& path) {
+    check_destination(path);
+    const std::string tmp = temp_name_for(path);
+    std::FILE* f = std::fopen(tmp.c_str(), "wb");
+    if (!f) throw OutputError(path + ": cannot write: " + std::strerror(errno));
+    std::fclose(f);
+    std::remove(tmp.c_str());
+}
+
+void write_file_atomically(const std::string& path, const std::string& bytes) {
+    write_atomically(path, [&](const std::string& tmp) {
+        std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+        if (!out) throw OutputError(path + ": cannot write: " + std::strerror(errno));
+        out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+        out.flush();
+        if (!out) throw OutputError(path + ": cannot write: write failed (disk full?)");
+    });
+}
+
+void check_output_not_input(const std::string& input, const std::string& output) {
+    std::error_code ec;
+    const bool same = fs::exists(output, ec) ? fs::equivalent(input, output, ec)
+                                             : fs::weakly_canonical(input, ec) == fs::weakly_canonical(output, ec);
+    if (same) throw OutputError(output + ": refusing to overwrite the input file");
+}
+
+std::string read_file(const std::string& path, std::size_t max_bytes) {
+    std::error_code ec;
+    if (!fs::exists(path, ec)) throw InputError(path + ": no such file");
+    if (fs::is_directory(path, ec)) throw InputError(path + ": is a folder, not a file");
+    std::ifstream in(path, std::ios::binary);
+    if (!in) throw InputError(path + ": cannot open: " + std::strerror(errno));
+    const auto size = fs::file_size(path, ec);
+    if (!ec && max_bytes && size > max_bytes)
+        throw InputError(path + ": file too large (" + std::to_string(size) + " bytes, limit " +
+                         std::to_string(max_bytes) + ")");
+    std::string data;
+    if (!ec) {
+        // One read of the known size (assigning from stream iterators builds the string by
+        // doubling and copies it again: a third of an OBJ's load time).
+        data.resize(static_cast<std::size_t>(size));
+        in.read(data.data(), static_cast<std::streamsize>(size));
+        data.resize(static_cast<std::size_t>(in.gcount()));
+        if (!in) return data; // shorter than its size said (truncated while reading): what there was
+    }
+    data.append(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()); // the rest, or all for a pipe
+    return data;
+}
+
+void check_json_nesting(const std::string& source, const char* text, std::size_t size, int max_depth) {
+    int depth = 0;
+    bool in_string = false;
+    for (std::size_t i = 0; i < size; ++i) {
+        const char c = text[i];
+        if (in_string) {
+            if (c == '\\') ++i; // skip the escaped character
+            else if (c == '"') in_string = false;
+        } else if (c == '"') {
+            in_string = true;
+        } else if (c == '[' || c == '{') {
+            if (++depth > max_depth)
+                throw InputError(source + ": JSON nested more than " + std::to_string(max_depth) +
+                                 " levels deep (refused)");
+        } else if (c == ']' || c == '}') {
+            --depth;
+        }
+    }
+}
+
+std::uint64_t fnv1a64(const std::string& bytes) {
+    std::uint64_t h = 1469598103934665603ULL;
+    for (unsigned char c : bytes) h = (h ^ c) * 1099511628211ULL;
+    return h;
+}
+
+} // namespace autorig

@@ -1,0 +1,1176 @@
+#include "autorig/io/mesh_io.h"
+
+#include "autorig/core/errors.h"
+#include "autorig/core/file_util.h"
+
+#include <OpenMesh/Core/IO/IOManager.hh>
+#include <OpenMesh/Core/IO/importer/BaseImporter.hh>
+#include <OpenMesh/Core/System/omstream.hh>
+
+#include <tiny_gltf.h>
+
+#include <algorithm>
+#include <cctype>
+#include <cerrno>
+#include <cstdlib>
+#include <cmath>
+#include <cstring>
+#include <array>
+#include <filesystem>
+#include <map>
+#include <mutex>
+#include <sstream>
+
+namespace fs = std::filesystem;
+
+namespace autorig {
+
+const std::vector<std::string>& mesh_extensions() {
+    static const std::vector<std::string> ext{"obj", "off", "ply", "stl", "gltf", "glb"};
+    return ext;
+}
+
+namespace {
+
+std::string lower_extension(const std::string& path) {
+    std::string e = fs::path(path).extension().string();
+    if (!e.empty() && e[0] == '.') e.erase(0, 1);
+    for (char& c : e) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    return e;
+}
+
+[[noreturn]] void fail(const std::string& path, const std::string& why) { throw InputError(path + ": " + why); }
+
+// Limits for untrusted input (docs/security.md). tinygltf takes sizes as unsigned int,
+// so 2 GiB is also the most it can be handed safely.
+constexpr std::size_t kMaxMeshBytes = (std::size_t(1) << 31) - 1;
+// An accessor without a bufferView is all zeros and costs nothing on disk: bound it.
+constexpr std::size_t kMaxZeroAccessorValues = std::size_t(1) << 24;
+
+
+// ---------------------------------------------------------------------------------------------
+// OpenMesh readers, with an importer that records raw arrays. OpenMesh's own mesh kernel
+// would reject or duplicate non-manifold faces and reorder nothing we can map back; the
+// raw importer keeps the file's vertices and faces exactly.
+using OpenMesh::FaceHandle;
+using OpenMesh::HalfedgeHandle;
+using OpenMesh::VertexHandle;
+
+class RawImporter : public OpenMesh::IO::BaseImporter {
+public:
+    std::vector<Vec3> points;
+    std::vector<Vec3> normals;
+    std::vector<Eigen::Vector2d> texcoords;
+    std::vector<char> has_normal, has_texcoord;
+    std::vector<std::array<int, 3>> triangles;
+    std::size_t bad_faces = 0;
+    std::size_t max_triangles = 0;
+    bool too_many = false;
+
+    VertexHandle add_vertex(const OpenMesh::Vec3f& p) override { return add_vertex(OpenMesh::Vec3d(p)); }
+    VertexHandle add_vertex(const OpenMesh::Vec3d& p) override {
+        points.emplace_back(p[0], p[1], p[2]);
+        normals.emplace_back(0, 0, 0);
+        texcoords.emplace_back(0, 0);
+        has_normal.push_back(0);
+        has_texcoord.push_back(0);
+        return VertexHandle(static_cast<int>(points.size()) - 1);
+    }
+    VertexHandle add_vertex() override { return add_vertex(OpenMesh::Vec3d(0, 0, 0)); }
+    HalfedgeHandle add_edge(VertexHandle, VertexHandle) override { return HalfedgeHandle(); }
+    FaceHandle add_face(const VHandles& idx) override {
+        if (idx.size() < 3) {
+            ++bad_faces;
+            return FaceHandle();
+        }
+        for (const auto& v : idx)
+            if (!v.is_valid() || v.idx() >= static_cast<int>(points.size())) {
+                ++bad_faces;
+                return FaceHandle();
+            }
+        for (std::size_t k = 1; k + 1 < idx.size(); ++k) {
+            if (max_triangles && triangles.size() >= max_triangles) {
+                too_many = true;
+                return FaceHandle();
+            }
+            triangles.push_back({idx[0].idx(), idx[k].idx(), idx[k + 1].idx()});
+        }
+        return FaceHandle(static_cast<int>(triangles.size()) - 1);
+    }
+    FaceHandle add_face(HalfedgeHandle) override { return FaceHandle(); }
+    void add_face_texcoords(FaceHandle, VertexHandle, const std::vector<OpenMesh::Vec2f>&) override {}
+    void add_face_texcoords(FaceHandle, VertexHandle, const std::vector<OpenMesh::Vec3f>&) override {}
+    void set_face_texindex(FaceHandle, int) override {}
+    void set_point(VertexHandle v, const OpenMesh::Vec3f& p) override {
+        if (valid(v)) points[v.idx()] = Vec3(p[0], p[1], p[2]);
+    }
+    void set_halfedge(VertexHandle, HalfedgeHandle) override {}
+    void set_normal(VertexHandle v, const OpenMesh::Vec3f& n) override { set_normal(v, OpenMesh::Vec3d(n)); }
+    void set_normal(VertexHandle v, const OpenMesh::Vec3d& n) override {
+        if (!valid(v)) return;
+        normals[v.idx()] = Vec3(n[0], n[1], n[2]);
+        has_normal[v.idx()] = 1;
+    }
+    void set_color(VertexHandle, const OpenMesh::Vec3uc&) override {}
+    void set_color(VertexHandle, const OpenMesh::Vec4uc&) override {}
+    void set_color(VertexHandle, const OpenMesh::Vec3f&) override {}
+    void set_color(VertexHandle, const OpenMesh::Vec4f&) override {}
+    void set_texcoord(VertexHandle v, const OpenMesh::Vec2f& t) override {
+        if (!valid(v)) return;
+        texcoords[v.idx()] = Eigen::Vector2d(t[0], t[1]);
+        has_texcoord[v.idx()] = 1;
+    }
+    void set_status(VertexHandle, const OpenMesh::Attributes::StatusInfo&) override {}
+    void set_next(HalfedgeHandle, HalfedgeHandle) override {}
+    void set_face(HalfedgeHandle, FaceHandle) override {}
+    void request_face_texcoords2D() override {}
+    void set_texcoord(HalfedgeHandle, const OpenMesh::Vec2f&) override {}
+    void set_texcoord(VertexHandle v, const OpenMesh::Vec3f& t) override { set_texcoord(v, OpenMesh::Vec2f(t[0], t[1])); }
+    void set_texcoord(HalfedgeHandle, const OpenMesh::Vec3f&) override {}
+    void set_status(HalfedgeHandle, const OpenMesh::Attributes::StatusInfo&) override {}
+    void set_color(OpenMesh::EdgeHandle, const OpenMesh::Vec3uc&) override {}
+    void set_color(OpenMesh::EdgeHandle, const OpenMesh::Vec4uc&) override {}
+    void set_color(OpenMesh::EdgeHandle, const OpenMesh::Vec3f&) override {}
+    void set_color(OpenMesh::EdgeHandle, const OpenMesh::Vec4f&) override {}
+    void set_status(OpenMesh::EdgeHandle, const OpenMesh::Attributes::StatusInfo&) override {}
+    void set_normal(FaceHandle, const OpenMesh::Vec3f&) override {}
+    void set_normal(FaceHandle, const OpenMesh::Vec3d&) override {}
+    void set_color(FaceHandle, const OpenMesh::Vec3uc&) override {}
+    void set_color(FaceHandle, const OpenMesh::Vec4uc&) override {}
+    void set_color(FaceHandle, const OpenMesh::Vec3f&) override {}
+    void set_color(FaceHandle, const OpenMesh::Vec4f&) override {}
+    void set_status(FaceHandle, const OpenMesh::Attributes::StatusInfo&) override {}
+    void add_texture_information(int, std::string) override {}
+    void reserve(unsigned int, unsigned int, unsigned int) override {} // never trust header counts
+    size_t n_vertices() const override { return points.size(); }
+    size_t n_faces() const override { return triangles.size(); }
+    size_t n_edges() const override { return 0; }
+
+private:
+    bool valid(VertexHandle v) const { return v.is_valid() && v.idx() < static_cast<int>(points.size()); }
+};
+
+// Header sanity checks, so a lying count cannot make a reader allocate or loop for it.
+struct HeaderCounts {
+    long long vertices = -1, faces = -1; // as the header declares them; -1 when the format has none
+};
+
+// OpenMesh's ASCII readers skip or garble numbers they cannot use, so a NaN or infinite
+// coordinate would surface later as a confusing "index out of range" or "no faces".
+// Refuse any token from `from` on that parses completely as a non-finite number.
+void check_ascii_finite(const std::string& path, const std::string& data, std::size_t from) {
+    const std::size_t size = data.size();
+    from = std::min(from, size);
+    std::size_t line = 1 + static_cast<std::size_t>(std::count(data.begin(), data.begin() + static_cast<std::ptrdiff_t>(from), '\n'));
+    std::size_t i = from;
+    while (i < size) {
+        const char c = data[i];
+        if (c == '\n') ++line;
+        if (std::isspace(static_cast<unsigned char>(c))) {
+            ++i;
+            continue;
+        }
+        std::size_t j = i;
+        while (j < size && !std::isspace(static_cast<unsigned char>(data[j]))) ++j;
+        if (std::strchr("+-.0123456789nNiI", c) != nullptr && j - i < 64) {
+            const std::string tok = data.substr(i, j - i);
+            char* end = nullptr;
+            const double v = std::strtod(tok.c_str(), &end);
+            if (end == tok.c_str() + tok.size() && !std::isfinite(v))
+                fail(path, "line " + std::to_string(line) + ": non-finite number '" + tok + "'");
+        }
+        i = j;
+    }
+}
+
+// ASCII OFF holds nothing but numbers after its magic word (and # comments); anything
+// else can send OpenMesh's reader into an endless loop (found by fuzzing).
+void check_ascii_numbers(const std::string& path, const std::string& data, std::size_t from) {
+    const std::size_t size = data.size();
+    from = std::min(from, size);
+    std::size_t line = 1 + static_cast<std::size_t>(std::count(data.begin(), data.begin() + static_cast<std::ptrdiff_t>(from), '\n'));
+    std::size_t i = from;
+    while (i < size) {
+        const char c = data[i];
+        if (c == '\n') ++line;
+        if (std::isspace(static_cast<unsigned char>(c))) {
+            ++i;
+            continue;
+        }
+        if (c == '#') {
+            while (i < size && data[i] != '\n') ++i;
+            continue;
+        }
+        std::size_t j = i;
+        while (j < size && !std::isspace(static_cast<unsigned char>(data[j]))) ++j;
+        std::string tok = data.substr(i, std::min<std::size_t>(j - i, 64));
+        char* end = nullptr;
+        const double v = std::strtod(tok.c_str(), &end);
+        if (j - i > 64 || end != tok.c_str() + tok.size()) {
+            for (char& ch : tok)
+                if (!std::isprint(static_cast<unsigned char>(ch))) ch = '?';
+            fail(path, "line " + std::to_string(line) + ": '" + tok.substr(0, 20) + "' is not a number");
+        }
+        if (!std::isfinite(v)) fail(path, "line " + std::to_string(line) + ": non-finite number '" + tok + "'");
+        i = j;
+    }
+}
+
+HeaderCounts check_counts_against_size(const std::string& path, const std::string& ext, const std::string& data) {
+    HeaderCounts counts;
+    const std::size_t size = data.size();
+    if (ext == "stl") {
+        const bool ascii = size >= 5 && data.compare(0, 5, "solid") == 0 &&
+                           data.find("facet", 0) != std::string::npos;
+        if (!ascii) {
+            if (size < 84) fail(path, "truncated binary STL (" + std::to_string(size) + " bytes, header needs 84)");
+            std::uint32_t n;
+            std::memcpy(&n, data.data() + 80, 4);
+            const std::uint64_t need = 84ull + 50ull * n;
+            if (need > size)
+                fail(path, "binary STL header claims " + std::to_string(n) + " triangles but the file holds " +
+                               std::to_string((size - 84) / 50));
+        } else {
+            check_ascii_finite(path, data, data.find('\n')); // from line 2: "solid NAME" may be anything
+        }
+    } else if (ext == "ply") {
+        if (data.compare(0, 3, "ply") != 0) fail(path, "not a PLY file (missing 'ply' magic)");
+        // The header is checked line by line, strictly: OpenMesh's reader crashes on a
+        // property before any element and loops on some malformed lines (found by fuzzing).
+        static const char* const types[] = {"char",  "uchar",  "short", "ushort", "int",   "uint",
+                                            "float", "double", "int8",  "uint8",  "int16", "uint16",
+                                            "int32", "uint32", "float32", "float64"};
+        auto is_type = [&](const std::string& t) {
+            return std::any_of(std::begin(types), std::end(types), [&](const char* k) { return t == k; });
+        };
+        std::size_t pos = 0, line_no = 0, body = std::string::npos;
+        bool binary = false, have_format = false, in_element = false;
+        while (pos < size && body == std::string::npos) {
+            std::size_t end = data.find('\n', pos);
+            if (end == std::string::npos) break;
+            std::string line = data.substr(pos, std::min<std::size_t>(end - pos, 1024));
+            pos = end + 1;
+            ++line_no;
+            std::istringstream ls(line);
+            std::vector<std::string> w;
+            for (std::string t; ls >> t;) w.push_back(t);
+            auto bad = [&]() {
+                std::string shown = line.substr(0, 60);
+                for (char& c : shown)
+                    if (!std::isprint(static_cast<unsigned char>(c))) c = '?';
+                fail(path, "PLY header line " + std::to_string(line_no) + " is not valid: '" + shown + "'");
+            };
+            if (line_no == 1) {
+                if (w.size() != 1 || w[0] != "ply") bad();
+            } else if (w.empty()) {
+                bad();
+            } else if (w[0] == "comment" || w[0] == "obj_info") {
+            } else if (w[0] == "end_header") {
+                if (w.size() != 1 || !have_format) bad();
+                body = pos;
+            } else if (w[0] == "format") {
+                if (w.size() != 3 || have_format ||
+                    (w[1] != "ascii" && w[1] != "binary_little_endian" && w[1] != "binary_big_endian"))
+                    bad();
+                binary = w[1] != "ascii";
+                have_format = true;
+            } else if (w[0] == "element") {
+                if (w.size() != 3 || !have_format) bad();
+                const std::string& kind = w[1];
+                const std::string& n = w[2];
+                if (n.empty() || n.size() > 18 || !std::all_of(n.begin(), n.end(), [](char c) { return c >= '0' && c <= '9'; }))
+                    fail(path, "PLY header has a bad element count: '" + line.substr(0, 60) + "'");
+                const double count = std::stod(n);
+                // Every element takes at least one byte in binary and two characters in ASCII.
+                const double min_bytes = count * (binary ? 1.0 : 2.0);
+                if (min_bytes > static_cast<double>(size))
+                    fail(path, "PLY header claims " + n + " " + kind + " elements, more than the file can hold");
+                if (kind == "vertex") counts.vertices = static_cast<long long>(count);
+                if (kind == "face") counts.faces = static_cast<long long>(count);
+                in_element = true;
+            } else if (w[0] == "property") {
+                const bool scalar = w.size() == 3 && is_type(w[1]);
+                const bool list = w.size() == 5 && w[1] == "list" && is_type(w[2]) && is_type(w[3]);
+                if (!in_element || !(scalar || list)) bad();
+            } else {
+                bad();
+            }
+        }
+        if (body == std::string::npos) fail(path, "PLY header has no end_header");
+        if (!binary) check_ascii_finite(path, data, body);
+    } else if (ext == "obj") {
+        // OpenMesh silently skips vertices it cannot parse (nan, inf) and wraps huge face
+        // indices; check both here so the message names the real problem and line.
+        std::size_t line_no = 0, nv = 0, pos = 0;
+        while (pos < size) {
+            std::size_t end = data.find('\n', pos);
+            if (end == std::string::npos) end = size;
+            ++line_no;
+            std::size_t p = pos;
+            while (p < end && (data[p] == ' ' || data[p] == '\t')) ++p;
+            if (p + 1 < end && data[p] == 'v' && (data[p + 1] == ' ' || data[p + 1] == '\t')) {
+                const std::string line = data.substr(p + 2, end - p - 2);
+                const char* s = line.c_str();
+                for (int k = 0; k < 3; ++k) {
+                    char* e = nullptr;
+                    const double v = std::strtod(s, &e);
+                    if (e == s) fail(path, "line " + std::to_string(line_no) + ": vertex with fewer than 3 numbers");
+                    if (!std::isfinite(v))
+                        fail(path, "line " + std::to_string(line_no) + ": vertex has a non-finite coordinate");
+                    s = e;
+                }
+                ++nv;
+            } else if (p + 1 < end && data[p] == 'f' && (data[p + 1] == ' ' || data[p + 1] == '\t')) {
+                // Tokens as std::istream >> std::string splits them, read as std::atoll does.
+                std::size_t q = p + 2;
+                std::string tok;
+                auto space = [](char c) { return c == ' ' || (c >= '\t' && c <= '\r'); }; // isspace, "C" locale
+                for (;;) {
+                    while (q < end && space(data[q])) ++q;
+                    if (q >= end) break;
+                    const std::size_t t = q;
+                    while (q < end && !space(data[q])) ++q;
+                    tok.assign(data, t, q - t);
+                    const long long idx = std::strtoll(tok.c_str(), nullptr, 10);
+                    const long long n = static_cast<long long>(nv);
+                    if (idx == 0 || idx > n || idx < -n)
+                        fail(path, "line " + std::to_string(line_no) + ": face refers to vertex " + tok.substr(0, tok.find('/')) +
+                                       " but only " + std::to_string(nv) + " vertices are defined before it");
+                }
+            }
+            pos = end + 1;
+        }
+    } else if (ext == "off") {
+        std::istringstream in(data.substr(0, std::min<std::size_t>(size, 4096)));
+        std::string magic;
+        in >> magic;
+        if (magic.find("OFF") == std::string::npos) fail(path, "not an OFF file (missing 'OFF' magic)");
+        if (magic.find("BINARY") == std::string::npos) {
+            std::string tok;
+            // skip comments
+            double nv = -1, nf = -1;
+            while (in >> tok) {
+                if (tok[0] == '#') {
+                    std::getline(in, tok);
+                    continue;
+                }
+                nv = std::atof(tok.c_str());
+                in >> nf;
+                break;
+            }
+            if (!(nv >= 0) || !(nf >= 0) || nv != std::floor(nv) || nf != std::floor(nf))
+                fail(path, "OFF header has no vertex/face counts");
+            if ((nv + nf) * 2.0 > static_cast<double>(size))
+                fail(path, "OFF header claims " + std::to_string(static_cast<long long>(nv)) + " vertices and " +
+                               std::to_string(static_cast<long long>(nf)) + " faces, more than the file can hold");
+            counts.vertices = static_cast<long long>(nv);
+            counts.faces = static_cast<long long>(nf);
+            check_ascii_numbers(path, data, data.find(magic) + magic.size());
+        }
+    }
+    return counts;
+}
+
+// ---------------------------------------------------------------------------------------------
+// OBJ without OpenMesh's stream machinery (which spends about 480 instructions per byte: 6 ms
+// for a 150 KB demo mesh, 0.15 s at 100k triangles). It makes exactly the importer calls
+// OpenMesh 9's OBJ reader makes for the files it understands: two passes (vertex data,
+// then faces), positions, normals and texture coordinates rounded to float, negative
+// indices counted from the lines seen so far, a corner's texture coordinate and normal
+// set on its vertex even when the face is dropped, repeated corners removed, faces of
+// fewer than three corners skipped. Anything it is not sure to read the same way (a
+// number that is not plain decimal, an out-of-range value, a malformed corner, old Mac
+// line ends, control characters) makes it give up, and OpenMesh reads the file instead.
+namespace obj {
+
+bool is_space(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\n'; }
+
+// A plain decimal number [+-]?(d+[.d*]|.d+)([eE][+-]?d+)? at the start of [p, end), parsed
+// as std::istream >> double would (strtod in the C locale, failing on overflow and
+// underflow), then rounded to float as OpenMesh stores it. Advances p past it.
+bool number(const char*& p, const char* end, float* out) {
+    const char* q = p;
+    if (q < end && (*q == '+' || *q == '-')) ++q;
+    const char* digits = q;
+    while (q < end && std::isdigit(static_cast<unsigned char>(*q))) ++q;
+    bool any = q > digits;
+    if (q < end && *q == '.') {
+        ++q;
+        const char* frac = q;
+        while (q < end && std::isdigit(static_cast<unsigned char>(*q))) ++q;
+        any = any || q > frac;
+    }
+    if (!any) return false;
+    if (q < end && (*q == 'e' || *q == 'E')) {
+        ++q;
+        if (q < end && (*q == '+' || *q == '-')) ++q;
+        const char* exp = q;
+        while (q < end && std::isdigit(static_cast<unsigned char>(*q))) ++q;
+        if (q == exp) return false;
+    }
+    if (q < end && !is_space(*q)) return false; // "1.0abc", "1,5", "0x1p3"
+    const std::string token(p, q);
+    errno = 0;
+    char* stop = nullptr;
+    const double v = std::strtod(token.c_str(), &stop);
+    // Beyond float's range the conversion is undefined: not plain either.
+    if (errno == ERANGE || stop != token.c_str() + token.size() || !(std::abs(v) <= 3.0e38)) return false;
+    *out = static_cast<float>(v);
+    p = q;
+    return true;
+}
+
+void skip_spaces(const char*& p, const char* end) {
+    while (p < end && is_space(*p)) ++p;
+}
+
+// One corner index field: [+-]?d+ fitting an int.
+bool index(const char* p, const char* end, int* out) {
+    const char* q = p;
+    bool neg = false;
+    if (q < end && (*q == '+' || *q == '-')) neg = *q++ == '-';
+    if (q == end) return false;
+    long long v = 0;
+    for (; q < end; ++q) {
+        if (!std::isdigit(static_cast<unsigned char>(*q))) return false;
+        v = v * 10 + (*q - '0');
+        if (v > 2147483647LL) return false;
+    }
+    *out = static_cast<int>(neg ? -v : v);
+    return true;
+}
+
+// The line's keyword, one of those the reader knows, or kOther.
+enum Keyword { kV, kVt, kVn, kF, kOther };
+Keyword keyword(const char*& p, const char* end) {
+    const char* k = p;
+    while (p < end && !is_space(*p)) ++p;
+    const std::size_t n = static_cast<std::size_t>(p - k);
+    if (n == 1 && k[0] == 'v') return kV;
+    if (n == 1 && k[0] == 'f') return kF;
+    if (n == 2 && k[0] == 'v' && k[1] == 't') return kVt;
+    if (n == 2 && k[0] == 'v' && k[1] == 'n') return kVn;
+    return kOther;
+}
+
+struct Line {
+    const char* begin; ///< just after the keyword
+    const char* end;
+    Keyword key;
+};
+
+// Lines as std::getline splits them, trimmed of " \t\r\n" at both ends; false for text
+// OpenMesh might split or trim differently.
+bool lines(const std::string& data, std::vector<Line>& out) {
+    const char* p = data.data();
+    const char* end = p + data.size();
+    while (p < end) {
+        const char* e = static_cast<const char*>(std::memchr(p, '\n', static_cast<std::size_t>(end - p)));
+        if (!e) e = end;
+        const char* b = p;
+        const char* t = e;
+        while (b < t && is_space(*b)) ++b;
+        while (t > b && is_space(t[-1])) --t;
+        for (const char* c = b; c < t; ++c) {
+            const unsigned char u = static_cast<unsigned char>(*c);
+            if (u == '\r' || (u < 0x20 && u != '\t') || u == 0x7f) return false;
+        }
+        if (b < t && *b != '#') {
+            const Keyword key = keyword(b, t);
+            out.push_back({b, t, key});
+        }
+        p = e < end ? e + 1 : end;
+    }
+    return true;
+}
+
+} // namespace obj
+
+/// Reads OBJ text into `importer` the way OpenMesh would; false (importer in any state)
+/// when the text holds something this reader does not handle.
+bool read_obj(const std::string& data, RawImporter& importer) {
+    std::vector<obj::Line> text;
+    if (!obj::lines(data, text)) return false;
+    std::vector<OpenMesh::Vec3f> normals;
+    std::vector<OpenMesh::Vec2f> texcoords;
+    std::vector<OpenMesh::Vec3f> texcoords3d;
+    const auto n_v = static_cast<std::size_t>(
+        std::count_if(text.begin(), text.end(), [](const obj::Line& l) { return l.key == obj::kV; }));
+    importer.points.reserve(n_v);
+    importer.normals.reserve(n_v);
+    importer.texcoords.reserve(n_v);
+    importer.has_normal.reserve(n_v);
+    importer.has_texcoord.reserve(n_v);
+    // Pass 1: vertex data.
+    for (const obj::Line& line : text) {
+        const char* p = line.begin;
+        const obj::Keyword key = line.key;
+        if (key == obj::kV || key == obj::kVn) {
+            OpenMesh::Vec3f v;
+            for (int k = 0; k < 3; ++k) {
+                obj::skip_spaces(p, line.end);
+                if (!obj::number(p, line.end, &v[k])) return false;
+            }
+            if (key == obj::kV) importer.add_vertex(v); // further numbers (colours) are not read
+            else normals.push_back(v);
+        } else if (key == obj::kVt) {
+            OpenMesh::Vec3f t;
+            for (int k = 0; k < 2; ++k) {
+                obj::skip_spaces(p, line.end);
+                if (!obj::number(p, line.end, &t[k])) return false;
+            }
+            texcoords.push_back(OpenMesh::Vec2f(t[0], t[1]));
+            obj::skip_spaces(p, line.end);
+            if (p < line.end) {
+                if (!obj::number(p, line.end, &t[2])) return false;
+                texcoords3d.push_back(t);
+            }
+        }
+    }
+    // Pass 2: faces. Other keywords (o, g, s, usemtl, mtllib, vc, ...) carry nothing the
+    // importer keeps.
+    int n_positions = 0, n_texcoords = 0, n_normals = 0;
+    OpenMesh::IO::BaseImporter::VHandles corners;
+    for (const obj::Line& line : text) {
+        const char* p = line.begin;
+        const obj::Keyword key = line.key;
+        if (key == obj::kV) {
+            ++n_positions;
+        } else if (key == obj::kVt) {
+            ++n_texcoords;
+        } else if (key == obj::kVn) {
+            ++n_normals;
+        } else if (key == obj::kF) {
+            corners.clear();
+            for (;;) {
+                obj::skip_spaces(p, line.end);
+                if (p == line.end) break;
+                const char* t = p;
+                while (p < line.end && !obj::is_space(*p)) ++p;
+                // Up to three fields v[/vt[/vn]]; the vertex field is required.
+                const char* fields[3][2];
+                int n_fields = 0;
+                for (const char* f = t;;) {
+                    const char* slash = std::find(f, p, '/');
+                    if (n_fields == 3) return false;
+                    fields[n_fields][0] = f;
+                    fields[n_fields][1] = slash;
+                    ++n_fields;
+                    if (slash == p) break;
+                    f = slash + 1;
+                }
+                int v = 0;
+                if (!obj::index(fields[0][0], fields[0][1], &v)) return false;
+                if (v < 0) v = n_positions + v + 1;
+                const VertexHandle vh(v - 1);
+                corners.push_back(vh);
+                for (int k = 1; k < n_fields; ++k) {
+                    if (fields[k][0] == fields[k][1]) continue; // "v//vn": no texture coordinate
+                    int value = 0;
+                    if (!obj::index(fields[k][0], fields[k][1], &value)) return false;
+                    if (k == 1) {
+                        if (value < 0) value = n_texcoords + value + 1;
+                        if (!texcoords.empty() && static_cast<unsigned>(value - 1) < texcoords.size()) {
+                            importer.set_texcoord(vh, texcoords[static_cast<std::size_t>(value - 1)]);
+                            if (static_cast<unsigned>(value - 1) < texcoords3d.size())
+                                importer.set_texcoord(vh, texcoords3d[static_cast<std::size_t>(value - 1)]);
+                        }
+                    } else {
+                        if (value < 0) value = n_normals + value + 1;
+                        if (static_cast<unsigned>(value - 1) < normals.size())
+                            importer.set_normal(vh, normals[static_cast<std::size_t>(value - 1)]);
+                    }
+                }
+            }
+            // Repeated corners removed, the first of each kept.
+            auto last = corners.end();
+            for (auto it = corners.begin(); it != last; ++it) last = std::remove(it + 1, last, *it);
+            corners.erase(last, corners.end());
+            if (corners.size() > 2) importer.add_face(corners);
+        }
+    }
+    return true;
+}
+
+std::mutex openmesh_mutex; // OpenMesh's IO manager and log streams are global state
+
+Mesh load_with_openmesh(const std::string& path, const std::string& ext, const LoadOptions& options) {
+    const std::string data = read_file(path, kMaxMeshBytes);
+    if (data.empty()) fail(path, "empty file");
+    const HeaderCounts declared = check_counts_against_size(path, ext, data);
+    RawImporter importer;
+    importer.max_triangles = options.max_triangles;
+    bool ok = false;
+    if (ext == "obj" && !options.openmesh_obj) {
+        ok = read_obj(data, importer);
+        if (!ok) {
+            importer = RawImporter();
+            importer.max_triangles = options.max_triangles;
+        }
+    }
+    if (!ok) {
+        std::lock_guard<std::mutex> lock(openmesh_mutex);
+        omerr().disable();
+        omlog().disable();
+        omout().disable();
+        OpenMesh::IO::Options opt;
+        opt += OpenMesh::IO::Options::VertexNormal;
+        opt += OpenMesh::IO::Options::VertexTexCoord;
+        try {
+            ok = OpenMesh::IO::IOManager().read(path, importer, opt);
+        } catch (const std::bad_alloc&) {
+            fail(path, "out of memory while reading (corrupt counts?)");
+        } catch (const std::exception& e) {
+            fail(path, std::string("unreadable: ") + e.what());
+        }
+    }
+    if (importer.too_many)
+        fail(path, "more than " + std::to_string(options.max_triangles) + " triangles (limit)");
+    if (declared.vertices >= 0 && static_cast<long long>(importer.points.size()) < declared.vertices)
+        fail(path, "header declares " + std::to_string(declared.vertices) + " vertices but only " +
+                       std::to_string(importer.points.size()) + " could be read (truncated or unparsable data)");
+    if (!ok && importer.triangles.empty()) fail(path, "unreadable or corrupt " + ext + " content");
+    if (importer.bad_faces > 0 && importer.triangles.empty())
+        fail(path, std::to_string(importer.bad_faces) + " faces with vertex indices out of range, no valid face");
+    if (declared.vertices >= 0 && static_cast<long long>(importer.points.size()) != declared.vertices)
+        fail(path, "header declares " + std::to_string(declared.vertices) + " vertices but " +
+                       std::to_string(importer.points.size()) + " could be read (truncated or unparsable data)");
+    if (importer.bad_faces > 0)
+        fail(path, std::to_string(importer.bad_faces) + " face(s) with vertex indices out of range");
+    if (declared.faces >= 0 && static_cast<long long>(importer.triangles.size()) < declared.faces)
+        fail(path, "header declares " + std::to_string(declared.faces) + " faces but " +
+                       std::to_string(importer.triangles.size()) + " could be read (truncated or unparsable data)");
+    Mesh mesh;
+    mesh.source = path;
+    const auto nv = static_cast<Eigen::Index>(importer.points.size());
+    mesh.V.resize(nv, 3);
+    for (Eigen::Index i = 0; i < nv; ++i) mesh.V.row(i) = importer.points[i].transpose();
+    mesh.F.resize(static_cast<Eigen::Index>(importer.triangles.size()), 3);
+    for (std::size_t f = 0; f < importer.triangles.size(); ++f)
+        for (int k = 0; k < 3; ++k) mesh.F(static_cast<Eigen::Index>(f), k) = importer.triangles[f][k];
+    const bool all_normals =
+        nv > 0 && std::all_of(importer.has_normal.begin(), importer.has_normal.end(), [](char c) { return c; });
+    if (all_normals) {
+        mesh.N.resize(nv, 3);
+        for (Eigen::Index i = 0; i < nv; ++i) mesh.N.row(i) = importer.normals[i].transpose();
+    }
+    const bool all_uv =
+        nv > 0 && std::all_of(importer.has_texcoord.begin(), importer.has_texcoord.end(), [](char c) { return c; });
+    if (all_uv) {
+        mesh.UV.resize(nv, 2);
+        // OBJ/PLY/OFF put the texture origin bottom-left; Mesh::UV uses glTF's top-left.
+        for (Eigen::Index i = 0; i < nv; ++i)
+            mesh.UV.row(i) = Eigen::RowVector2d(importer.texcoords[static_cast<std::size_t>(i)].x(),
+                                                1.0 - importer.texcoords[static_cast<std::size_t>(i)].y());
+    }
+    return mesh;
+}
+
+// ---------------------------------------------------------------------------------------------
+// glTF through tinygltf, with file access confined to the input's folder.
+struct FsContext {
+    fs::path base;
+    bool allow_external = false;
+    std::size_t max_bytes = 0;
+    std::string refused;
+};
+
+bool inside_base(const fs::path& base, const fs::path& file);
+
+// tinygltf asks whether a file exists before reading it: refuse here already, so that
+// the message says "outside the input's folder" rather than "not found".
+bool fs_exists(const std::string& name, void* user) {
+    auto* ctx = static_cast<FsContext*>(user);
+    // tinygltf also probes the bare URI; a relative one means relative to the input's folder.
+    const fs::path abs = fs::path(name).is_relative() ? ctx->base / name : fs::path(name);
+    if (!ctx->allow_external && !inside_base(ctx->base, abs)) {
+        if (ctx->refused.empty()) ctx->refused = name;
+        return false;
+    }
+    std::error_code ec;
+    return fs::exists(abs, ec);
+}
+
+// Never shell-expand (tinygltf's default uses wordexp). tinygltf joins every URI to the
+// base folder, so an absolute URI arrives as BASE + "/" + "/abs/path": give back the
+// absolute path, so that confinement sees where it really points.
+std::string fs_expand(const std::string& p, void* user) {
+    const auto* ctx = static_cast<const FsContext*>(user);
+    const std::string prefix = ctx->base.string() + "/";
+    if (p.size() > prefix.size() && p.compare(0, prefix.size(), prefix) == 0 && p[prefix.size()] == '/')
+        return p.substr(prefix.size());
+    return p;
+}
+
+bool inside_base(const fs::path& base, const fs::path& file) {
+    std::error_code ec;
+    const fs::path b = fs::weakly_canonical(base, ec);
+    const fs::path f = fs::weakly_canonical(file, ec);
+    auto bi = b.begin(), fi = f.begin();
+    for (; bi != b.end(); ++bi, ++fi)
+        if (fi == f.end() || *bi != *fi) return false;
+    return true;
+}
+
+bool fs_read(std::vector<unsigned char>* out, std::string* err, const std::string& name, void* user) {
+    auto* ctx = static_cast<FsContext*>(user);
+    const std::string path = fs::path(name).is_relative() ? (ctx->base / name).string() : name;
+    if (!ctx->allow_external && !inside_base(ctx->base, path)) {
+        ctx->refused = path;
+        if (err) *err += "refused to read '" + path + "' outside the input's folder (use --allow-external-uris)";
+        return false;
+    }
+    std::error_code ec;
+    if (!fs::is_regular_file(path, ec)) {
+        if (err) *err += "cannot read '" + path + "'";
+        return false;
+    }
+    const auto size = fs::file_size(path, ec);
+    if (ec || (ctx->max_bytes && size > ctx->max_bytes)) {
+        if (err) *err += "'" + path + "' is too large";
+        return false;
+    }
+    std::FILE* f = std::fopen(path.c_str(), "rb");
+    if (!f) return false;
+    out->resize(static_cast<std::size_t>(size));
+    const std::size_t got = size ? std::fread(out->data(), 1, out->size(), f) : 0;
+    std::fclose(f);
+    return got == out->size();
+}
+
+bool fs_write(std::string* err, const std::string&, const std::vector<unsigned char>&, void*) {
+    if (err) *err = "writing is disabled while loading";
+    return false;
+}
+
+// Keep encoded image bytes as they are; we only pass them through to the output.
+bool keep_image_bytes(tinygltf::Image* image, const int, std::string*, std::string*, int, int,
+                      const unsigned char* bytes, int size, void*) {
+    if (size > 0) image->image.assign(bytes, bytes + size);
+    image->as_is = true;
+    return true;
+}
+
+void check_glb_header(const std::string& path, const std::string& data) {
+    if (data.size() < 20) fail(path, "truncated GLB (" + std::to_string(data.size()) + " bytes)");
+    std::uint32_t magic, version, length, chunk_len, chunk_type;
+    std::memcpy(&magic, data.data(), 4);
+    std::memcpy(&version, data.data() + 4, 4);
+    std::memcpy(&length, data.data() + 8, 4);
+    std::memcpy(&chunk_len, data.data() + 12, 4);
+    std::memcpy(&chunk_type, data.data() + 16, 4);
+    if (magic != 0x46546C67u) fail(path, "not a GLB file (bad magic)");
+    if (version != 2) fail(path, "unsupported GLB version " + std::to_string(version));
+    if (length > data.size())
+        fail(path, "GLB header length " + std::to_string(length) + " is past the end of the file (" +
+                       std::to_string(data.size()) + " bytes)");
+    if (chunk_type != 0x4E4F534Au) fail(path, "GLB first chunk is not JSON");
+    if (20ull + chunk_len > length) fail(path, "GLB JSON chunk length is past the end of the file");
+    std::size_t off = 20 + ((chunk_len + 3u) & ~3u);
+    if (off + 8 <= length) {
+        std::uint32_t bin_len;
+        std::memcpy(&bin_len, data.data() + off, 4);
+        if (off + 8ull + bin_len > length) fail(path, "GLB binary chunk length is past the end of the file");
+    }
+}
+
+Eigen::Matrix4d node_local_matrix(const tinygltf::Node& n) {
+    Eigen::Matrix4d m = Eigen::Matrix4d::Identity();
+    if (n.matrix.size() == 16) {
+        for (int c = 0; c < 4; ++c)
+            for (int r = 0; r < 4; ++r) m(r, c) = n.matrix[static_cast<std::size_t>(c * 4 + r)];
+        return m;
+    }
+    Eigen::Affine3d a = Eigen::Affine3d::Identity();
+    if (n.translation.size() == 3) a.translate(Vec3(n.translation[0], n.translation[1], n.translation[2]));
+    if (n.rotation.size() == 4) {
+        Eigen::Quaterniond q(n.rotation[3], n.rotation[0], n.rotation[1], n.rotation[2]);
+        if (q.norm() > 0) a.rotate(q.normalized());
+    }
+    if (n.scale.size() == 3) a.scale(Vec3(n.scale[0], n.scale[1], n.scale[2]));
+    return a.matrix();
+}
+
+// Reads accessor `index` as doubles, n components per element, with every range checked.
+std::vector<double> read_accessor(const std::string& path, const tinygltf::Model& model, int index, int want_components,
+                                  std::size_t* count_out) {
+    if (index < 0 || index >= static_cast<int>(model.accessors.size()))
+        fail(path, "accessor " + std::to_string(index) + " does not exist");
+    const auto& acc = model.accessors[static_cast<std::size_t>(index)];
+    const int comps = tinygltf::GetNumComponentsInType(static_cast<std::uint32_t>(acc.type));
+    const int csize = tinygltf::GetComponentSizeInBytes(static_cast<std::uint32_t>(acc.componentType));
+    if (comps <= 0 || csize <= 0) fail(path, "accessor " + std::to_string(index) + " has an invalid type");
+    if (want_components > 0 && comps != want_components)
+        fail(path, "accessor " + std::to_string(index) + " has " + std::to_string(comps) + " components, expected " +
+                       std::to_string(want_components));
+    if (acc.sparse.isSparse) fail(path, "sparse accessors are not supported (accessor " + std::to_string(index) + ")");
+    const std::size_t count = acc.count;
+    std::vector<double> out;
+    *count_out = count;
+    if (acc.bufferView < 0) { // all zeros by the spec
+        if (count > kMaxZeroAccessorValues / static_cast<std::size_t>(comps))
+            fail(path, "accessor " + std::to_string(index) + " claims " + std::to_string(count) +
+                           " elements without any data (refused)");
+        out.assign(count * static_cast<std::size_t>(comps), 0.0);
+        return out;
+    }
+    if (acc.bufferView >= static_cast<int>(model.bufferViews.size()))
+        fail(path, "accessor " + std::to_string(index) + " refers to a missing bufferView");
+    const auto& view = model.bufferViews[static_cast<std::size_t>(acc.bufferView)];
+    if (view.buffer < 0 || view.buffer >= static_cast<int>(model.buffers.size()))
+        fail(path, "bufferView refers to a missing buffer");
+    const auto& buf = model.buffers[static_cast<std::size_t>(view.buffer)].data;
+    const std::size_t elem = static_cast<std::size_t>(comps) * static_cast<std::size_t>(csize);
+    const std::size_t stride = view.byteStride ? view.byteStride : elem;
+    const std::size_t start = view.byteOffset + acc.byteOffset;
+    // Every element takes at least one byte, so this bounds count before any product
+    // of it can overflow.
+    if (count > buf.size() || start > buf.size() || view.byteOffset > buf.size() || stride > 4096)
+        fail(path, "accessor " + std::to_string(index) + " (count " + std::to_string(count) +
+                       ") reaches past the end of its buffer");
+    if (count > 0) {
+        const unsigned long long last = static_cast<unsigned long long>(start) +
+                                        static_cast<unsigned long long>(stride) * (count - 1) + elem;
+        if (last > view.byteOffset + view.byteLength || last > buf.size())
+            fail(path, "accessor " + std::to_string(index) + " (count " + std::to_string(count) +
+                           ") reaches past the end of its buffer");
+    }
+    out.resize(count * static_cast<std::size_t>(comps));
+    for (std::size_t i = 0; i < count; ++i) {
+        const unsigned char* p = buf.data() + start + i * stride;
+        for (int c = 0; c < comps; ++c) {
+            const unsigned char* q = p + static_cast<std::size_t>(c) * static_cast<std::size_t>(csize);
+            double v = 0;
+            switch (acc.componentType) {
+            case TINYGLTF_COMPONENT_TYPE_FLOAT: { float f; std::memcpy(&f, q, 4); v = f; break; }
+            case TINYGLTF_COMPONENT_TYPE_DOUBLE: { std::memcpy(&v, q, 8); break; }
+            case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT: { std::uint32_t u; std::memcpy(&u, q, 4); v = u; break; }
+            case TINYGLTF_COMPONENT_TYPE_INT: { std::int32_t u; std::memcpy(&u, q, 4); v = u; break; }
+            case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: {
+                std::uint16_t u; std::memcpy(&u, q, 2); v = acc.normalized ? u / 65535.0 : u; break; }
+            case TINYGLTF_COMPONENT_TYPE_SHORT: {
+                std::int16_t u; std::memcpy(&u, q, 2); v = acc.normalized ? std::max(u / 32767.0, -1.0) : u; break; }
+            case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE: { v = acc.normalized ? *q / 255.0 : *q; break; }
+            case TINYGLTF_COMPONENT_TYPE_BYTE: {
+                auto s = static_cast<std::int8_t>(*q); v = acc.normalized ? std::max(s / 127.0, -1.0) : s; break; }
+            default: fail(path, "accessor " + std::to_string(index) + " has an unknown component type");
+            }
+            out[i * static_cast<std::size_t>(comps) + static_cast<std::size_t>(c)] = v;
+        }
+    }
+    return out;
+}
+
+Mesh load_gltf(const std::string& path, const std::string& ext, const LoadOptions& options) {
+    const std::string data = read_file(path, kMaxMeshBytes);
+    if (data.empty()) fail(path, "empty file");
+    if (ext == "glb") {
+        check_glb_header(path, data);
+        std::uint32_t json_len;
+        std::memcpy(&json_len, data.data() + 12, 4);
+        check_json_nesting(path, data.data() + 20, json_len);
+    } else {
+        check_json_nesting(path, data.data(), data.size());
+    }
+    FsContext ctx;
+    ctx.base = fs::absolute(fs::path(path)).parent_path();
+    ctx.allow_external = options.allow_external_uris;
+    ctx.max_bytes = 1ull << 31;
+    tinygltf::TinyGLTF loader;
+    tinygltf::FsCallbacks cb{&fs_exists, &fs_expand, &fs_read, &fs_write, &ctx};
+    loader.SetFsCallbacks(cb);
+    loader.SetImageLoader(&keep_image_bytes, nullptr);
+    tinygltf::Model model;
+    std::string err, warn;
+    bool ok = false;
+    const std::string base_dir = ctx.base.string();
+    try {
+        if (ext == "glb")
+            ok = loader.LoadBinaryFromMemory(&model, &err, &warn, reinterpret_cast<const unsigned char*>(data.data()),
+                                             static_cast<unsigned int>(data.size()), base_dir);
+        else
+            ok = loader.LoadASCIIFromString(&model, &err, &warn, data.data(), static_cast<unsigned int>(data.size()),
+                                            base_dir);
+    } catch (const std::bad_alloc&) {
+        fail(path, "out of memory while parsing glTF (corrupt sizes?)");
+    } catch (const std::exception& e) {
+        fail(path, std::string("invalid glTF: ") + e.what());
+    }
+    if (!ctx.refused.empty())
+        fail(path, "buffer or image URI '" + ctx.refused +
+                       "' points outside the input's folder (refused; use --allow-external-uris)");
+    if (!ok) {
+        std::string msg = err.empty() ? "invalid glTF" : err;
+        std::replace(msg.begin(), msg.end(), '\n', ' ');
+        while (!msg.empty() && msg.back() == ' ') msg.pop_back();
+        fail(path, msg);
+    }
+
+    // Materials.
+    Mesh mesh;
+    mesh.source = path;
+    for (const auto& m : model.materials) {
+        Material mat;
+        mat.name = m.name;
+        const auto& pbr = m.pbrMetallicRoughness;
+        if (pbr.baseColorFactor.size() == 4)
+            mat.base_color = Eigen::Vector4d(pbr.baseColorFactor[0], pbr.baseColorFactor[1], pbr.baseColorFactor[2],
+                                             pbr.baseColorFactor[3]);
+        mat.metallic = pbr.metallicFactor;
+        mat.roughness = pbr.roughnessFactor;
+        mat.double_sided = m.doubleSided;
+        const int tex = pbr.baseColorTexture.index;
+        if (tex >= 0 && tex < static_cast<int>(model.textures.size())) {
+            const int src = model.textures[static_cast<std::size_t>(tex)].source;
+            if (src >= 0 && src < static_cast<int>(model.images.size())) {
+                const auto& img = model.images[static_cast<std::size_t>(src)];
+                mat.base_color_image = img.image;
+                mat.base_color_mime = img.mimeType;
+                if (mat.base_color_mime.empty()) {
+                    const auto& b = img.image;
+                    if (b.size() > 4 && b[0] == 0x89 && b[1] == 'P') mat.base_color_mime = "image/png";
+                    else if (b.size() > 2 && b[0] == 0xFF && b[1] == 0xD8) mat.base_color_mime = "image/jpeg";
+                }
+                if (mat.base_color_mime.empty()) mat.base_color_image.clear();
+            }
+        }
+        mesh.materials.push_back(std::move(mat));
+    }
+
+    // Walk the default scene without recursion; a node reached twice means a cycle.
+    std::vector<int> roots;
+    if (!model.scenes.empty()) {
+        const int s = model.defaultScene >= 0 && model.defaultScene < static_cast<int>(model.scenes.size())
+                          ? model.defaultScene
+                          : 0;
+        roots = model.scenes[static_cast<std::size_t>(s)].nodes;
+    } else {
+        std::vector<char> is_child(model.nodes.size(), 0);
+        for (const auto& n : model.nodes)
+            for (int c : n.children)
+                if (c >= 0 && c < static_cast<int>(model.nodes.size())) is_child[static_cast<std::size_t>(c)] = 1;
+        for (std::size_t i = 0; i < model.nodes.size(); ++i)
+            if (!is_child[i]) roots.push_back(static_cast<int>(i));
+    }
+    const std::size_t n_nodes = model.nodes.size();
+    std::vector<Eigen::Matrix4d, Eigen::aligned_allocator<Eigen::Matrix4d>> world(n_nodes);
+    std::vector<char> seen(n_nodes, 0);
+    std::vector<int> order;
+    std::vector<std::pair<int, int>> stack; // node, parent
+    for (auto it = roots.rbegin(); it != roots.rend(); ++it) stack.emplace_back(*it, -1);
+    while (!stack.empty()) {
+        auto [n, parent] = stack.back();
+        stack.pop_back();
+        if (n < 0 || n >= static_cast<int>(n_nodes)) fail(path, "scene refers to missing node " + std::to_string(n));
+        if (seen[static_cast<std::size_t>(n)]) fail(path, "node graph has a cycle or a shared node (node " + std::to_string(n) + ")");
+        seen[static_cast<std::size_t>(n)] = 1;
+        const auto& node = model.nodes[static_cast<std::size_t>(n)];
+        const Eigen::Matrix4d local = node_local_matrix(node);
+        world[static_cast<std::size_t>(n)] = parent < 0 ? local : Eigen::Matrix4d(world[static_cast<std::size_t>(parent)] * local);
+        order.push_back(n);
+        for (auto c = node.children.rbegin(); c != node.children.rend(); ++c) stack.emplace_back(*c, n);
+    }
+
+    std::vector<Vec3> P, N;
+    std::vector<Eigen::Vector2d> T;
+    std::map<std::array<int, 3>, int> shared_vertices; // accessors -> first vertex of their first placement
+    std::vector<std::array<int, 3>> tris;
+    std::vector<int> tri_mat;
+    bool any_normal = false, any_uv = false;
+    bool all_normal = true, all_uv = true;
+    for (int n : order) {
+        const auto& node = model.nodes[static_cast<std::size_t>(n)];
+        if (node.mesh < 0) continue;
+        if (node.mesh >= static_cast<int>(model.meshes.size())) fail(path, "node refers to missing mesh");
+        Eigen::Matrix4d M = world[static_cast<std::size_t>(n)];
+        // A skinned mesh is posed by its joints, not its node: use the bind pose of the first joint.
+        if (node.skin >= 0 && node.skin < static_cast<int>(model.skins.size())) {
+            const auto& skin = model.skins[static_cast<std::size_t>(node.skin)];
+            if (!skin.joints.empty() && skin.joints[0] >= 0 && skin.joints[0] < static_cast<int>(n_nodes) &&
+                seen[static_cast<std::size_t>(skin.joints[0])]) {
+                Eigen::Matrix4d ibm = Eigen::Matrix4d::Identity();
+                if (skin.inverseBindMatrices >= 0) {
+                    std::size_t cnt = 0;
+                    auto m = read_accessor(path, model, skin.inverseBindMatrices, 16, &cnt);
+                    if (cnt > 0)
+                        for (int c = 0; c < 4; ++c)
+                            for (int r = 0; r < 4; ++r) ibm(r, c) = m[static_cast<std::size_t>(c * 4 + r)];
+                }
+                M = world[static_cast<std::size_t>(skin.joints[0])] * ibm;
+            }
+        }
+        const Eigen::Matrix3d L = M.topLeftCorner<3, 3>();
+        const Eigen::Matrix3d NM = L.determinant() != 0 ? Eigen::Matrix3d(L.inverse().transpose()) : L;
+        const bool flip = L.determinant() < 0;
+        for (const auto& prim : model.meshes[static_cast<std::size_t>(node.mesh)].primitives) {
+            const int mode = prim.mode < 0 ? TINYGLTF_MODE_TRIANGLES : prim.mode;
+            if (mode != TINYGLTF_MODE_TRIANGLES && mode != TINYGLTF_MODE_TRIANGLE_STRIP &&
+                mode != TINYGLTF_MODE_TRIANGLE_FAN)
+                continue; // points and lines carry no surface
+            auto pos_it = prim.attributes.find("POSITION");
+            if (pos_it == prim.attributes.end()) continue;
+            std::size_t nv = 0;
+            const auto pos = read_accessor(path, model, pos_it->second, 3, &nv);
+            const auto nit = prim.attributes.find("NORMAL");
+            const auto tit = prim.attributes.find("TEXCOORD_0");
+            // Primitives that read the same vertex accessors, placed alike, share their
+            // vertices (a rigged file's materials and its ground node: docs/gltf.md), so that
+            // the file's vertex buffer comes back once, in its order.
+            const std::array<int, 3> key{pos_it->second, nit == prim.attributes.end() ? -1 : nit->second,
+                                         tit == prim.attributes.end() ? -1 : tit->second};
+            std::vector<Vec3> placed(nv);
+            double extent = 0.0;
+            for (std::size_t i = 0; i < nv; ++i) {
+                const Eigen::Vector4d p(pos[3 * i], pos[3 * i + 1], pos[3 * i + 2], 1.0);
+                placed[i] = (M * p).head<3>();
+                extent = std::max(extent, placed[i].cwiseAbs().maxCoeff());
+            }
+            // Only the accessors' first placement is compared: instances placed elsewhere
+            // stay linear in their number.
+            int base = -1;
+            const auto first = shared_vertices.find(key);
+            if (first != shared_vertices.end()) {
+                bool same = true;
+                for (std::size_t i = 0; i < nv && same; ++i)
+                    same = (P[static_cast<std::size_t>(first->second) + i] - placed[i]).cwiseAbs().maxCoeff() <=
+                           1e-6 * (1.0 + extent);
+                if (same) base = first->second;
+            }
+            if (base < 0) { // new vertices, with their normals and UVs
+                base = static_cast<int>(P.size());
+                shared_vertices.emplace(key, base); // keeps the first
+                P.insert(P.end(), placed.begin(), placed.end());
+                if (nit != prim.attributes.end()) {
+                    std::size_t cnt = 0;
+                    const auto nrm = read_accessor(path, model, nit->second, 3, &cnt);
+                    if (cnt != nv) fail(path, "NORMAL count differs from POSITION count");
+                    for (std::size_t i = 0; i < nv; ++i) {
+                        Vec3 v = NM * Vec3(nrm[3 * i], nrm[3 * i + 1], nrm[3 * i + 2]);
+                        const double len = v.norm();
+                        N.push_back(len > 0 ? Vec3(v / len) : v);
+                    }
+                    any_normal = true;
+                } else {
+                    all_normal = false;
+                    N.resize(P.size(), Vec3::Zero());
+                }
+                if (tit != prim.attributes.end()) {
+                    std::size_t cnt = 0;
+                    const auto uv = read_accessor(path, model, tit->second, 2, &cnt);
+                    if (cnt != nv) fail(path, "TEXCOORD_0 count differs from POSITION count");
+                    for (std::size_t i = 0; i < nv; ++i) T.emplace_back(uv[2 * i], uv[2 * i + 1]);
+                    any_uv = true;
+                } else {
+                    all_uv = false;
+                    T.resize(P.size(), Eigen::Vector2d::Zero());
+                }
+            }
+            std::vector<std::size_t> idx;
+            if (prim.indices >= 0) {
+                std::size_t cnt = 0;
+                const auto ind = read_accessor(path, model, prim.indices, 1, &cnt);
+                idx.reserve(cnt);
+                for (double d : ind) {
+                    if (!(d >= 0) || d >= static_cast<double>(nv))
+                        fail(path, "index " + std::to_string(static_cast<long long>(d)) + " out of range (primitive has " +
+                                       std::to_string(nv) + " vertices)");
+                    idx.push_back(static_cast<std::size_t>(d));
+                }
+            } else {
+                idx.resize(nv);
+                for (std::size_t i = 0; i < nv; ++i) idx[i] = i;
+            }
+            auto add = [&](std::size_t a, std::size_t b, std::size_t c) {
+                if (options.max_triangles && tris.size() >= options.max_triangles)
+                    fail(path, "more than " + std::to_string(options.max_triangles) + " triangles (limit)");
+                std::array<int, 3> t{base + static_cast<int>(a), base + static_cast<int>(b), base + static_cast<int>(c)};
+                if (flip) std::swap(t[1], t[2]);
+                tris.push_back(t);
+                tri_mat.push_back(prim.material >= 0 && prim.material < static_cast<int>(mesh.materials.size())
+                                      ? prim.material
+                                      : -1);
+            };
+            if (mode == TINYGLTF_MODE_TRIANGLES) {
+                for (std::size_t i = 0; i + 2 < idx.size(); i += 3) add(idx[i], idx[i + 1], idx[i + 2]);
+            } else if (mode == TINYGLTF_MODE_TRIANGLE_STRIP) {
+                for (std::size_t i = 0; i + 2 < idx.size(); ++i)
+                    if (i % 2 == 0) add(idx[i], idx[i + 1], idx[i + 2]);
+                    else add(idx[i + 1], idx[i], idx[i + 2]);
+            } else {
+                for (std::size_t i = 1; i + 1 < idx.size(); ++i) add(idx[0], idx[i], idx[i + 1]);
+            }
+        }
+    }
+    if (tris.empty()) fail(path, "no triangles in the default scene");
+    const auto nv = static_cast<Eigen::Index>(P.size());
+    mesh.V.resize(nv, 3);
+    for (Eigen::Index i = 0; i < nv; ++i) mesh.V.row(i) = P[static_cast<std::size_t>(i)].transpose();
+    mesh.F.resize(static_cast<Eigen::Index>(tris.size()), 3);
+    for (std::size_t f = 0; f < tris.size(); ++f)
+        for (int k = 0; k < 3; ++k) mesh.F(static_cast<Eigen::Index>(f), k) = tris[f][k];
+    if (any_normal && all_normal) {
+        mesh.N.resize(nv, 3);
+        for (Eigen::Index i = 0; i < nv; ++i) mesh.N.row(i) = N[static_cast<std::size_t>(i)].transpose();
+    }
+    if (any_uv) {
+        (void)all_uv; // vertices of primitives without UVs get (0, 0)
+        mesh.UV.resize(nv, 2);
+        for (Eigen::Index i = 0; i < nv; ++i) mesh.UV.row(i) = T[static_cast<std::size_t>(i)].transpose();
+    }
+    const bool any_material = std::any_of(tri_mat.begin(), tri_mat.end(), [](int m) { return m >= 0; });
+    if (any_material) {
+        // Faces without a material get a default one so every face has an index.
+        int fallback = -1;
+        mesh.face_material.resize(static_cast<Eigen::Index>(tri_mat.size()));
+        for (std::size_t f = 0; f < tri_mat.size(); ++f) {
+            int m = tri_mat[f];
+            if (m < 0) {
+                if (fallback < 0) {
+                    fallback = static_cast<int>(mesh.materials.size());
+                    Material d;
+                    d.name = "default";
+                    mesh.materials.push_back(d);
+                }
+                m = fallback;
+            }
+            mesh.face_material[static_cast<Eigen::Index>(f)] = m;
+        }
+    } else {
+        mesh.materials.clear();
+    }
+    return mesh;
+}
+
+void validate(const std::string& path, const Mesh& mesh) {
+    if (mesh.F.rows() == 0) fail(path, "mesh has no faces");
+    if (mesh.V.rows() == 0) fail(path, "mesh has no vertices");
+    for (Eigen::Index i = 0; i < mesh.V.rows(); ++i)
+        for (int k = 0; k < 3; ++k)
+            if (!std::isfinite(mesh.V(i, k)))
+                fail(path, "vertex " + std::to_string(i) + " has a non-finite coordinate (" +
+                               (std::isnan(mesh.V(i, k)) ? std::string("nan") : std::string("inf")) + ")");
+    const int nv = static_cast<int>(mesh.V.rows());
+    for (Eigen::Index f = 0; f < mesh.F.rows(); ++f)
+        for (int k = 0; k < 3; ++k)
+            if (mesh.F(f, k) < 0 || mesh.F(f, k) >= nv)
+                fail(path, "face " + std::to_string(f) + " refers to vertex " + std::to_string(mesh.F(f, k)) +
+                               " of " + std::to_string(nv));
+}
+
+} // namespace
+
+Mesh load_mesh(const std::string& path, const LoadOptions& options) {
+    const std::string ext = lower_extension(path);
+    if (std::find(mesh_extensions().begin(), mesh_extensions().end(), ext) == mesh_extensions().end())
+        fail(path, ext.empty() ? "no file extension (expected .obj, .off, .ply, .stl, .gltf or .glb)"
+                               : "unknown extension '." + ext + "' (expected .obj, .off, .ply, .stl, .gltf or .glb)");
+    std::error_code ec;
+    if (!fs::exists(path, ec)) fail(path, "no such file");
+    Mesh mesh = (ext == "gltf" || ext == "glb") ? load_gltf(path, ext, options) : load_with_openmesh(path, ext, options);
+    validate(path, mesh);
+    if (mesh.N.rows() != 0 && !mesh.N.allFinite()) mesh.N.resize(0, 3);
+    if (mesh.UV.rows() != 0 && !mesh.UV.allFinite()) mesh.UV.resize(0, 2);
+    return mesh;
+}
+
+} // namespace autorig

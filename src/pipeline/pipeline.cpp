@@ -1,0 +1,634 @@
+#include "autorig/pipeline/pipeline.h"
+
+#include "autorig/field/discretize.h"
+#include "autorig/embed/embedding.h"
+#include "autorig/embed/limb_roots.h"
+#include "autorig/embed/refinement.h"
+#include "autorig/core/errors.h"
+#include "autorig/core/file_util.h"
+#include "autorig/io/gltf_export.h"
+#include "autorig/prep/ground.h"
+#include "autorig/skin/heat_weights.h"
+#include "autorig/embed/penalty_weights.h"
+#include "autorig/io/mesh_io.h"
+#include "autorig/io/motion.h"
+#include "autorig/io/pinocchio_export.h"
+#include "autorig/skin/retarget.h"
+#include "autorig/prep/normalize.h"
+#include "autorig/prep/orientation.h"
+#include "autorig/prep/repair.h"
+#include "autorig/core/skeleton.h"
+#include "autorig/io/skeleton_io.h"
+#include "autorig/embed/skeletonize.h"
+#include "autorig/embed/templates.h"
+
+#include <nlohmann/json.hpp>
+
+#include <filesystem>
+#include <optional>
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace autorig {
+
+std::string rig_options_to_json(const RigOptions& o) {
+    json j;
+    j["skeleton"] = o.skeleton;
+    j["joints"] = o.joints;
+    if (!o.reuse.empty()) j["reuse"] = o.reuse;
+    json pins = json::object();
+    for (const auto& p : o.pins) pins[p.joint] = {p.position.x(), p.position.y(), p.position.z()};
+    j["pins"] = pins;
+    j["motion"] = o.motion;
+    j["up"] = o.up;
+    j["forward"] = o.forward;
+    j["max_influences"] = o.max_influences;
+    j["format"] = o.format;
+    j["allow_external_uris"] = o.allow_external_uris;
+    j["penalty_weights"] = o.penalty_weights;
+    return j.dump();
+}
+
+RigOptions rig_options_from_json(const std::string& text, const RigOptions& base, const std::string& source) {
+    json j;
+    try {
+        j = json::parse(text);
+    } catch (const std::exception& e) {
+        throw InputError(source + ": not valid JSON: " + e.what());
+    }
+    if (!j.is_object()) throw InputError(source + ": options must be a JSON object");
+    RigOptions o = base;
+    auto str = [&](const char* key, std::string& dst) {
+        if (!j.contains(key)) return;
+        if (!j[key].is_string()) throw InputError(source + ": \"" + key + "\" must be a string");
+        dst = j[key].get<std::string>();
+    };
+    for (auto it = j.begin(); it != j.end(); ++it) {
+        static const char* known[] = {"skeleton", "joints", "pins", "motion", "up", "forward",
+                                      "max_influences", "format", "allow_external_uris", "penalty_weights", "reuse"};
+        bool ok = false;
+        for (const char* k : known) ok = ok || it.key() == k;
+        if (!ok) throw InputError(source + ": unknown option \"" + it.key() + "\"");
+    }
+    // Relative file paths in a sidecar or config are relative to that file's folder.
+    const fs::path base_dir = fs::path(source).parent_path();
+    auto rel = [&](std::string& p) {
+        if (!p.empty() && fs::path(p).is_relative() && !base_dir.empty() && fs::exists(base_dir / p)) p = (base_dir / p).string();
+    };
+    str("skeleton", o.skeleton);
+    if (j.contains("skeleton")) rel(o.skeleton);
+    str("joints", o.joints);
+    rel(o.joints);
+    str("reuse", o.reuse);
+    rel(o.reuse);
+    str("motion", o.motion);
+    if (j.contains("motion")) rel(o.motion);
+    str("penalty_weights", o.penalty_weights);
+    if (j.contains("penalty_weights")) rel(o.penalty_weights);
+    str("up", o.up);
+    str("forward", o.forward);
+    str("format", o.format);
+    if (j.contains("max_influences")) {
+        if (!j["max_influences"].is_number_integer() || j["max_influences"].get<int>() < 1 ||
+            j["max_influences"].get<int>() > 8)
+            throw InputError(source + ": \"max_influences\" must be an integer 1..8");
+        o.max_influences = j["max_influences"].get<int>();
+    }
+    if (j.contains("allow_external_uris")) {
+        if (!j["allow_external_uris"].is_boolean()) throw InputError(source + ": \"allow_external_uris\" must be true or false");
+        o.allow_external_uris = j["allow_external_uris"].get<bool>();
+    }
+    if (j.contains("pins")) {
+        if (!j["pins"].is_object()) throw InputError(source + ": \"pins\" must map joint names to [x, y, z]");
+        o.pins.clear();
+        for (auto it = j["pins"].begin(); it != j["pins"].end(); ++it) {
+            const auto& v = it.value();
+            if (!v.is_array() || v.size() != 3 || !v[0].is_number() || !v[1].is_number() || !v[2].is_number())
+                throw InputError(source + ": pin \"" + it.key() + "\" must be [x, y, z]");
+            o.pins.push_back({it.key(), Vec3(v[0].get<double>(), v[1].get<double>(), v[2].get<double>())});
+        }
+    }
+    if (o.up != "auto") (void)parse_axis(o.up);
+    if (o.forward != "auto") (void)parse_axis(o.forward);
+    if (o.format != "gltf" && o.format != "pinocchio") throw InputError(source + ": \"format\" must be gltf or pinocchio");
+    return o;
+}
+
+namespace {
+
+// Log messages of a run that may be discarded, passed on only if it is kept. Progress and
+// cancellation go through as they come.
+struct HeldLog {
+    Progress quiet;
+    std::vector<std::pair<LogLevel, std::string>> held;
+    explicit HeldLog(const Progress* progress) {
+        if (progress) {
+            quiet.on_progress = progress->on_progress;
+            quiet.cancel = progress->cancel;
+        }
+        quiet.on_log = [this](LogLevel level, const std::string& message) { held.emplace_back(level, message); };
+    }
+    HeldLog(const HeldLog&) = delete;
+    HeldLog& operator=(const HeldLog&) = delete;
+    void pass_on(const Progress* progress) const {
+        for (const auto& [level, message] : held) log_message(progress, level, message);
+    }
+};
+
+} // namespace
+
+OrientationReport resolve_orientation(const Points& V, const Triangles& F, const std::string& up,
+                                      const std::string& forward, const Progress* progress, int threads) {
+    OrientationReport rep;
+    const bool auto_up = up == "auto", auto_fwd = forward == "auto";
+    if (!auto_up && !auto_fwd) {
+        rep.up = to_string(parse_axis(up));
+        rep.forward = to_string(parse_axis(forward));
+        return rep;
+    }
+    OrientationOptions oo;
+    oo.threads = threads;
+    if (!auto_up) {
+        oo.fixed_up = true;
+        oo.up = parse_axis(up);
+    }
+    if (!auto_fwd) {
+        oo.fixed_forward = true;
+        oo.forward = parse_axis(forward);
+    }
+    const OrientationResult o = detect_orientation(V, F, oo);
+    rep.detected = true;
+    rep.confidence = o.confidence;
+    rep.notes = o.notes;
+    rep.up = to_string(o.up);
+    rep.forward = to_string(o.forward);
+    if (o.confidence < OrientationResult::kConfident) {
+        // Unsure: the file's most likely convention is glTF's, unless the user fixed one axis.
+        const Axis fallback_up = auto_up ? Axis::PosY : parse_axis(up);
+        Axis fallback_fwd = auto_fwd ? Axis::PosZ : parse_axis(forward);
+        if (std::abs(axis_vector(fallback_up).dot(axis_vector(fallback_fwd))) > 0.5)
+            fallback_fwd = std::abs(axis_vector(fallback_up).z()) > 0.5 ? Axis::NegY : Axis::PosZ;
+        log_warning(progress, "orientation unsure (confidence " + std::to_string(o.confidence).substr(0, 4) +
+                                  "; best guess up " + rep.up + ", forward " + rep.forward + "): using up " +
+                                  to_string(fallback_up) + ", forward " + to_string(fallback_fwd) +
+                                  "; pass --up/--forward to choose");
+        rep.up = to_string(fallback_up);
+        rep.forward = to_string(fallback_fwd);
+        rep.fell_back = true;
+    }
+    return rep;
+}
+
+OrientationReport orient_mesh(RepairedMesh& mesh, const std::string& up, const std::string& forward,
+                              const Progress* progress, int threads, const std::string& source) {
+    const std::vector<GroundPiece> ground = find_ground(mesh);
+    if (ground.empty()) return resolve_orientation(mesh.V, mesh.F, up, forward, progress, threads);
+    std::vector<int> pieces;
+    for (const GroundPiece& g : ground) pieces.push_back(g.component);
+    RepairedMesh body = without_pieces(mesh, pieces);
+    if (body.F.rows() == 0) return resolve_orientation(mesh.V, mesh.F, up, forward, progress, threads);
+    // The orientation of the rest decides whether a candidate is under it; when that is
+    // unsure, a flat piece everything stands on is itself the best evidence of up.
+    HeldLog log(progress);
+    OrientationReport o = resolve_orientation(body.V, body.F, up, forward, &log.quiet, threads);
+    std::string ground_note;
+    if (o.fell_back && up == "auto") {
+        const Vec3 n = ground.front().normal;
+        Eigen::Index k = 0;
+        n.cwiseAbs().maxCoeff(&k);
+        if (std::abs(n[k]) >= std::cos(10.0 * M_PI / 180.0)) {
+            const std::string axis = std::string(n[k] > 0 ? "+" : "-") + "xyz"[k];
+            log.held.clear();
+            o = resolve_orientation(body.V, body.F, axis, forward, &log.quiet, threads);
+            o.detected = true;
+            ground_note = "up " + axis + ": the normal of the ground piece (the rest alone was unsure)";
+        }
+    }
+    const Vec3 u = axis_vector(parse_axis(o.up));
+    std::vector<int> accepted;
+    std::size_t faces = 0;
+    for (const GroundPiece& g : ground)
+        if (g.normal.dot(u) >= std::cos(25.0 * M_PI / 180.0)) accepted.push_back(g.component), faces += g.faces;
+    if (accepted.empty()) return resolve_orientation(mesh.V, mesh.F, up, forward, progress, threads);
+    log.pass_on(progress);
+    if (accepted.size() != pieces.size()) body = without_pieces(mesh, accepted);
+    log_warning(progress, (source.empty() ? "" : source + ": ") + std::to_string(accepted.size()) + " flat piece(s) under the character (" +
+                              std::to_string(faces) + " faces) taken for the ground: left out of orientation, " +
+                              "embedding and skinning, and written to its own unskinned node");
+    if (!ground_note.empty()) o.notes.push_back(ground_note);
+    o.notes.push_back("ground: " + std::to_string(accepted.size()) + " flat piece(s) under the feet set aside");
+    o.ground_pieces = accepted.size();
+    mesh = std::move(body);
+    return o;
+}
+
+Points embed_and_refine(const Points& U, const Triangles& F, const Discretization& disc, const Skeleton& templ,
+                        const Eigen::AlignedBox3d& bounds, const EmbeddingOptions& eopt,
+                        const RefinementOptions& ropt, Embedding* embedding, const Progress* progress,
+                        StageTimes* times) {
+    {
+        ScopedTimer t(times, "embedding");
+        *embedding = embed_skeleton(disc, templ, bounds, eopt, progress);
+    }
+    check_cancel(progress);
+    Points joints;
+    {
+        ScopedTimer t(times, "refinement");
+        joints = refine_embedding(disc, templ, *embedding, ropt, progress);
+    }
+    // Second pass with the limb roots the shape shows (limb_roots.h) pinned, when both
+    // limbs of a pair show one and the user pinned neither: the arms then start where the
+    // shoulders are (and the chest is found between them), the legs at the crotch. The
+    // roots are read off the refined first pass (off the discrete one BrainStem's worst
+    // joint was 0.105 of its height against 0.087).
+    std::vector<LimbRoot> roots;
+    {
+        ScopedTimer t(times, "limb_roots");
+        roots = find_limb_roots(U, F, templ, joints);
+    }
+    const auto joint = [&](int j) -> const Joint& { return templ.joints[static_cast<std::size_t>(j)]; };
+    const auto user_pinned = [&](int j) {
+        return std::any_of(eopt.pins.begin(), eopt.pins.end(), [&](const JointPin& p) { return p.joint == joint(j).name; });
+    };
+    // Found items (roots, wrists) whose joints are mirror partners, neither pinned by the
+    // user: (left-or-lower index, partner) pairs in the order found.
+    const auto mirror_pairs = [&](const auto& items) {
+        std::vector<std::pair<std::size_t, std::size_t>> out;
+        for (std::size_t a = 0; a < items.size(); ++a) {
+            const int m = joint(items[a].joint).symmetric;
+            if (m < items[a].joint || user_pinned(items[a].joint) || user_pinned(m)) continue;
+            for (std::size_t b = 0; b < items.size(); ++b)
+                if (items[b].joint == m) out.emplace_back(a, b);
+        }
+        return out;
+    };
+    // Pairs with both roots found; positions stepped inside (a root on a hollow or open
+    // shell can lie just outside, and refinement keeps pinned joints where they are).
+    struct Pair {
+        const LimbRoot* side[2];
+        Vec3 at[2];
+    };
+    std::vector<Pair> pairs;
+    for (const auto& [a, b] : mirror_pairs(roots))
+        pairs.push_back({{&roots[a], &roots[b]},
+                         {step_inside(disc.field, roots[a].position, 0.0, 1e-3, 32),
+                          step_inside(disc.field, roots[b].position, 0.0, 1e-3, 32)}});
+    if (pairs.empty()) return joints;
+
+    // The template's limbs moved out (or in) to the roots' half-width, their chains with
+    // them: the search then scores the pinned limbs as the template's own, not as bones
+    // too long or too short (BrainStem's arms: 8,500 expansions -> a few hundred).
+    const Points& scaled = embedding->template_positions;
+    Eigen::Index far = 0;
+    scaled.rowwise().norm().maxCoeff(&far);
+    const double tnorm = joint(static_cast<int>(far)).position.norm();
+    const double scale = tnorm > 0.0 ? scaled.row(far).norm() / tnorm : 1.0;
+    Skeleton wide = templ;
+    EmbeddingOptions again = eopt;
+    std::vector<char> leg_pin(eopt.pins.size(), 0); // per pin of `again`: a leg root's or the hips'
+    for (const Pair& pr : pairs) {
+        const double half = 0.5 * std::abs(pr.at[0].x() - pr.at[1].x()) / scale;
+        for (int s = 0; s < 2; ++s) {
+            const int j = pr.side[s]->joint;
+            again.pins.push_back({joint(j).name, pr.at[s]});
+            leg_pin.push_back(pr.side[s]->leg);
+            const double dx = (joint(j).position.x() >= 0 ? half : -half) - joint(j).position.x();
+            std::vector<char> below(templ.joints.size(), 0); // j and its descendants (parents come first)
+            below[static_cast<std::size_t>(j)] = 1;
+            for (std::size_t k = 0; k < templ.joints.size(); ++k) {
+                const int parent = templ.joints[k].parent;
+                if (parent >= 0 && below[static_cast<std::size_t>(parent)]) below[k] = 1;
+                if (below[k]) wide.joints[k].position.x() += dx;
+            }
+        }
+    }
+    // Leg roots also say where the hips are: between them, the template's height above
+    // (the discrete hips otherwise sit in the largest spheres, which may be anywhere in
+    // the belly), unless pinned already (by the user, or for another pair of legs).
+    for (const Pair& pr : pairs) {
+        const int parent = joint(pr.side[0]->joint).parent;
+        if (!pr.side[0]->leg || std::any_of(again.pins.begin(), again.pins.end(),
+                                            [&](const JointPin& p) { return p.joint == joint(parent).name; }))
+            continue;
+        const Vec3 mid = 0.5 * (pr.at[0] + pr.at[1]);
+        const Vec3 tmid = 0.5 * (joint(pr.side[0]->joint).position + joint(pr.side[1]->joint).position);
+        again.pins.push_back(
+            {joint(parent).name, step_inside(disc.field, mid + (joint(parent).position - tmid) * scale, 0.0, 1e-3, 32)});
+        leg_pin.push_back(1);
+    }
+    const std::size_t root_pins = again.pins.size(); // the user's, the roots', the hips'
+    // Wrists where the hands widen (limb_roots.h), for arms whose roots are pinned, when
+    // both wrists of a pair show one and the user pinned neither. They are read off the
+    // first pass; the elbow then follows at the template's share of shoulder -> wrist.
+    const auto pinned_roots = [&](bool legs) { // each at its pin (stepped inside)
+        std::vector<LimbRoot> out;
+        for (const Pair& pr : pairs)
+            if (pr.side[0]->leg == legs)
+                for (int s = 0; s < 2; ++s) out.push_back({pr.side[s]->joint, pr.at[s], pr.side[s]->leg});
+        return out;
+    };
+    const std::vector<LimbRoot> arm_roots = pinned_roots(false);
+    std::vector<ShapeJoint> wrists;
+    if (!arm_roots.empty()) {
+        ScopedTimer t(times, "limb_roots");
+        wrists = find_wrists(U, F, templ, joints, arm_roots);
+    }
+    // A found position stepped inside the field, or nothing when it cannot be (a wrist
+    // between two pieces of a shell may stay out).
+    const auto inside = [&](const Vec3& at) -> std::optional<Vec3> {
+        const Vec3 p = step_inside(disc.field, at, 0.0, 1e-3, 32);
+        if (disc.field.distance(p) >= 0.0) return std::nullopt;
+        return p;
+    };
+    // Both of a mirror pair pinned, or neither.
+    const auto pin_pairs = [&](const std::vector<ShapeJoint>& found) {
+        for (const auto& [a, b] : mirror_pairs(found)) {
+            const std::optional<Vec3> pa = inside(found[a].position), pb = inside(found[b].position);
+            if (!pa || !pb) continue;
+            again.pins.push_back({joint(found[a].joint).name, *pa});
+            again.pins.push_back({joint(found[b].joint).name, *pb});
+        }
+    };
+    pin_pairs(wrists);
+    // Low-poly limbs' elbows and knees at their one vertex loop (limb_roots.h), the axis
+    // from the pinned root; otherwise the elbow follows at the template's share of
+    // shoulder -> wrist.
+    if (!arm_roots.empty()) {
+        ScopedTimer t(times, "limb_roots");
+        pin_pairs(find_limb_loops(U, F, templ, joints, arm_roots, wrists));
+    }
+    // Knees at the corner of a bent leg's centre line (limb_roots.h), for legs whose roots
+    // are pinned, when both knees of a pair show one and the user pinned neither.
+    const std::vector<LimbRoot> leg_roots = pinned_roots(true);
+    std::vector<ShapeJoint> knees;
+    if (!leg_roots.empty()) {
+        ScopedTimer t(times, "limb_roots");
+        knees = find_knees(U, F, templ, joints, leg_roots);
+    }
+    pin_pairs(knees);
+    // A straight low-poly leg shows no corner; its knee loop, if it has one (the corner
+    // fit first: on RiggedFigure's bent legs the loop's middle lost 3.6 points of part
+    // agreement to it, docs/quality.md "Elbows and knees of low-poly limbs").
+    std::vector<LimbRoot> straight;
+    for (const LimbRoot& r : leg_roots)
+        if (std::none_of(knees.begin(), knees.end(), [&](const ShapeJoint& k) { return joint(k.joint).parent == r.joint; }))
+            straight.push_back(r);
+    if (!straight.empty()) {
+        ScopedTimer t(times, "limb_roots");
+        pin_pairs(find_limb_loops(U, F, templ, joints, straight, {}));
+    }
+    // Heads where the neck has widened into them (limb_roots.h), read off the first pass
+    // likewise; the template head otherwise sits at a share of the path to the head-top
+    // joint, which ends at the top sphere's centre, and falls in the neck (0.010-0.012 of
+    // the height below the shared artists' head joints).
+    std::vector<ShapeJoint> heads;
+    {
+        ScopedTimer t(times, "limb_roots");
+        heads = find_heads(U, F, templ, joints);
+    }
+    for (const ShapeJoint& h : heads) {
+        if (user_pinned(h.joint)) continue;
+        // Side to side, midway between the shoulders: the first pass's head can lean to one
+        // side (BrainStem's by 0.05 of the box), and the profile's axis goes through it.
+        Vec3 at = h.position;
+        for (const Pair& pr : pairs)
+            if (!pr.side[0]->leg) at.x() = 0.5 * (pr.at[0].x() + pr.at[1].x());
+        if (const std::optional<Vec3> p = inside(at)) again.pins.push_back({joint(h.joint).name, *p});
+    }
+    // The second search with every pin. Pins can leave no embedding the search reaches
+    // within its budget, weighted searches included (BrainStem scaled by 10: float
+    // rounding gave a poorer first pass, roots read off it 0.01 of the box higher, and
+    // 60,000 expansions ending in a greedy completion), or none at all: a pinned joint
+    // takes the sphere nearest its pin, and when every path from there leaves through a
+    // thin sphere that another bone's path takes, everything is pruned (BrainStem
+    // jittered by 1e-7 of its box, hips and a leg root: 6 of 36 jitters). So each pin set
+    // is tried with the nearest sphere, then with any of the 8 nearest; first with every
+    // pin, then with the user's and the roots' only, then with the user's and the legs'
+    // roots and hips only, then the arms' (an arm root read off a poor first pass can
+    // leave its arm no direction the template allows: BrainStem posed with its arms 10
+    // degrees up or its legs 10 degrees apart, bench/repose.py); failing all, the first
+    // pass stands, an optimal embedding of its own problem. A greedy completion is kept
+    // only from the 8-sphere searches with every pin or every root, and only when feasible
+    // (penalty within max_penalty): there it beat the first pass every time it was
+    // measured (BrainStem 10x 0.0450 against 0.0700, two jitters 0.041-0.042 against
+    // 0.070), while through single nearest spheres it had put two joints on one sphere,
+    // and with one limb group's pins a joint 0.30 off (BrainStem jitter seed 29, legs
+    // pinned; its first pass 0.073 mean). A discarded search's warnings are not passed on.
+    const Embedding first = *embedding;
+    HeldLog log(progress);
+    const std::vector<JointPin> all_pins = again.pins;
+    std::vector<std::vector<JointPin>> pin_sets{all_pins};
+    if (all_pins.size() > root_pins) pin_sets.emplace_back(all_pins.begin(), all_pins.begin() + std::ptrdiff_t(root_pins));
+    const std::size_t whole_sets = pin_sets.size(); // every pin, every root; then one limb group each
+    for (const char legs : {1, 0}) {
+        std::vector<JointPin> set(eopt.pins);
+        for (std::size_t k = eopt.pins.size(); k < root_pins; ++k)
+            if (leg_pin[k] == legs) set.push_back(all_pins[k]);
+        if (set.size() > eopt.pins.size() && set.size() < root_pins) pin_sets.push_back(std::move(set));
+    }
+    for (std::size_t attempt = 0; attempt < 2 * pin_sets.size(); ++attempt) {
+        // Odd: each pinned joint may take any of the 8 spheres nearest its pin
+        // (EmbeddingOptions::pin_candidates).
+        again.pins = pin_sets[attempt / 2];
+        again.pin_candidates = attempt % 2 == 0 ? eopt.pin_candidates : 8;
+        log.held.clear();
+        try {
+            ScopedTimer t(times, "embedding");
+            *embedding = embed_skeleton(disc, wide, bounds, again, &log.quiet);
+        } catch (const RigError&) { // every embedding pruned with these pins
+            check_cancel(progress);
+            continue;
+        }
+        check_cancel(progress);
+        const bool greedy = embedding->bound_weight == 0.0 && first.bound_weight != 0.0;
+        const bool whole = attempt / 2 < whole_sets;
+        if (greedy && !(whole && again.pin_candidates > 1 && embedding->penalty <= again.max_penalty)) continue;
+        log.pass_on(progress);
+        if (again.pins.size() < all_pins.size()) {
+            std::string left;
+            for (const JointPin& p : all_pins)
+                if (std::none_of(again.pins.begin(), again.pins.end(), [&](const JointPin& q) { return q.joint == p.joint; }))
+                    left += (left.empty() ? "" : ", ") + p.joint;
+            log_info(progress, "embedding: the search with every joint placed from the shape found no embedding within "
+                               "its budget; " + left + " were left to the template");
+        }
+        ScopedTimer t(times, "refinement");
+        return refine_embedding(disc, wide, *embedding, ropt, progress);
+    }
+    log_warning(progress, "embedding: the second search, with the limb roots placed from the shape, found no embedding "
+                          "within its budget; the first pass is kept");
+    *embedding = first;
+    return joints;
+}
+
+EmbedResult embed_repaired(const RepairedMesh& rm, const Frame& frame, const Skeleton& templ,
+                           const std::vector<Pin>& pins, int threads, const Progress* progress, StageTimes* times,
+                           const std::string& source, const PenaltyWeights* weights) {
+    const Points U = frame.to_unit(rm.V);
+    DiscretizeOptions dopt;
+    dopt.threads = threads;
+    dopt.source = source;
+    const Discretization disc = discretize(U, rm.F, dopt, progress, times);
+    check_cancel(progress);
+    const Eigen::AlignedBox3d bounds(U.colwise().minCoeff().transpose(), U.colwise().maxCoeff().transpose());
+    EmbeddingOptions eopt;
+    eopt.threads = threads;
+    RefinementOptions ropt;
+    if (weights) {
+        weights->apply(eopt);
+        weights->apply(ropt);
+    }
+    for (const Pin& p : pins) {
+        if (templ.find(p.joint) < 0)
+            throw InputError("--pin " + p.joint + ": no such joint in skeleton '" + templ.name + "'");
+        eopt.pins.push_back({p.joint, frame.to_unit(p.position)});
+    }
+    EmbedResult res;
+    res.discretization = disc.report;
+    const Points joints = embed_and_refine(U, rm.F, disc, templ, bounds, eopt, ropt, &res.embedding, progress, times);
+    res.skeleton = templ;
+    res.skeleton.space = SkeletonSpace::Mesh;
+    for (std::size_t j = 0; j < res.skeleton.joints.size(); ++j)
+        res.skeleton.joints[j].position = frame.to_input(joints.row(static_cast<Eigen::Index>(j)).transpose());
+    return res;
+}
+
+Rig rig_mesh(const Mesh& mesh, const RigOptions& options, const Progress* caller, RigStats* stats) {
+    RigStats local;
+    RigStats& st = stats ? *stats : local;
+    // Forward everything to the caller, and keep warnings for the report.
+    Progress forward;
+    if (caller) forward = *caller;
+    forward.on_log = [caller, &st](LogLevel level, const std::string& msg) {
+        if (level == LogLevel::Warning) st.warnings.push_back(msg);
+        if (caller && caller->on_log) caller->on_log(level, msg);
+    };
+    const Progress* progress = &forward;
+    st.vertices = static_cast<std::size_t>(mesh.V.rows());
+    st.triangles = static_cast<std::size_t>(mesh.F.rows());
+    if (options.max_influences < 1 || options.max_influences > 8)
+        throw InputError("max influences must be 1..8 (got " + std::to_string(options.max_influences) + ")");
+    // Bad skeleton or motion files are input errors: read them before the expensive stages.
+    Skeleton given_joints, templ;
+    const bool automatic = options.skeleton == "auto" || !options.reuse.empty();
+    Rig old_rig;
+    if (!options.reuse.empty()) {
+        if (options.skeleton != "auto" && options.skeleton != "human")
+            throw InputError("--reuse works with the automatic skeleton, not --skeleton " + options.skeleton);
+        old_rig = load_rigged_gltf(options.reuse);
+    }
+    if (automatic && !options.joints.empty()) throw InputError("--joints and --skeleton auto/--reuse exclude each other");
+    if (automatic && !options.pins.empty()) throw InputError("--pin needs a template skeleton (not --skeleton auto)");
+    if (!options.joints.empty()) {
+        given_joints = load_skeleton(options.joints);
+        if (given_joints.space != SkeletonSpace::Mesh)
+            throw InputError(options.joints + ": --joints needs positions in the mesh's frame (\"space\": \"mesh\")");
+    } else if (!automatic) {
+        templ = skeleton_from_argument(options.skeleton);
+    }
+    PenaltyWeights weights;
+    if (!options.penalty_weights.empty()) weights = load_penalty_weights(options.penalty_weights);
+    MotionClip motion;
+    if (!options.motion.empty()) {
+        ScopedTimer t(&st.times, "motion");
+        motion = load_motion(options.motion);
+    }
+    RepairedMesh rm;
+    {
+        ScopedTimer t(&st.times, "repair");
+        rm = repair(mesh, {}, progress);
+    }
+    st.components = rm.report.components;
+    if (rm.F.rows() == 0) throw InputError(mesh.source + ": no usable faces after repair (all degenerate)");
+    {
+        ScopedTimer t(&st.times, "orientation");
+        st.orientation = orient_mesh(rm, options.up, options.forward, progress, options.threads, mesh.source);
+    }
+    NormalizeOptions no;
+    no.up = parse_axis(st.orientation.up);
+    no.forward = parse_axis(st.orientation.forward);
+    const Frame frame = normalize(rm.V, no);
+    check_cancel(progress);
+
+    Rig rig;
+    rig.frame = frame;
+    if (!options.joints.empty()) {
+        // Weights only: the joints are given in the mesh's own units and frame.
+        rig.skeleton = std::move(given_joints);
+    } else if (automatic) {
+        // The automatic skeleton's joints are already in the mesh: no embedding.
+        SkeletonizeReport sr;
+        rig.skeleton = skeletonize_mesh(rm, frame, {}, options.threads, progress, &st.times, mesh.source, &sr);
+        st.spheres = sr.spheres;
+        if (!options.reuse.empty()) {
+            ReuseReport rr;
+            rig.skeleton = reuse_skeleton(old_rig, rm.V, rm.F, rig.skeleton, {}, &rr);
+            log_info(progress, "--reuse " + options.reuse + ": kept " + std::to_string(rr.kept) + " joints, placed " +
+                                   std::to_string(rr.recomputed) + " afresh");
+        }
+    } else {
+        EmbedResult er = embed_repaired(rm, frame, templ, options.pins, options.threads, progress, &st.times, mesh.source,
+                                        options.penalty_weights.empty() ? nullptr : &weights);
+        st.spheres = er.discretization.spheres;
+        rig.skeleton = std::move(er.skeleton);
+    }
+    st.joints = rig.skeleton.joints.size();
+    check_cancel(progress);
+
+    HeatWeightsOptions ho;
+    ho.max_influences = options.max_influences;
+    ho.threads = options.threads;
+    Weights W;
+    {
+        ScopedTimer t(&st.times, "heat_weights");
+        W = heat_weights(rm.V, rm.F, rig.skeleton, ho, progress);
+    }
+    rig.weights = weights_to_input(W, rm, mesh.V, rig.skeleton);
+    rig.mesh = mesh;
+    if (std::find(rm.grounded.begin(), rm.grounded.end(), char(1)) != rm.grounded.end()) rig.ground = rm.grounded;
+    if (!motion.joints.empty()) {
+        ScopedTimer t(&st.times, "motion");
+        rig.clips.push_back(retarget_to_rig(motion, rig));
+        st.frames = rig.clips.back().times.size();
+    }
+    return rig;
+}
+
+RigStats rig_file(const std::string& input, const std::string& output, const RigOptions& options,
+                  const Progress* progress) {
+    RigStats st;
+    LoadOptions lo;
+    lo.allow_external_uris = options.allow_external_uris;
+    check_output_not_input(input, output);
+    // Fail before the work when the output cannot be written (a folder for pinocchio).
+    if (options.format == "pinocchio") {
+        std::error_code ec;
+        if (fs::exists(output, ec) && !fs::is_directory(output, ec))
+            throw OutputError(output + ": --format pinocchio needs a folder, and this is a file");
+    } else {
+        check_output_writable(output);
+    }
+    Mesh mesh;
+    {
+        ScopedTimer t(&st.times, "load");
+        mesh = load_mesh(input, lo);
+    }
+    Rig rig = rig_mesh(mesh, options, progress, &st);
+    check_cancel(progress);
+    ScopedTimer t(&st.times, "write");
+    if (options.format == "pinocchio") {
+        save_pinocchio(output, rig);
+        st.outputs.push_back((fs::path(output) / "skeleton.out").string());
+        st.outputs.push_back((fs::path(output) / "attachment.out").string());
+    } else {
+        GltfExportOptions go;
+        go.max_influences = options.max_influences;
+        go.generator = std::string("autorig ") + AUTORIG_VERSION;
+        save_gltf(output, rig, go);
+        st.outputs.push_back(output);
+    }
+    return st;
+}
+
+} // namespace autorig

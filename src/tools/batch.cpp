@@ -1,0 +1,467 @@
+#include "autorig/tools/batch.h"
+
+#include "autorig/core/errors.h"
+#include "autorig/core/file_util.h"
+#include "autorig/io/mesh_io.h"
+#include "autorig/core/parallel.h"
+
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdint>
+#include <cstdio>
+#include <filesystem>
+#include <map>
+#include <mutex>
+#include <set>
+#include <sstream>
+#include <utility>
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace autorig {
+
+const char* to_string(BatchStatus s) {
+    switch (s) {
+    case BatchStatus::Ok: return "ok";
+    case BatchStatus::Failed: return "failed";
+    case BatchStatus::Skipped: return "skipped";
+    case BatchStatus::Cancelled: return "cancelled";
+    }
+    return "?";
+}
+
+namespace {
+
+bool has_wildcard(const std::string& s) { return s.find_first_of("*?[") != std::string::npos; }
+
+// Glob matching on '/'-separated paths: '*' and '?' stay within one path element,
+// '**' crosses elements, '[...]' is a character class ('!' or '^' negates).
+bool glob_match(const char* p, const char* s) {
+    while (*p) {
+        if (p[0] == '*' && p[1] == '*') {
+            p += 2;
+            if (*p == '/') ++p; // "**/" also matches zero folders
+            for (const char* t = s;; ++t) {
+                if (glob_match(p, t)) return true;
+                if (!*t) return false;
+            }
+        }
+        if (*p == '*') {
+            ++p;
+            for (const char* t = s;; ++t) {
+                if (glob_match(p, t)) return true;
+                if (!*t || *t == '/') return false;
+            }
+        }
+        if (!*s) return false;
+        if (*p == '?') {
+            if (*s == '/') return false;
+        } else if (*p == '[') {
+            const char* q = p + 1;
+            const bool negate = *q == '!' || *q == '^';
+            if (negate) ++q;
+            bool hit = false;
+            const char* start = q;
+            while (*q && (*q != ']' || q == start)) {
+                if (q[1] == '-' && q[2] && q[2] != ']') {
+                    if (*s >= q[0] && *s <= q[2]) hit = true;
+                    q += 3;
+                } else {
+                    if (*s == *q) hit = true;
+                    ++q;
+                }
+            }
+            if (!*q) return false; // unterminated class
+            if (hit == negate) return false;
+            p = q;
+        } else if (*p != *s) {
+            return false;
+        }
+        ++p;
+        ++s;
+    }
+    return !*s;
+}
+
+std::string generic(const fs::path& p) { return p.lexically_normal().generic_string(); }
+
+bool is_mesh_file(const fs::path& p) {
+    std::string e = p.extension().string();
+    if (e.empty()) return false;
+    e.erase(0, 1);
+    std::transform(e.begin(), e.end(), e.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+    const auto& exts = mesh_extensions();
+    return std::find(exts.begin(), exts.end(), e) != exts.end();
+}
+
+struct Found {
+    std::string input, relative;
+};
+
+void walk(const fs::path& root, std::vector<Found>& out, const std::function<bool(const std::string&)>& accept) {
+    std::error_code ec;
+    std::vector<fs::path> files;
+    for (fs::recursive_directory_iterator it(root, fs::directory_options::skip_permission_denied, ec), end;
+         it != end; it.increment(ec)) {
+        if (ec) break;
+        if (it->is_regular_file(ec)) files.push_back(it->path());
+    }
+    std::sort(files.begin(), files.end());
+    for (const auto& f : files) {
+        const std::string rel = generic(f.lexically_relative(root));
+        if (accept(rel)) out.push_back({generic(f), rel});
+    }
+}
+
+json options_json(const RigOptions& o) { return json::parse(rig_options_to_json(o)); }
+
+std::string stamp_path(const BatchItem& item, const std::string& output_dir) {
+    return generic(fs::path(output_dir) / ".autorig" / "stamps" / (item.relative + ".json"));
+}
+
+std::string output_dir_of(const BatchItem& item) {
+    // relative path = the tail of output; strip it to get OUTDIR
+    fs::path out(item.output);
+    fs::path rel(item.relative);
+    for (auto it = rel.begin(); it != rel.end(); ++it) out = out.parent_path();
+    return out.string();
+}
+
+// FNV-1a of the file, as hex: enough to notice that a file the options name has changed.
+std::string content_hash(const std::string& path) {
+    std::uint64_t h = 0;
+    try {
+        h = fnv1a64(read_file(path, std::size_t(1) << 30));
+    } catch (const Error&) {
+        return "unreadable";
+    }
+    char buf[17];
+    std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
+    return buf;
+}
+
+std::string stamp_text(const BatchItem& item) {
+    json j;
+    j["version"] = AUTORIG_VERSION;
+    j["options"] = options_json(item.options);
+    // The files the options name, by content: editing one re-rigs (paths alone would not).
+    const RigOptions& o = item.options;
+    json files = json::object();
+    std::error_code ec;
+    if (!o.skeleton.empty() && fs::is_regular_file(o.skeleton, ec)) files["skeleton"] = content_hash(o.skeleton);
+    for (const auto& [name, path] : {std::pair<const char*, const std::string&>{"joints", o.joints},
+                                     {"reuse", o.reuse},
+                                     {"motion", o.motion},
+                                     {"penalty_weights", o.penalty_weights}})
+        if (!path.empty()) files[name] = content_hash(path);
+    j["files"] = files;
+    return j.dump();
+}
+
+} // namespace
+
+std::vector<BatchItem> plan_batch(const std::vector<std::string>& inputs, const BatchOptions& options) {
+    if (options.shard_count < 1 || options.shard_index < 1 || options.shard_index > options.shard_count)
+        throw InputError("--shard " + std::to_string(options.shard_index) + "/" + std::to_string(options.shard_count) +
+                         ": K must be between 1 and N");
+    std::vector<Found> found;
+    for (const auto& in : inputs) {
+        const std::size_t before = found.size();
+        std::error_code ec;
+        if (!has_wildcard(in) || fs::exists(in, ec)) {
+            if (fs::is_directory(in, ec)) {
+                walk(in, found, [](const std::string& rel) { return is_mesh_file(rel); });
+            } else if (fs::exists(in, ec)) {
+                found.push_back({generic(in), fs::path(in).filename().string()});
+            } else {
+                throw InputError(in + ": no such file or folder");
+            }
+        } else {
+            // Glob: walk from the longest wildcard-free folder prefix.
+            const fs::path pat = fs::path(in).lexically_normal();
+            fs::path root;
+            fs::path rest;
+            bool wild = false;
+            for (const auto& part : pat) {
+                if (!wild && !has_wildcard(part.string())) root /= part;
+                else {
+                    wild = true;
+                    rest /= part;
+                }
+            }
+            if (root.empty()) root = ".";
+            const std::string rest_pattern = rest.generic_string();
+            if (fs::is_directory(root, ec))
+                walk(root, found, [&](const std::string& rel) { return glob_match(rest_pattern.c_str(), rel.c_str()); });
+        }
+        if (found.size() == before) throw InputError(in + ": matches no mesh file");
+    }
+    // Sorted and duplicate-free by input path, so shards and reruns see one order.
+    std::sort(found.begin(), found.end(), [](const Found& a, const Found& b) { return a.input < b.input; });
+    found.erase(std::unique(found.begin(), found.end(), [](const Found& a, const Found& b) { return a.input == b.input; }),
+                found.end());
+
+    // Config: {"rules": [{"match": "GLOB", "options": {...}}, ...]}, later rules win.
+    std::vector<std::pair<std::string, std::string>> rules; // pattern, options json
+    if (!options.config.empty()) {
+        const std::string text = read_file(options.config, 16u << 20);
+        json cfg;
+        try {
+            cfg = json::parse(text);
+        } catch (const std::exception& e) {
+            throw InputError(options.config + ": not valid JSON: " + e.what());
+        }
+        if (!cfg.is_object() || !cfg.contains("rules") || !cfg["rules"].is_array())
+            throw InputError(options.config + ": expected an object with a \"rules\" array");
+        for (const auto& r : cfg["rules"]) {
+            if (!r.is_object() || !r.contains("match") || !r["match"].is_string() || !r.contains("options") ||
+                !r["options"].is_object())
+                throw InputError(options.config + ": each rule needs \"match\" (a glob) and \"options\" (an object)");
+            // validate now so a typo fails the whole batch before any work
+            (void)rig_options_from_json(r["options"].dump(), options.defaults, options.config);
+            rules.emplace_back(r["match"].get<std::string>(), r["options"].dump());
+        }
+    }
+
+    std::vector<BatchItem> items;
+    for (std::size_t i = 0; i < found.size(); ++i) {
+        if (static_cast<int>(i % static_cast<std::size_t>(options.shard_count)) != options.shard_index - 1) continue;
+        BatchItem item;
+        item.input = found[i].input;
+        item.relative = found[i].relative;
+        fs::path out = fs::path(options.output_dir) / item.relative;
+        out.replace_extension(options.extension);
+        item.output = generic(out);
+        item.options = options.defaults;
+        item.options_source = "defaults";
+        const std::string name = fs::path(item.relative).filename().string();
+        for (const auto& [pattern, opts] : rules) {
+            if (glob_match(pattern.c_str(), item.relative.c_str()) || glob_match(pattern.c_str(), name.c_str()) ||
+                glob_match(pattern.c_str(), item.input.c_str())) {
+                item.options = rig_options_from_json(opts, item.options, options.config);
+                item.options_source = options.config;
+            }
+        }
+        fs::path sidecar = fs::path(item.input);
+        sidecar.replace_extension(".rig.json");
+        std::error_code ec;
+        if (fs::exists(sidecar, ec)) {
+            try {
+                item.options = rig_options_from_json(read_file(sidecar.string(), 1u << 20), item.options, sidecar.string());
+            } catch (const InputError& e) {
+                item.error = e.what();
+            }
+            item.options_source = generic(sidecar);
+        }
+        items.push_back(std::move(item));
+    }
+    return items;
+}
+
+bool batch_up_to_date(const BatchItem& item) {
+    std::error_code ec;
+    if (!fs::exists(item.output, ec)) return false;
+    const auto t_out = fs::last_write_time(item.output, ec);
+    if (ec) return false;
+    const auto t_in = fs::last_write_time(item.input, ec);
+    if (ec || t_out < t_in) return false;
+    const std::string stamp = stamp_path(item, output_dir_of(item));
+    if (!fs::exists(stamp, ec)) return false;
+    try {
+        return read_file(stamp, 1u << 20) == stamp_text(item);
+    } catch (const Error&) {
+        return false;
+    }
+}
+
+std::vector<BatchResult> run_batch(const std::vector<BatchItem>& items, const BatchOptions& options,
+                                   const BatchCallback& on_done, const std::atomic<bool>* cancel) {
+    std::vector<BatchResult> results(items.size());
+    // -j is the total thread budget: that many files at once, and any threads left over
+    // (fewer files than -j) go to the stages inside each file. -j1 is fully serial.
+    const int total = resolve_threads(options.jobs);
+    const int jobs = std::max(1, std::min<int>(total, static_cast<int>(std::max<std::size_t>(1, items.size()))));
+    const int inner = std::max(1, total / jobs); // outputs do not depend on it
+    std::mutex mutex;
+    std::size_t done = 0;
+    // Largest inputs first, so no big file starts last and runs alone (results stay in plan order).
+    std::vector<std::size_t> order(items.size());
+    std::vector<std::uintmax_t> size(items.size(), 0);
+    for (std::size_t i = 0; i < items.size(); ++i) {
+        order[i] = i;
+        std::error_code ec;
+        size[i] = fs::file_size(items[i].input, ec);
+        if (ec) size[i] = 0;
+    }
+    std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return size[a] > size[b]; });
+    parallel_for(items.size(), jobs, [&](std::size_t k) {
+        const std::size_t i = order[k];
+        BatchResult& r = results[i];
+        r.item = items[i];
+        const auto start = std::chrono::steady_clock::now();
+        if (cancel && cancel->load()) {
+            r.status = BatchStatus::Cancelled;
+            r.exit_code = 130;
+        } else if (!items[i].error.empty()) {
+            r.status = BatchStatus::Failed;
+            r.exit_code = 2;
+            r.error = items[i].error;
+        } else if (!options.force && batch_up_to_date(items[i])) {
+            r.status = BatchStatus::Skipped;
+        } else {
+            Progress progress;
+            progress.cancel = cancel;
+            progress.on_log = [&r](LogLevel level, const std::string& msg) {
+                if (level == LogLevel::Warning) r.stats.warnings.push_back(msg);
+            };
+            RigOptions o = items[i].options;
+            o.threads = inner;
+            try {
+                std::error_code ec;
+                fs::create_directories(fs::path(items[i].output).parent_path(), ec);
+                if (ec) throw OutputError(items[i].output + ": cannot create folder: " + ec.message());
+                const auto warnings = std::move(r.stats.warnings);
+                r.stats = rig_file(items[i].input, items[i].output, o, &progress);
+                r.stats.warnings.insert(r.stats.warnings.begin(), warnings.begin(), warnings.end());
+                const std::string stamp = stamp_path(items[i], options.output_dir);
+                fs::create_directories(fs::path(stamp).parent_path(), ec);
+                write_file_atomically(stamp, stamp_text(items[i]));
+                r.status = BatchStatus::Ok;
+            } catch (const Cancelled&) {
+                r.status = BatchStatus::Cancelled;
+                r.exit_code = 130;
+            } catch (const Error& e) {
+                r.status = BatchStatus::Failed;
+                r.exit_code = e.exit_code();
+                r.error = e.what();
+            } catch (const std::bad_alloc&) {
+                r.status = BatchStatus::Failed;
+                r.exit_code = 3;
+                r.error = items[i].input + ": out of memory";
+            } catch (const std::exception& e) {
+                r.status = BatchStatus::Failed;
+                r.exit_code = 3;
+                r.error = items[i].input + ": " + e.what();
+            }
+        }
+        r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        std::lock_guard<std::mutex> lock(mutex);
+        ++done;
+        if (on_done) on_done(r, done, items.size());
+    });
+    return results;
+}
+
+namespace {
+
+json result_json(const BatchResult& r) {
+    json j;
+    j["input"] = r.item.input;
+    j["output"] = r.status == BatchStatus::Failed || r.status == BatchStatus::Cancelled ? json(nullptr) : json(r.item.output);
+    j["status"] = to_string(r.status);
+    j["exit_code"] = r.exit_code;
+    j["error"] = r.error.empty() ? json(nullptr) : json(r.error);
+    j["seconds"] = r.seconds;
+    j["options_source"] = r.item.options_source;
+    j["skeleton"] = r.item.options.skeleton;
+    json counts;
+    counts["vertices"] = r.stats.vertices;
+    counts["triangles"] = r.stats.triangles;
+    counts["components"] = r.stats.components;
+    counts["joints"] = r.stats.joints;
+    counts["spheres"] = r.stats.spheres;
+    counts["frames"] = r.stats.frames;
+    j["counts"] = counts;
+    json times = json::object();
+    for (const auto& [name, s] : r.stats.times.entries) times[name] = s;
+    j["times"] = times;
+    j["warnings"] = r.stats.warnings;
+    return j;
+}
+
+json summary_json(const json& files, double wall) {
+    std::map<std::string, int> n{{"ok", 0}, {"failed", 0}, {"skipped", 0}, {"cancelled", 0}};
+    double busy = 0;
+    for (const auto& f : files) {
+        n[f["status"].get<std::string>()] += 1;
+        busy += f["seconds"].get<double>();
+    }
+    json s;
+    s["files"] = files.size();
+    for (const auto& [k, v] : n) s[k] = v;
+    s["wall_seconds"] = wall;
+    s["file_seconds"] = busy;
+    return s;
+}
+
+} // namespace
+
+std::string batch_report_json(const std::vector<BatchResult>& results, double wall_seconds) {
+    json files = json::array();
+    for (const auto& r : results) files.push_back(result_json(r));
+    json j;
+    j["version"] = AUTORIG_VERSION;
+    j["summary"] = summary_json(files, wall_seconds);
+    j["files"] = files;
+    return j.dump(2) + "\n";
+}
+
+std::string batch_report_csv(const std::vector<BatchResult>& results) {
+    auto esc = [](const std::string& s) {
+        if (s.find_first_of(",\"\n") == std::string::npos) return s;
+        std::string o = "\"";
+        for (char c : s) {
+            if (c == '"') o += '"';
+            o += c == '\n' ? ' ' : c;
+        }
+        return o + "\"";
+    };
+    std::ostringstream out;
+    out << "input,status,exit_code,output,error,seconds,vertices,triangles,components,joints,warnings\n";
+    for (const auto& r : results) {
+        const bool wrote = r.status == BatchStatus::Ok || r.status == BatchStatus::Skipped;
+        std::string warnings;
+        for (const auto& w : r.stats.warnings) warnings += (warnings.empty() ? "" : "; ") + w;
+        out << esc(r.item.input) << ',' << to_string(r.status) << ',' << r.exit_code << ','
+            << esc(wrote ? r.item.output : "") << ',' << esc(r.error) << ',' << r.seconds << ',' << r.stats.vertices
+            << ',' << r.stats.triangles << ',' << r.stats.components << ',' << r.stats.joints << ',' << esc(warnings)
+            << '\n';
+    }
+    return out.str();
+}
+
+std::string merge_batch_reports(const std::vector<std::string>& report_paths) {
+    json files = json::array();
+    double wall = 0;
+    for (const auto& p : report_paths) {
+        json j;
+        try {
+            j = json::parse(read_file(p, 256u << 20));
+        } catch (const InputError&) {
+            throw;
+        } catch (const std::exception& e) {
+            throw InputError(p + ": not a batch report (" + std::string(e.what()) + ")");
+        }
+        if (!j.is_object() || !j.contains("files") || !j["files"].is_array() || !j.contains("summary"))
+            throw InputError(p + ": not a batch report (no \"files\" array)");
+        for (const auto& f : j["files"]) {
+            if (!f.is_object() || !f.contains("input") || !f.contains("status") || !f.contains("seconds"))
+                throw InputError(p + ": a file entry lacks input/status/seconds");
+            files.push_back(f);
+        }
+        if (j["summary"].contains("wall_seconds")) wall = std::max(wall, j["summary"]["wall_seconds"].get<double>());
+    }
+    std::sort(files.begin(), files.end(),
+              [](const json& a, const json& b) { return a["input"].get<std::string>() < b["input"].get<std::string>(); });
+    json j;
+    j["version"] = AUTORIG_VERSION;
+    j["summary"] = summary_json(files, wall);
+    j["summary"]["merged_reports"] = report_paths.size();
+    j["files"] = files;
+    return j.dump(2) + "\n";
+}
+
+} // namespace autorig

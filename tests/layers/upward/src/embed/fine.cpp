@@ -1,0 +1,1 @@
+#include "autorig/core/upward.h"

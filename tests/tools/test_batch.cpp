@@ -1,0 +1,259 @@
+// autorig batch end to end: good, corrupt and unriggable files; incremental reruns;
+// --force; interruption; shards; determinism across -j.
+#include "test_util.h"
+
+#include "autorig/tools/batch.h"
+#include "autorig/io/gltf_export.h"
+
+#include <catch2/catch.hpp>
+#include <nlohmann/json.hpp>
+
+#include <chrono>
+#include <cstring>
+#include <map>
+#include <csignal>
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <sstream>
+#include <thread>
+
+namespace fs = std::filesystem;
+using namespace autorig;
+using namespace autorig::test;
+
+namespace {
+
+std::string slurp(const fs::path& p) {
+    std::ifstream in(p, std::ios::binary);
+    std::stringstream ss;
+    ss << in.rdbuf();
+    return ss.str();
+}
+
+// A folder with two good characters (one in a subfolder), a corrupt file and a flat
+// sheet (no inside, so it cannot be rigged).
+fs::path make_input_folder(const std::string& name) {
+    const fs::path root = fs::path(out(name));
+    fs::remove_all(root);
+    fs::create_directories(root / "sub");
+    fs::copy_file(data("characters/riggedfigure.obj"), root / "figure.obj");
+    fs::copy_file(data("pinocchio/meshes/human_male.obj"), root / "sub" / "male.obj");
+    fs::copy_file(std::string(AUTORIG_TESTS_DIR) + "/bad-inputs/garbage.stl", root / "sub" / "corrupt.stl");
+    std::ofstream sheet(root / "sheet.obj");
+    sheet << "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3\nf 1 3 4\n";
+    return root;
+}
+
+bool glb_complete(const fs::path& p) {
+    const std::string b = slurp(p);
+    if (b.size() < 12 || b.compare(0, 4, "glTF") != 0) return false;
+    std::uint32_t len;
+    std::memcpy(&len, b.data() + 8, 4);
+    return len == b.size();
+}
+
+std::size_t temp_files(const fs::path& dir) {
+    std::size_t n = 0;
+    for (auto& e : fs::recursive_directory_iterator(dir))
+        if (e.path().filename().string().find(".tmp-") != std::string::npos) ++n;
+    return n;
+}
+
+} // namespace
+
+TEST_CASE("batch: good files rigged, bad ones reported, exit 3, reruns skip, --force redoes") {
+    const fs::path in = make_input_folder("batch_in");
+    const fs::path outdir = fs::path(out("batch_out"));
+    fs::remove_all(outdir);
+    const std::string report = out("batch_report.json");
+    auto r = run_cli("batch " + quote(in.string()) + " -o " + quote(outdir.string()) + " -j2 -q --report " + quote(report), 300);
+    CHECK(r.exit_code == 3);
+    const auto j = nlohmann::json::parse(slurp(report));
+    REQUIRE(j["files"].size() == 4);
+    std::map<std::string, std::string> status;
+    for (const auto& f : j["files"]) status[fs::path(f["input"].get<std::string>()).filename().string()] = f["status"];
+    CHECK(status["figure.obj"] == "ok");
+    CHECK(status["male.obj"] == "ok");
+    CHECK(status["corrupt.stl"] == "failed");
+    CHECK(status["sheet.obj"] == "failed");
+    CHECK(j["summary"]["ok"] == 2);
+    CHECK(j["summary"]["failed"] == 2);
+    for (const auto& f : j["files"])
+        if (f["status"] == "failed") CHECK_FALSE(f["error"].get<std::string>().empty());
+    // Outputs mirror the tree and load back as rigs.
+    REQUIRE(fs::exists(outdir / "figure.glb"));
+    REQUIRE(fs::exists(outdir / "sub" / "male.glb"));
+    CHECK_FALSE(fs::exists(outdir / "sub" / "corrupt.glb"));
+    CHECK_FALSE(fs::exists(outdir / "sheet.glb"));
+    const Rig rig = load_rigged_gltf((outdir / "figure.glb").string());
+    CHECK(rig.skeleton.joints.size() > 10);
+
+    // Rerun: the two good files are skipped.
+    r = run_cli("batch " + quote(in.string()) + " -o " + quote(outdir.string()) + " -q --report " + quote(report), 300);
+    CHECK(r.exit_code == 3);
+    auto j2 = nlohmann::json::parse(slurp(report));
+    CHECK(j2["summary"]["skipped"] == 2);
+    CHECK(j2["summary"]["ok"] == 0);
+    // Changed options invalidate the stamp.
+    r = run_cli("batch " + quote(in.string()) + " -o " + quote(outdir.string()) +
+                    " -q --max-influences 3 --report " + quote(report), 300);
+    j2 = nlohmann::json::parse(slurp(report));
+    CHECK(j2["summary"]["ok"] == 2);
+    // --force redoes them.
+    r = run_cli("batch " + quote(in.string()) + " -o " + quote(outdir.string()) +
+                    " -q --max-influences 3 --force --report " + quote(report), 300);
+    j2 = nlohmann::json::parse(slurp(report));
+    CHECK(j2["summary"]["ok"] == 2);
+    CHECK(j2["summary"]["skipped"] == 0);
+}
+
+TEST_CASE("batch: editing a file the options name (penalty weights) re-rigs, an untouched one is skipped") {
+    const fs::path in = fs::path(out("batch_files_in"));
+    fs::remove_all(in);
+    fs::create_directories(in);
+    fs::copy_file(data("pinocchio/meshes/human_half_male.obj"), in / "half.obj");
+    const fs::path outdir = fs::path(out("batch_files_out"));
+    fs::remove_all(outdir);
+    const std::string weights = out("batch_weights.json");
+    auto write_weights = [&](double short_bones) {
+        std::ofstream w(weights);
+        w << "{\"format\": \"autorig-penalty-weights\", \"version\": 1, \"weights\": [" << short_bones
+          << ", 0.23, 0.07, 0.46, 0.14, 0.12, 0.72, 0.05, 0.33]}";
+    };
+    const std::string report = out("batch_files_report.json");
+    const std::string cmd = "batch " + quote(in.string()) + " -o " + quote(outdir.string()) + " -q --penalty-weights " +
+                            quote(weights) + " --report " + quote(report);
+    write_weights(0.27);
+    auto r = run_cli(cmd, 300);
+    REQUIRE(r.exit_code == 0);
+    CHECK(nlohmann::json::parse(slurp(report))["summary"]["ok"] == 1);
+    r = run_cli(cmd, 300);
+    CHECK(nlohmann::json::parse(slurp(report))["summary"]["skipped"] == 1);
+    // Same path, new content: the stamp no longer matches.
+    write_weights(0.30);
+    r = run_cli(cmd, 300);
+    REQUIRE(r.exit_code == 0);
+    const auto j = nlohmann::json::parse(slurp(report));
+    CHECK(j["summary"]["ok"] == 1);
+    CHECK(j["summary"]["skipped"] == 0);
+}
+
+TEST_CASE("batch: -j1 and -j2 outputs are byte-identical, shards cover every file once") {
+    const fs::path in = make_input_folder("batch_det_in");
+    const fs::path o1 = fs::path(out("batch_j1")), o2 = fs::path(out("batch_j2"));
+    fs::remove_all(o1);
+    fs::remove_all(o2);
+    run_cli("batch " + quote(in.string()) + " -o " + quote(o1.string()) + " -j1 -q", 300);
+    run_cli("batch " + quote(in.string()) + " -o " + quote(o2.string()) + " -j2 -q", 300);
+    for (const char* f : {"figure.glb", "sub/male.glb"}) {
+        INFO(f);
+        REQUIRE(fs::exists(o1 / f));
+        CHECK(slurp(o1 / f) == slurp(o2 / f));
+    }
+    std::multiset<std::string> seen;
+    std::vector<std::string> reports;
+    for (int k = 1; k <= 3; ++k) {
+        const std::string rep = out("shard" + std::to_string(k) + ".json");
+        run_cli("batch " + quote(in.string()) + " -o " + quote(out("batch_shard").c_str()) + " --shard " +
+                    std::to_string(k) + "/3 -q --force --report " + quote(rep),
+                300);
+        const auto report = nlohmann::json::parse(slurp(rep)); // keep it alive for the loop
+        for (const auto& f : report["files"]) seen.insert(f["input"].get<std::string>());
+        reports.push_back(quote(rep));
+    }
+    CHECK(seen.size() == 4);
+    for (const auto& s : seen) CHECK(seen.count(s) == 1);
+    const auto merged = run_cli("report merge " + reports[0] + " " + reports[1] + " " + reports[2]);
+    REQUIRE(merged.exit_code == 0);
+    CHECK(nlohmann::json::parse(merged.out)["summary"]["files"] == 4);
+}
+
+TEST_CASE("batch: an interrupted run leaves no partial output and a rerun completes it") {
+    const fs::path in = fs::path(out("batch_int_in"));
+    fs::remove_all(in);
+    fs::create_directories(in);
+    for (int i = 0; i < 6; ++i)
+        fs::copy_file(data("characters/cesiumman.obj"), in / ("c" + std::to_string(i) + ".obj"));
+    const fs::path outdir = fs::path(out("batch_int_out"));
+    fs::remove_all(outdir);
+    const std::string cmd = std::string(AUTORIG_CLI) + " batch " + quote(in.string()) + " -o " + quote(outdir.string()) +
+                            " -j2 -q >/dev/null 2>&1 & pid=$!; sleep 0.6; kill -INT $pid; wait $pid; echo $?";
+    FILE* p = ::popen(cmd.c_str(), "r");
+    REQUIRE(p);
+    char buf[64] = {0};
+    REQUIRE(std::fgets(buf, sizeof buf, p));
+    ::pclose(p);
+    const int code = std::atoi(buf);
+    CHECK((code == 130 || code == 0)); // 0 only if the machine finished all six within the delay
+    std::size_t done = 0;
+    if (fs::exists(outdir)) {
+        CHECK(temp_files(outdir) == 0);
+        for (auto& e : fs::recursive_directory_iterator(outdir))
+            if (e.path().extension() == ".glb") {
+                CHECK(glb_complete(e.path()));
+                ++done;
+            }
+    }
+    const auto r = run_cli("batch " + quote(in.string()) + " -o " + quote(outdir.string()) + " -q --json", 300);
+    CHECK(r.exit_code == 0);
+    std::size_t ok = 0, skipped = 0;
+    std::istringstream lines(r.out);
+    std::string line;
+    while (std::getline(lines, line)) {
+        const auto j = nlohmann::json::parse(line);
+        if (j["event"] == "summary") {
+            ok = j["ok"];
+            skipped = j["skipped"];
+        }
+    }
+    CHECK(skipped == done);
+    CHECK(ok + skipped == 6);
+}
+
+TEST_CASE("batch: sidecar and config options apply per file, bad sidecar is that file's failure") {
+    const fs::path in = fs::path(out("batch_cfg_in"));
+    fs::remove_all(in);
+    fs::create_directories(in / "quad");
+    fs::copy_file(data("characters/riggedfigure.obj"), in / "hero.obj");
+    fs::copy_file(data("characters/fox.obj"), in / "quad" / "fox.obj");
+    std::ofstream(in / "hero.rig.json") << R"({"max_influences": 2})";
+    const std::string cfg = out("batch_cfg.json");
+    std::ofstream(cfg) << R"({"rules": [{"match": "quad/*", "options": {"skeleton": "quadruped"}}]})";
+    const auto r = run_cli("batch " + quote(in.string()) + " -o " + quote(out("batch_cfg_out")) + " --config " + quote(cfg) +
+                           " --dump-config");
+    REQUIRE(r.exit_code == 0);
+    const auto j = nlohmann::json::parse(r.out);
+    REQUIRE(j.size() == 2);
+    for (const auto& f : j) {
+        if (f["input"].get<std::string>().find("fox") != std::string::npos) {
+            CHECK(f["options"]["skeleton"] == "quadruped");
+            CHECK(f["options"]["max_influences"] == 4);
+        } else {
+            CHECK(f["options"]["skeleton"] == "human");
+            CHECK(f["options"]["max_influences"] == 2);
+        }
+    }
+    std::ofstream(cfg) << R"({"rules": [{"match": "quad/*", "options": {"skeletn": "quadruped"}}]})";
+    const auto bad = run_cli("batch " + quote(in.string()) + " -o " + quote(out("batch_cfg_out")) + " --config " + quote(cfg));
+    CHECK(bad.exit_code == 2);
+    CHECK(bad.err.find("skeletn") != std::string::npos);
+}
+
+TEST_CASE("batch: a malformed sidecar fails only its own file") {
+    const fs::path in = fs::path(out("batch_sidecar_in"));
+    fs::remove_all(in);
+    fs::create_directories(in);
+    fs::copy_file(data("characters/riggedfigure.obj"), in / "a.obj");
+    fs::copy_file(data("characters/riggedfigure.obj"), in / "b.obj");
+    std::ofstream(in / "b.rig.json") << "{ not json";
+    const std::string rep = out("batch_sidecar.json");
+    const auto r = run_cli("batch " + quote(in.string()) + " -o " + quote(out("batch_sidecar_out")) + " -q --force --report " +
+                           quote(rep), 300);
+    CHECK(r.exit_code == 3);
+    const auto j = nlohmann::json::parse(slurp(rep));
+    REQUIRE(j["files"].size() == 2);
+    CHECK(j["files"][0]["status"] == "ok");
+    CHECK(j["files"][1]["status"] == "failed");
+    CHECK(j["files"][1]["error"].get<std::string>().find("b.rig.json") != std::string::npos);
+}
