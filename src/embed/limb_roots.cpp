@@ -199,7 +199,7 @@ std::vector<LimbRoot> find_limb_roots(const Points& V, const Triangles& F, const
                 hit = k;
         if (hit == 0) continue;
         // An arm's pivot sits over the humerus's head, out from the armpit; a leg's at the
-        // crotch (artists put it 0.02 of the height either side).
+        // crotch, where artists put the upper-leg joint give or take a little either way.
         const double want = arc[hit] - (arm ? options.pivot_offset * r : 0.0);
         std::size_t k = hit;
         while (k > 0 && arc[k] > want) --k;
@@ -209,9 +209,8 @@ std::vector<LimbRoot> find_limb_roots(const Points& V, const Triangles& F, const
         Vec3 at = pts[k];
         if (arm) {
             // An arm hanging more than 45 degrees meets the body at an armpit far below its
-            // shoulder (CesiumMan's arms lowered 40 degrees: upper arms 0.10 of the height
-            // low); its pivot also sits one half-thickness under the top of the surface
-            // above it. Half-thickness across the arm: the columns are vertical, and a
+            // shoulder, so its pivot also sits one half-thickness under the top of the
+            // surface above it. Half-thickness across the arm: the columns are vertical, and a
             // lowered arm's vertical chord is longer by 1 / cos of its angle.
             Vec3 along = Vec3::Zero();
             for (std::size_t q = 1; q < pts.size(); ++q)
@@ -225,9 +224,9 @@ std::vector<LimbRoot> find_limb_roots(const Points& V, const Triangles& F, const
                 at.y() = hi - r * flat;
         }
         // A leg's root sits between the body's front and back: the path's z is the first
-        // pass's, which the large spheres of the belly or buttocks pull either way
-        // (RiggedFigure's were 0.025 of its height forward). The middle of the chord along z
-        // through the root, in a thin horizontal slab of the triangles crossing its x.
+        // pass's, which the large spheres of the belly or buttocks pull either way. The
+        // middle of the chord along z through the root, in a thin horizontal slab of the
+        // triangles crossing its x.
         if (!arm) {
             // The leg's bins index the triangles by y already: only those near the slab.
             std::vector<Eigen::Index> band;
@@ -426,8 +425,8 @@ std::vector<ShapeJoint> find_limb_loops(const Points& V, const Triangles& F, con
             hi = hi.cwiseMax(q.tail<2>());
         }
         const Eigen::Vector2d mid = 0.5 * (lo + hi);
-        // Around the first pass's joint: the axis itself can pass outside a loop
-        // (RiggedFigure's elbow, from a root pinned high at the shoulder).
+        // Around the first pass's joint: the axis itself can pass outside a loop (an
+        // elbow's, when the root is pinned high at the shoulder).
         const Vec3 e = from - a;
         const Eigen::Vector2d inside(e.dot(u), e.dot(w));
         double radius = 0.0;

@@ -44,7 +44,7 @@ struct TemplateBuilder {
 };
 
 // Proportions: heights are fractions of the character's height with the feet at y = 0,
-// close to the artist skeletons of data/characters and Pinocchio's templates.
+// close to the artist skeletons of the shared characters and Pinocchio's templates.
 void human_arms(TemplateBuilder& b, const std::string& parent, double y0, double z0) {
     // Arms half-way between a T-pose and an A-pose (30 degrees down), so both embed.
     b.pair("UpperArm", parent, {0.10, y0, z0});
@@ -58,8 +58,8 @@ Skeleton human() {
     b.add("hips", "", {0, 0.47, 0}, true);
     b.add("spine", "hips", {0, 0.57, -0.005});
     b.add("chest", "spine", {0, 0.72, -0.01}, true);
-    // The skull base (engines' humanoid "Head"), about chin height: 0.79-0.84 in the shared
-    // artist rigs, ~0.87 anatomically (0.81 put the neck in the head's part).
+    // The skull base (engines' humanoid "Head"), about chin height: artists put it a little
+    // lower than anatomy does, and lower still puts the neck in the head's part.
     b.add("head", "chest", {0, 0.85, 0});
     b.add("headTop", "head", {0, 1.0, 0}, false, true);
     b.pair("UpperLeg", "hips", {0.06, 0.43, 0});

@@ -191,9 +191,9 @@ OrientationResult detect_orientation(const Points& V, const Triangles& F, const 
     const TriangleBVH bvh(V, F);
 
     // 1. Symmetry: left-right axis. Each sample's mirror distance counts up to `cap` and
-    //    the worst 10% not at all, so a prop held on one side (a sword, a shield: 10-25% of
-    //    the surface) weighs little; and the plane is sought near the centroid, which the
-    //    prop pulls aside (a sword in CesiumMan's right hand: 4 cm), by the least error.
+    //    the worst tenth not at all, so a prop held on one side (a sword, a shield) weighs
+    //    little; and the plane is sought near the centroid, which such a prop pulls aside,
+    //    by the least error.
     const double cap = 0.03;
     // `raw`, when given, keeps each sample's uncapped distance.
     auto mirror_error = [&](int a, double plane, std::size_t stride, std::vector<double>* raw = nullptr) {
@@ -266,7 +266,7 @@ OrientationResult detect_orientation(const Points& V, const Triangles& F, const 
     }
 
     // The body's proportions for the prior below come from the samples that mirror (a
-    // one-sided prop does not): a sword held forward made CesiumMan as long as it is tall.
+    // one-sided prop does not): a long prop held forward would make a biped look long.
     Vec3 body_ext = ext;
     {
         const std::vector<double>& d = mirrored[static_cast<std::size_t>(left)]; // samples 0, 2, 4, ...
@@ -386,10 +386,9 @@ OrientationResult detect_orientation(const Points& V, const Triangles& F, const 
         head_signal = (top_pos - top_neg) / H;
     }
     // Toes are decisive for upright characters; the head for long ones. A four-legged
-    // body's paws sit nearly under its shins (the Fox: 0.02 of its length ahead), and one
-    // paw off the ground (a front leg swung forward 20 degrees, as in a walk) leaves the
-    // lowest slab to the hind paws and puts the front paw among the shins: -0.22, which
-    // at the upright weight outvoted a head end 0.43 of the height higher.
+    // body's paws sit nearly under its shins, and a front leg swung forward in a stride
+    // puts its paw among the shins and turns the toe cue round: at the upright weight it
+    // would outvote a head end well above the tail.
     const double w_head = long_body ? 1.0 : 0.0;
     const double s = toe_signal * (long_body ? 1.0 : 4.0) + w_head * head_signal;
     bool forward_positive = s >= 0;

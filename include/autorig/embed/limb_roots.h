@@ -7,7 +7,7 @@
 // is the armpit, and the upper-arm joint (the shoulder pivot, as engines' humanoid rigs
 // name it) sits a little out from it. Up a leg, the surface beside the leg's axis on the
 // body's side is the leg's own until the legs meet: the crotch, where artists put the
-// upper-leg joint (within 0.02 of the height). Out along an arm, the forearm narrows to
+// upper-leg joint. Out along an arm, the forearm narrows to
 // the wrist and the hand widens past it: the wrist is where that widening starts. Up the
 // neck, the head widens the same way, and the head joint (the skull base) sits where the
 // neck has widened half-way into it. A leg that stands bent shows its knee as the corner
@@ -71,8 +71,8 @@ struct WristOptions {
     double forearm_from = 0.3;  ///< the forearm's narrowest is sought from here (fraction of elbow -> wrist)
     double min_widening = 1.25; ///< the hand must be at least this much wider than that
     /// The wrist: the first sample past the narrowest whose size has risen this share of the
-    /// way to the widest, near where the hand starts to widen (0.5 put it on the palm of
-    /// Pinocchio's human meshes; docs/quality.md has the measurements).
+    /// way to the widest, near where the hand starts to widen (a larger share puts it on the
+    /// palm of a hand that widens gradually).
     double fraction = 0.2;
 };
 
@@ -85,7 +85,7 @@ struct ShapeJoint {
 /// Wrists of the arms whose roots are in `roots` (find_limb_roots; legs are skipped), for
 /// chains root -> ... -> elbow -> wrist -> tip with one child each. The template's hand is
 /// a fixed share of the arm, so the first pass puts the wrist wherever the arm's length
-/// says; a long hand pushes it out onto the hand (RiggedFigure: 0.043 of the height). The
+/// says; a long hand pushes it out onto the hand. The
 /// shape shows it: along the axis from the elbow to the hand tip of `joints` (and `reach`
 /// beyond, until the surface ends), the limb's size in a thin slab across the axis (the
 /// longer of the surface's runs through the axis along two perpendicular directions, gaps
@@ -114,7 +114,7 @@ struct LoopOptions {
 /// straight arm's surface shows no elbow (no corner, no narrowing that holds across
 /// characters). A low-poly limb does: its only vertices between upper and lower part are
 /// the loop where the modeller let it bend, and artists put the joint at the loop's
-/// middle (RiggedFigure's elbows: within 0.004 of the height). For the limbs whose roots
+/// middle. For the limbs whose roots
 /// are in `roots`, chains root -> middle -> end with one child each (an arm's shoulder ->
 /// elbow -> wrist, a leg's hip -> knee -> ankle): of the distinct vertex positions within
 /// cap of the axis from the root's position to the end (its entry in `ends`, else its
@@ -151,9 +151,8 @@ struct KneeOptions {
 /// `from` to `to` of the way), the middle of the surface's runs through the first pass's
 /// leg (gaps up to `step` bridged), fitted by two segments meeting at one sample. The
 /// knee is that sample when the segments bend by at least min_bend degrees and fit at
-/// least 1 / max_residual times better than one straight line (CesiumMan's and
-/// RiggedFigure's legs bend by 25 degrees at the artist's knee; a straight or lumpy leg,
-/// an armoured one, is left out).
+/// least 1 / max_residual times better than one straight line (a leg standing slightly
+/// bent; a straight or lumpy leg, an armoured one, is left out).
 /// V  #V by 3 unit-box positions, F  #F by 3; templ: the skeleton; joints  #J by 3
 /// unit-box positions. Deterministic; O(#F) per leg plus the slab's triangles per step.
 std::vector<ShapeJoint> find_knees(const Points& V, const Triangles& F, const Skeleton& templ,
@@ -168,8 +167,8 @@ struct HeadOptions {
     double neck_from = 0.3;     ///< the neck's narrowest is sought from here (fraction of parent -> head)
     double min_widening = 1.25; ///< the head must be at least this much wider than the neck
     /// The head joint: the first sample above the narrowest whose size has risen this share
-    /// of the way to the widest. The skull base is above where the jaw leaves the neck:
-    /// CesiumMan's artist joint is at 0.36-0.53 of its rise (docs/quality.md).
+    /// of the way to the widest. The skull base is above where the jaw leaves the neck,
+    /// about half-way up the neck's rise into the head.
     double fraction = 0.5;
 };
 

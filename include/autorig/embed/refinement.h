@@ -10,8 +10,8 @@ namespace autorig {
 
 struct RefinementOptions {
     int iterations = 10;             ///< outer rounds (one global step, then one per bone)
-    /// Bones near the surface, off the medial surface. 3000 (was 15000) lowered the mean joint
-    /// error on every shared character, also held out (docs/learning.md).
+    /// Bones near the surface, off the medial surface. Tuned by leave-one-out over the
+    /// quality suite's characters (docs/learning.md); a stronger pull drags joints to side sheets.
     double surface_weight = 3000.0;
     double length_weight = 0.25;     ///< bones shorter than the template's
     double angle_weight = 2.0;       ///< bones turned away from the template's direction
