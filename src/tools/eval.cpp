@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <filesystem>
 #include <limits>
 #include <map>
 
@@ -201,6 +202,27 @@ Reference load_reference(const std::string& dir_and_name) {
         ref.joint_map.emplace_back(key, artist);
     }
     if (reference_parts(ref).empty()) throw InputError(map_path + ": maps no template joint to an artist joint");
+
+    // The height is measured along the character's up axis, which the folder's manifest
+    // records per character; a reference without one is taken as +Y up (glTF's convention).
+    const std::size_t slash = dir_and_name.find_last_of("/\\");
+    const std::string manifest_path =
+        (slash == std::string::npos ? std::string(".") : dir_and_name.substr(0, slash)) + "/manifest.json";
+    std::error_code ec;
+    if (std::filesystem::is_regular_file(manifest_path, ec)) {
+        const json m = read_json(manifest_path);
+        if (m.is_object() && m.contains("items") && m["items"].is_object() && m["items"].contains(ref.name)) {
+            const json& item = m["items"][ref.name];
+            if (item.is_object() && item.contains("up")) {
+                if (!item["up"].is_string()) throw InputError(manifest_path + ": " + ref.name + ": \"up\" is not a string");
+                try {
+                    ref.up = parse_axis(item["up"].get<std::string>());
+                } catch (const InputError& e) {
+                    throw InputError(manifest_path + ": " + ref.name + ": " + e.what());
+                }
+            }
+        }
+    }
     return ref;
 }
 
@@ -394,7 +416,8 @@ double part_agreement(const Skeleton& rig, const Weights& rig_weights, const Ref
 
 double reference_height(const Reference& reference) {
     if (reference.mesh.V.rows() == 0) return 0.0;
-    return reference.mesh.V.col(1).maxCoeff() - reference.mesh.V.col(1).minCoeff();
+    const Eigen::VectorXd h = reference.mesh.V * axis_vector(reference.up);
+    return h.maxCoeff() - h.minCoeff();
 }
 
 namespace {
@@ -483,7 +506,7 @@ EvalReport evaluate_rig(const Skeleton& rig, const Weights& rig_weights, const R
     EvalReport r;
     r.reference = ref.name;
     r.height = reference_height(ref);
-    if (!(r.height > 0.0)) throw InputError("eval " + ref.name + ": the reference mesh has no height along +Y");
+    if (!(r.height > 0.0)) throw InputError("eval " + ref.name + ": the reference mesh has no height along " + to_string(ref.up));
     if (rig.joints.empty()) throw InputError("eval " + ref.name + ": the rig has no joints");
     r.parts = part_metrics(rig, rig_weights, ref);
     r.rig_joints = static_cast<int>(rig.joints.size());

@@ -12,6 +12,8 @@
 #include <nlohmann/json.hpp>
 
 #include <cmath>
+#include <filesystem>
+#include <fstream>
 #include <string>
 
 using namespace autorig;
@@ -294,4 +296,47 @@ TEST_CASE("RiggedFigure from its raw OBJ and from its original glb: the issue's 
         CHECK(j["joint_error"]["mean"].get<double>() <= 0.04);
         CHECK(j["part_agreement"].get<double>() >= 0.65);
     }
+}
+TEST_CASE("the height is the reference's extent along the manifest's up axis") {
+    // A box 0.4 wide (X), 0.3 deep (Y) and 2 tall along Z: a Z-up character.
+    namespace fs = std::filesystem;
+    const std::string dir = out("eval_up_axis");
+    fs::remove_all(dir);
+    fs::create_directories(dir);
+    auto write = [&](const std::string& name, const std::string& text) {
+        std::ofstream(dir + "/" + name) << text;
+    };
+    std::string obj;
+    for (int i = 0; i < 8; ++i)
+        obj += "v " + std::to_string(i & 1 ? 0.4 : 0.0) + " " + std::to_string(i & 2 ? 0.3 : 0.0) + " " +
+               std::to_string(i & 4 ? 2.0 : 0.0) + "\n";
+    obj += "f 1 3 2\nf 2 3 4\nf 5 6 7\nf 6 8 7\nf 1 2 5\nf 2 6 5\nf 3 7 4\nf 4 7 8\nf 1 5 3\nf 3 5 7\nf 2 4 6\nf 4 8 6\n";
+    write("box.obj", obj);
+    write("box.joints.json", R"({"joints": [{"name": "root", "parent": -1, "position": [0.2, 0.15, 0.5]},
+                                           {"name": "top", "parent": 0, "position": [0.2, 0.15, 1.5]}]})");
+    std::string rows;
+    for (int i = 0; i < 8; ++i) rows += std::string(i ? "," : "") + (i & 4 ? "[[1, 1.0]]" : "[[0, 1.0]]");
+    write("box.weights.json", R"({"joint_names": ["root", "top"], "vertices": [)" + rows + "]}");
+    write("box.map.json", R"({"template": "human", "joints": {"hips": "root", "head": "top"}})");
+
+    // No manifest: +Y, the depth.
+    const Reference flat = load_reference(dir + "/box");
+    CHECK(flat.up == Axis::PosY);
+    CHECK(reference_height(flat) == Approx(0.3));
+
+    write("manifest.json", R"({"items": {"box": {"up": "Z"}, "other": {"up": "X"}}})");
+    const Reference tall = load_reference(dir + "/box");
+    CHECK(tall.up == Axis::PosZ);
+    CHECK(reference_height(tall) == Approx(2.0));
+    // A joint moved by 0.1 along X is 5 % of this height (it would read 33 % against the depth).
+    Skeleton rig = tall.skeleton;
+    rig.joints[0].name = "hips";
+    rig.joints[1].name = "head";
+    rig.joints[1].position.x() += 0.1;
+    const EvalReport r = evaluate_rig(rig, tall.weights, tall);
+    CHECK(r.height == Approx(2.0));
+    CHECK(r.max_error == Approx(0.05));
+
+    write("manifest.json", R"({"items": {"box": {"up": "sideways"}}})");
+    CHECK_THROWS_WITH(load_reference(dir + "/box"), Catch::Contains("manifest.json") && Catch::Contains("box"));
 }

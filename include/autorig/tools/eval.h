@@ -1,7 +1,7 @@
 #pragma once
 // Evaluation against an artist's rig (library side of `autorig eval`).
 //
-// Reference characters (data/characters/NAME.*): NAME.obj (bind-pose mesh), NAME.joints.json
+// Reference characters (DIR/NAME.*): NAME.obj (bind-pose mesh), NAME.joints.json
 // (artist joints), NAME.weights.json (artist skin weights in OBJ vertex order) and
 // NAME.map.json (for each joint of an autorig template, the artist joint that plays that
 // role, or null).
@@ -31,12 +31,13 @@
 
 namespace autorig {
 
-/// An artist-rigged character read from data/characters.
+/// An artist-rigged character read from its reference files.
 struct Reference {
     std::string name;          ///< NAME
     std::string template_name; ///< "human", "quadruped", ... (map.json "template")
     Mesh mesh;                 ///< NAME.obj: the bind-pose mesh, the artist's vertex order
     Skeleton skeleton;         ///< artist joints, SkeletonSpace::Mesh, parents first (file order)
+    Axis up = Axis::PosY;      ///< the mesh's up axis: the folder's manifest.json "items"/NAME/"up", else +Y
     std::vector<Eigen::Matrix4d> bind_matrices; ///< #joints bind-pose world matrices
     Weights weights;           ///< W  #mesh.V by #skeleton.joints, rows sum to 1
     /// map.json "joints" in file order: template joint name -> artist joint name ("" for null).
@@ -46,8 +47,9 @@ struct Reference {
     int artist_joint(const std::string& template_joint) const;
 };
 
-/// Reads dir_and_name + ".obj", ".joints.json", ".weights.json", ".map.json"
-/// (e.g. "data/characters/cesiumman"). Throws InputError naming the file for a missing
+/// Reads dir_and_name + ".obj", ".joints.json", ".weights.json", ".map.json", and the up
+/// axis from the folder's manifest.json when it has an entry for NAME
+/// (a path without the extension, e.g. "DIR/NAME"). Throws InputError naming the file for a missing
 /// or malformed file, unknown joint names, or weights whose row count differs from the
 /// OBJ's vertex count.
 Reference load_reference(const std::string& dir_and_name);
@@ -92,9 +94,9 @@ double part_agreement(const Skeleton& rig, const Weights& rig_weights, const Ref
 
 // ---------------------------------------------------------------------------------
 // Whole-rig evaluation (autorig eval, docs/eval.md). Distances are divided by the
-// reference's height: the extent of NAME.obj along +Y (the references are Y-up).
+// reference's height: the extent of NAME.obj along its up axis (Reference::up).
 
-/// Extent of the reference mesh along +Y.
+/// Extent of the reference mesh along Reference::up.
 double reference_height(const Reference& reference);
 
 /// RigNet's CD-J2J: the mean over the joints of A of the distance to the nearest joint
