@@ -1,8 +1,7 @@
 #include "autorig/io/animation_io.h"
 
-#include "autorig/core/file_util.h"
-
 #include "autorig/core/errors.h"
+#include "autorig/io/gltf_document.h"
 #include "autorig/io/mesh_io.h"
 
 #include <tiny_gltf.h>
@@ -12,7 +11,6 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
-#include <cstring>
 #include <filesystem>
 
 namespace autorig {
@@ -51,78 +49,13 @@ void check_frame(const std::string& path, const Points& P, Eigen::Index n) {
     if (!P.allFinite()) fail(path, "has a non-finite vertex coordinate");
 }
 
-// ---- glTF accessors --------------------------------------------------------------
-
-const unsigned char* accessor_data(const tinygltf::Model& m, const tinygltf::Accessor& a, std::size_t elem_size,
-                                   std::size_t& stride, const std::string& path) {
-    if (a.bufferView < 0 || a.bufferView >= static_cast<int>(m.bufferViews.size()))
-        fail(path, "accessor without a buffer view (sparse accessors are not supported)");
-    const auto& bv = m.bufferViews[a.bufferView];
-    if (bv.buffer < 0 || bv.buffer >= static_cast<int>(m.buffers.size())) fail(path, "buffer view without a buffer");
-    const auto& buf = m.buffers[bv.buffer];
-    stride = bv.byteStride ? bv.byteStride : elem_size;
-    const std::size_t start = bv.byteOffset + a.byteOffset;
-    if (a.count > 0 && start + stride * (a.count - 1) + elem_size > std::min(buf.data.size(), bv.byteOffset + bv.byteLength))
-        fail(path, "accessor runs past its buffer");
-    return buf.data.data() + start;
-}
-
-Points read_vec3(const tinygltf::Model& m, int index, const std::string& path) {
-    if (index < 0 || index >= static_cast<int>(m.accessors.size())) fail(path, "bad accessor index");
-    const auto& a = m.accessors[index];
-    if (a.type != TINYGLTF_TYPE_VEC3 || a.componentType != TINYGLTF_COMPONENT_TYPE_FLOAT)
-        fail(path, "positions must be FLOAT VEC3");
-    std::size_t stride = 0;
-    const unsigned char* d = accessor_data(m, a, 12, stride, path);
-    Points P(static_cast<Eigen::Index>(a.count), 3);
-    for (std::size_t i = 0; i < a.count; ++i) {
-        float f[3];
-        std::memcpy(f, d + i * stride, 12);
-        P.row(i) << f[0], f[1], f[2];
-    }
+// Positions of accessor `index` as #count by 3 points.
+Points read_points(const GltfDocument& doc, int index) {
+    const std::vector<double> p = doc.read(index, 3);
+    Points P(static_cast<Eigen::Index>(p.size() / 3), 3);
+    for (Eigen::Index i = 0; i < P.rows(); ++i)
+        P.row(i) << p[3 * std::size_t(i)], p[3 * std::size_t(i) + 1], p[3 * std::size_t(i) + 2];
     return P;
-}
-
-std::vector<double> read_scalars(const tinygltf::Model& m, int index, const std::string& path) {
-    if (index < 0 || index >= static_cast<int>(m.accessors.size())) fail(path, "bad accessor index");
-    const auto& a = m.accessors[index];
-    const int comps = tinygltf::GetNumComponentsInType(a.type);
-    if (comps != 1 || a.componentType != TINYGLTF_COMPONENT_TYPE_FLOAT) fail(path, "animation data must be FLOAT SCALAR");
-    std::size_t stride = 0;
-    const unsigned char* d = accessor_data(m, a, 4, stride, path);
-    std::vector<double> out(a.count);
-    for (std::size_t i = 0; i < a.count; ++i) {
-        float f;
-        std::memcpy(&f, d + i * stride, 4);
-        out[i] = f;
-    }
-    return out;
-}
-
-std::vector<int> read_indices(const tinygltf::Model& m, const tinygltf::Primitive& p, std::size_t nverts,
-                              const std::string& path) {
-    std::vector<int> idx;
-    if (p.indices < 0) {
-        for (std::size_t i = 0; i < nverts; ++i) idx.push_back(static_cast<int>(i));
-        return idx;
-    }
-    const auto& a = m.accessors.at(p.indices);
-    std::size_t size = 0;
-    if (a.componentType == TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE) size = 1;
-    else if (a.componentType == TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT) size = 2;
-    else if (a.componentType == TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT) size = 4;
-    else fail(path, "indices must be unsigned integers");
-    std::size_t stride = 0;
-    const unsigned char* d = accessor_data(m, a, size, stride, path);
-    for (std::size_t i = 0; i < a.count; ++i) {
-        std::uint32_t v = 0;
-        if (size == 1) v = d[i * stride];
-        else if (size == 2) { std::uint16_t s; std::memcpy(&s, d + i * stride, 2); v = s; }
-        else std::memcpy(&v, d + i * stride, 4);
-        if (v >= nverts) fail(path, "index " + std::to_string(v) + " out of range");
-        idx.push_back(static_cast<int>(v));
-    }
-    return idx;
 }
 
 /// Base positions, triangles and per-target displacements of all triangle primitives.
@@ -132,7 +65,7 @@ struct GltfMeshData {
     std::vector<Points> targets;
 };
 
-GltfMeshData read_mesh(const tinygltf::Model& model, const tinygltf::Mesh& mesh, const std::string& path) {
+GltfMeshData read_mesh(const GltfDocument& doc, const tinygltf::Mesh& mesh) {
     GltfMeshData out;
     std::vector<Points> parts;
     std::vector<std::vector<Points>> part_targets;
@@ -143,22 +76,22 @@ GltfMeshData read_mesh(const tinygltf::Model& model, const tinygltf::Mesh& mesh,
         if (prim.mode != TINYGLTF_MODE_TRIANGLES && prim.mode != -1) continue;
         auto it = prim.attributes.find("POSITION");
         if (it == prim.attributes.end()) continue;
-        Points P = read_vec3(model, it->second, path);
-        const std::vector<int> idx = read_indices(model, prim, static_cast<std::size_t>(P.rows()), path);
-        for (int v : idx) tris.push_back(v + static_cast<int>(offset));
+        Points P = read_points(doc, it->second);
+        for (std::size_t v : doc.corners(prim, static_cast<std::size_t>(P.rows())))
+            tris.push_back(static_cast<int>(v) + static_cast<int>(offset));
         std::vector<Points> tg;
         for (const auto& t : prim.targets) {
             auto pit = t.find("POSITION");
-            tg.push_back(pit == t.end() ? Points(Points::Zero(P.rows(), 3)) : read_vec3(model, pit->second, path));
-            if (tg.back().rows() != P.rows()) fail(path, "morph target size differs from its primitive");
+            tg.push_back(pit == t.end() ? Points(Points::Zero(P.rows(), 3)) : read_points(doc, pit->second));
+            if (tg.back().rows() != P.rows()) doc.fail("morph target size differs from its primitive");
         }
         if (ntargets == std::string::npos) ntargets = tg.size();
-        else if (ntargets != tg.size()) fail(path, "primitives of the mesh have different morph target counts");
+        else if (ntargets != tg.size()) doc.fail("primitives of the mesh have different morph target counts");
         offset += P.rows();
         parts.push_back(std::move(P));
         part_targets.push_back(std::move(tg));
     }
-    if (parts.empty()) fail(path, "mesh '" + mesh.name + "' has no triangle primitive with positions");
+    if (parts.empty()) doc.fail("mesh '" + mesh.name + "' has no triangle primitive with positions");
     out.V.resize(offset, 3);
     Eigen::Index r = 0;
     for (const auto& P : parts) {
@@ -217,32 +150,9 @@ AnimatedMesh load_frame_sequence(const std::vector<std::string>& files, const st
 }
 
 AnimatedMesh load_animated_gltf(const std::string& path) {
-    // Untrusted input: bounded size and nesting, and no file access beyond this file
-    // (tinygltf's default callbacks would shell-expand paths and read any URI).
-    const std::string bytes = read_file(path, (std::size_t(1) << 31) - 1);
-    const bool binary = bytes.size() >= 20 && bytes.compare(0, 4, "glTF") == 0;
-    if (binary) {
-        std::uint32_t json_len = 0;
-        std::memcpy(&json_len, bytes.data() + 12, 4);
-        check_json_nesting(path, bytes.data() + 20, std::min<std::size_t>(json_len, bytes.size() - 20));
-    } else {
-        check_json_nesting(path, bytes.data(), bytes.size());
-    }
-    tinygltf::TinyGLTF loader;
-    loader.SetFsCallbacks(tinygltf::FsCallbacks{
-        [](const std::string&, void*) { return false; }, [](const std::string& p, void*) { return p; },
-        [](std::vector<unsigned char>*, std::string* err, const std::string& p, void*) {
-            if (err) *err += "external file '" + p + "' not read (embed buffers in the .glb or as data: URIs)";
-            return false;
-        },
-        [](std::string*, const std::string&, const std::vector<unsigned char>&, void*) { return false; }, nullptr});
-    tinygltf::Model model;
-    std::string err, warn;
-    const bool ok =
-        binary ? loader.LoadBinaryFromMemory(&model, &err, &warn, reinterpret_cast<const unsigned char*>(bytes.data()),
-                                             static_cast<unsigned int>(bytes.size()), "")
-               : loader.LoadASCIIFromString(&model, &err, &warn, bytes.data(), static_cast<unsigned int>(bytes.size()), "");
-    if (!ok) fail(path, "cannot read glTF: " + (err.empty() ? std::string("unknown error") : err.substr(0, err.find('\n'))));
+    // The file must be self-contained (GLB or data: URIs).
+    const GltfDocument doc(path, GltfFileAccess::None);
+    const tinygltf::Model& model = doc.model();
     AnimatedMesh a;
     int morph_mesh = -1;
     for (std::size_t i = 0; i < model.meshes.size() && morph_mesh < 0; ++i)
@@ -252,7 +162,7 @@ AnimatedMesh load_animated_gltf(const std::string& path) {
                 break;
             }
     if (morph_mesh >= 0) {
-        const GltfMeshData md = read_mesh(model, model.meshes[morph_mesh], path);
+        const GltfMeshData md = read_mesh(doc, model.meshes[morph_mesh]);
         a.rest.V = md.V;
         a.rest.F = md.F;
         a.rest.source = path;
@@ -263,9 +173,11 @@ AnimatedMesh load_animated_gltf(const std::string& path) {
                 if (ch.target_path != "weights" || ch.target_node < 0 ||
                     ch.target_node >= static_cast<int>(model.nodes.size()) || model.nodes[ch.target_node].mesh != morph_mesh)
                     continue;
-                const auto& smp = anim.samplers.at(ch.sampler);
-                const std::vector<double> times = read_scalars(model, smp.input, path);
-                const std::vector<double> values = read_scalars(model, smp.output, path);
+                if (ch.sampler < 0 || std::size_t(ch.sampler) >= anim.samplers.size())
+                    doc.fail("animation channel without sampler");
+                const auto& smp = anim.samplers[std::size_t(ch.sampler)];
+                const std::vector<double> times = doc.read(smp.input, 1);
+                const std::vector<double> values = doc.read(smp.output, 1);
                 const bool cubic = smp.interpolation == "CUBICSPLINE";
                 const std::size_t per_key = nt * (cubic ? 3 : 1);
                 if (values.size() != times.size() * per_key) fail(path, "morph weight animation has the wrong output size");
@@ -295,7 +207,7 @@ AnimatedMesh load_animated_gltf(const std::string& path) {
     } else {
         if (model.meshes.size() < 2) fail(path, "no morph targets and fewer than two meshes: no animation to decompose");
         for (std::size_t i = 0; i < model.meshes.size(); ++i) {
-            const GltfMeshData md = read_mesh(model, model.meshes[i], path);
+            const GltfMeshData md = read_mesh(doc, model.meshes[i]);
             if (i == 0) {
                 a.rest.V = md.V;
                 a.rest.F = md.F;

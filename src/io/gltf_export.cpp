@@ -4,14 +4,13 @@
 
 #include "autorig/core/errors.h"
 #include "autorig/core/file_util.h"
+#include "autorig/io/gltf_document.h"
 
 #include <tiny_gltf.h>
 
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
-#include <cstring>
-#include <functional>
 #include <map>
 #include <sstream>
 
@@ -334,7 +333,9 @@ void save_gltf(const std::string& path, const Rig& rig, const GltfExportOptions&
         if (groups[g].empty()) continue;
         tinygltf::Mesh gmesh;
         gmesh.name = g == 0 ? "mesh" : "ground";
-        for (const auto& [m, faces] : groups[g]) {
+        for (const auto& group : groups[g]) {
+            const int m = group.first;
+            const auto& faces = group.second; // a named reference: lambdas may not capture bindings before C++20
             tinygltf::Primitive prim = g == 0 ? proto : ground_proto;
             auto add_indices = [&](auto zero, int component_type) {
                 std::vector<decltype(zero)> idx;
@@ -492,116 +493,6 @@ void save_gltf(const std::string& path, const Rig& rig, const GltfExportOptions&
 // ===================================================================================
 namespace {
 
-struct Reader {
-    const tinygltf::Model& m;
-    const std::string& path;
-
-    [[noreturn]] void fail(const std::string& what) const { throw InputError(path + ": " + what); }
-
-    const tinygltf::Accessor& accessor(int index) const {
-        if (index < 0 || std::size_t(index) >= m.accessors.size()) fail("accessor index out of range");
-        return m.accessors[std::size_t(index)];
-    }
-
-    static int components(int type) {
-        switch (type) {
-        case TINYGLTF_TYPE_SCALAR: return 1;
-        case TINYGLTF_TYPE_VEC2: return 2;
-        case TINYGLTF_TYPE_VEC3: return 3;
-        case TINYGLTF_TYPE_VEC4: return 4;
-        case TINYGLTF_TYPE_MAT4: return 16;
-        default: return 0;
-        }
-    }
-
-    // All values of an accessor as doubles (normalized integers mapped to [0,1]).
-    std::vector<double> read(int index, int expect_components) const {
-        const auto& acc = accessor(index);
-        const int nc = components(acc.type);
-        if (nc != expect_components) fail("accessor " + std::to_string(index) + " has the wrong type");
-        if (acc.bufferView < 0) {
-            // All zeros by the spec (sparse is not supported); bound the count, since
-            // no buffer vouches for it.
-            if (acc.count > (std::size_t(1) << 24)) fail("accessor " + std::to_string(index) + " has no data");
-            return std::vector<double>(acc.count * std::size_t(nc), 0.0);
-        }
-        if (std::size_t(acc.bufferView) >= m.bufferViews.size()) fail("bufferView index out of range");
-        const auto& view = m.bufferViews[std::size_t(acc.bufferView)];
-        if (view.buffer < 0 || std::size_t(view.buffer) >= m.buffers.size()) fail("buffer index out of range");
-        const auto& data = m.buffers[std::size_t(view.buffer)].data;
-        const int csize = tinygltf::GetComponentSizeInBytes(std::uint32_t(acc.componentType));
-        if (csize <= 0) fail("accessor " + std::to_string(index) + " has an invalid component type");
-        const std::size_t elem = std::size_t(csize) * std::size_t(nc);
-        const std::size_t stride = view.byteStride ? view.byteStride : elem;
-        // Bounds before allocating: counts in a hostile file can be anything.
-        if (stride < elem || view.byteOffset > data.size() || view.byteLength > data.size() - view.byteOffset ||
-            acc.byteOffset > view.byteLength)
-            fail("accessor " + std::to_string(index) + " runs past its buffer");
-        const std::size_t room = view.byteLength - acc.byteOffset;
-        if (acc.count > 0 && (room < elem || (acc.count - 1) > (room - elem) / stride))
-            fail("accessor " + std::to_string(index) + " runs past its buffer");
-        const std::size_t start = view.byteOffset + acc.byteOffset;
-        std::vector<double> out(acc.count * std::size_t(nc), 0.0);
-        for (std::size_t i = 0; i < acc.count; ++i) {
-            const unsigned char* p = data.data() + start + stride * i;
-            for (int c = 0; c < nc; ++c) {
-                const unsigned char* q = p + std::size_t(c) * std::size_t(csize);
-                double v = 0;
-                switch (acc.componentType) {
-                case TINYGLTF_COMPONENT_TYPE_FLOAT: { float f; std::memcpy(&f, q, 4); v = f; break; }
-                case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE: v = *q; if (acc.normalized) v /= 255.0; break;
-                case TINYGLTF_COMPONENT_TYPE_BYTE: v = double(*reinterpret_cast<const signed char*>(q)); if (acc.normalized) v = std::max(v / 127.0, -1.0); break;
-                case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: { std::uint16_t s; std::memcpy(&s, q, 2); v = s; if (acc.normalized) v /= 65535.0; break; }
-                case TINYGLTF_COMPONENT_TYPE_SHORT: { std::int16_t s; std::memcpy(&s, q, 2); v = s; if (acc.normalized) v = std::max(v / 32767.0, -1.0); break; }
-                case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT: { std::uint32_t s; std::memcpy(&s, q, 4); v = s; break; }
-                default: fail("accessor " + std::to_string(index) + " has an unsupported component type");
-                }
-                out[i * std::size_t(nc) + std::size_t(c)] = v;
-            }
-        }
-        return out;
-    }
-};
-
-Eigen::Matrix4d node_local(const tinygltf::Node& n) {
-    Eigen::Matrix4d M = Eigen::Matrix4d::Identity();
-    if (n.matrix.size() == 16) {
-        for (int c = 0; c < 4; ++c)
-            for (int r = 0; r < 4; ++r) M(r, c) = n.matrix[std::size_t(c * 4 + r)];
-        return M;
-    }
-    Eigen::Vector3d t = Vec3::Zero(), s = Vec3::Ones();
-    Eigen::Quaterniond q = Eigen::Quaterniond::Identity();
-    if (n.translation.size() == 3) t = Vec3(n.translation[0], n.translation[1], n.translation[2]);
-    if (n.scale.size() == 3) s = Vec3(n.scale[0], n.scale[1], n.scale[2]);
-    if (n.rotation.size() == 4) q = Eigen::Quaterniond(n.rotation[3], n.rotation[0], n.rotation[1], n.rotation[2]).normalized();
-    M.block<3, 3>(0, 0) = q.toRotationMatrix() * s.asDiagonal();
-    M.block<3, 1>(0, 3) = t;
-    return M;
-}
-
-bool keep_image_bytes(tinygltf::Image* image, const int, std::string*, std::string*, int, int,
-                      const unsigned char* bytes, int size, void*) {
-    // Keep the encoded bytes: we only copy textures through, never decode them.
-    image->image.assign(bytes, bytes + size);
-    image->as_is = true;
-    if (size >= 4 && bytes[0] == 0x89 && bytes[1] == 'P') image->mimeType = "image/png";
-    else if (size >= 2 && bytes[0] == 0xFF && bytes[1] == 0xD8) image->mimeType = "image/jpeg";
-    return true;
-}
-
-// Rigged files are self-contained; external URIs are refused (docs/security.md).
-bool no_file_exists(const std::string&, void*) { return false; }
-std::string keep_path(const std::string& p, void*) { return p; }
-bool no_read(std::vector<unsigned char>*, std::string* err, const std::string& p, void*) {
-    if (err) *err = "external file reference refused: " + p;
-    return false;
-}
-bool no_write(std::string* err, const std::string&, const std::vector<unsigned char>&, void*) {
-    if (err) *err = "writing refused";
-    return false;
-}
-
 const tinygltf::Value* member(const tinygltf::Value& v, const char* key) {
     if (!v.IsObject() || !v.Has(key)) return nullptr;
     return &v.Get(key);
@@ -610,90 +501,47 @@ const tinygltf::Value* member(const tinygltf::Value& v, const char* key) {
 } // namespace
 
 Rig load_rigged_gltf(const std::string& path) {
-    // tinygltf takes 32-bit sizes and converts extras recursively: bound both first.
-    const std::string bytes = read_file(path, (std::size_t(1) << 31) - 1);
-    if (bytes.size() >= 20 && bytes.compare(0, 4, "glTF") == 0) {
-        std::uint32_t json_len = 0;
-        std::memcpy(&json_len, bytes.data() + 12, 4);
-        check_json_nesting(path, bytes.data() + 20, std::min<std::size_t>(json_len, bytes.size() - 20));
-    } else {
-        check_json_nesting(path, bytes.data(), bytes.size());
-    }
-    tinygltf::TinyGLTF loader;
-    loader.SetImageLoader(keep_image_bytes, nullptr);
-    loader.SetFsCallbacks(tinygltf::FsCallbacks{no_file_exists, keep_path, no_read, no_write, nullptr});
-    tinygltf::Model model;
-    std::string err, warn;
-    const auto* data = reinterpret_cast<const unsigned char*>(bytes.data());
-    bool ok;
-    if (bytes.size() >= 4 && bytes.compare(0, 4, "glTF") == 0)
-        ok = loader.LoadBinaryFromMemory(&model, &err, &warn, data, unsigned(bytes.size()), "");
-    else
-        ok = loader.LoadASCIIFromString(&model, &err, &warn, bytes.data(), unsigned(bytes.size()), "");
-    if (!ok) {
-        std::string msg = err.empty() ? "not a readable glTF file" : err;
-        std::replace(msg.begin(), msg.end(), '\n', ' ');
-        throw InputError(path + ": " + msg);
-    }
-    Reader rd{model, path};
+    // Rigged files are self-contained: no external files (docs/security.md).
+    const GltfDocument doc(path, GltfFileAccess::None);
+    const tinygltf::Model& model = doc.model();
 
-    // Parents of every node, and world matrices from the default scene.
+    // Parents of every node, and world matrices of all of them: a node that no walk from
+    // the roots reaches lies on a cycle.
     const std::size_t nn = model.nodes.size();
-    std::vector<int> parent(nn, -1);
+    const std::vector<int> parent = doc.node_parents();
+    std::vector<int> roots;
     for (std::size_t i = 0; i < nn; ++i)
-        for (int c : model.nodes[i].children) {
-            if (c < 0 || std::size_t(c) >= nn || parent[std::size_t(c)] != -1) rd.fail("invalid node hierarchy");
-            parent[std::size_t(c)] = int(i);
-        }
-    std::vector<Eigen::Matrix4d> world(nn, Eigen::Matrix4d::Identity());
-    std::vector<int> state(nn, 0);
-    // World matrix of node i, iteratively (deep hierarchies must not overflow the stack).
-    auto world_of = [&](int i) -> const Eigen::Matrix4d& {
-        std::vector<int> chain;
-        for (int n = i; n >= 0 && state[std::size_t(n)] != 2; n = parent[std::size_t(n)]) {
-            if (state[std::size_t(n)] == 1) rd.fail("cycle in the node hierarchy");
-            state[std::size_t(n)] = 1;
-            chain.push_back(n);
-        }
-        for (auto it = chain.rbegin(); it != chain.rend(); ++it) {
-            const int n = *it, p = parent[std::size_t(n)];
-            const Eigen::Matrix4d local = node_local(model.nodes[std::size_t(n)]);
-            world[std::size_t(n)] = p < 0 ? local : Eigen::Matrix4d(world[std::size_t(p)] * local);
-            state[std::size_t(n)] = 2;
-        }
-        return world[std::size_t(i)];
-    };
+        if (parent[i] < 0) roots.push_back(int(i));
+    const GltfNodes nodes = doc.walk(roots);
+    if (std::find(nodes.reached.begin(), nodes.reached.end(), char(0)) != nodes.reached.end())
+        doc.fail("cycle in the node hierarchy");
 
     int mesh_node = -1;
     for (std::size_t i = 0; i < nn; ++i)
         if (model.nodes[i].mesh >= 0 && model.nodes[i].skin >= 0) { mesh_node = int(i); break; }
-    if (mesh_node < 0) rd.fail("no skinned mesh");
+    if (mesh_node < 0) doc.fail("no skinned mesh");
     const auto& mnode = model.nodes[std::size_t(mesh_node)];
     if (std::size_t(mnode.mesh) >= model.meshes.size() || std::size_t(mnode.skin) >= model.skins.size())
-        rd.fail("skinned mesh node refers to a missing mesh or skin");
+        doc.fail("skinned mesh node refers to a missing mesh or skin");
     const tinygltf::Skin& skin = model.skins[std::size_t(mnode.skin)];
     const int nj = int(skin.joints.size());
-    if (nj == 0) rd.fail("skin without joints");
+    if (nj == 0) doc.fail("skin without joints");
 
     Rig rig;
     // --- skeleton: skin joints sorted parents first (by depth, then skin order) -------
     std::vector<int> skin_index_of(nn, -1);
     for (int j = 0; j < nj; ++j) {
         const int n = skin.joints[std::size_t(j)];
-        if (n < 0 || std::size_t(n) >= nn) rd.fail("skin joint out of range");
+        if (n < 0 || std::size_t(n) >= nn) doc.fail("skin joint out of range");
         skin_index_of[std::size_t(n)] = j;
     }
+    // The node hierarchy has no cycle (above), so neither has the joints' one.
     std::vector<int> jparent(static_cast<std::size_t>(nj), -1), depth(std::size_t(nj), 0);
     for (int j = 0; j < nj; ++j) {
         int p = parent[std::size_t(skin.joints[std::size_t(j)])];
-        for (std::size_t steps = 0; p >= 0 && skin_index_of[std::size_t(p)] < 0; ++steps) {
-            if (steps > nn) rd.fail("cycle in the node hierarchy");
-            p = parent[std::size_t(p)];
-        }
+        while (p >= 0 && skin_index_of[std::size_t(p)] < 0) p = parent[std::size_t(p)];
         jparent[std::size_t(j)] = p >= 0 ? skin_index_of[std::size_t(p)] : -1;
-        for (int q = jparent[std::size_t(j)]; q >= 0; q = jparent[std::size_t(q)]) {
-            if (++depth[std::size_t(j)] > nj) rd.fail("cycle in the skin joints");
-        }
+        for (int q = jparent[std::size_t(j)]; q >= 0; q = jparent[std::size_t(q)]) ++depth[std::size_t(j)];
     }
     // Keep the skin's order when it is already parents first (ours always is);
     // otherwise sort by depth, which is parents first too.
@@ -707,21 +555,14 @@ Rig load_rigged_gltf(const std::string& path) {
     for (int i = 0; i < nj; ++i) new_index[std::size_t(order[std::size_t(i)])] = i;
 
     std::vector<Eigen::Matrix4d> bind(static_cast<std::size_t>(nj));
-    std::vector<double> ibm;
+    std::vector<Eigen::Matrix4d> ibm;
     if (skin.inverseBindMatrices >= 0) {
-        ibm = rd.read(skin.inverseBindMatrices, 16);
-        if (ibm.size() != std::size_t(nj) * 16) rd.fail("inverseBindMatrices count differs from the joint count");
+        ibm = doc.read_matrices(skin.inverseBindMatrices);
+        if (ibm.size() != std::size_t(nj)) doc.fail("inverseBindMatrices count differs from the joint count");
     }
-    for (int j = 0; j < nj; ++j) {
-        if (!ibm.empty()) {
-            Eigen::Matrix4d M;
-            for (int c = 0; c < 4; ++c)
-                for (int r = 0; r < 4; ++r) M(r, c) = ibm[std::size_t(j) * 16 + std::size_t(c * 4 + r)];
-            bind[std::size_t(j)] = M.inverse();
-        } else {
-            bind[std::size_t(j)] = world_of(skin.joints[std::size_t(j)]);
-        }
-    }
+    for (int j = 0; j < nj; ++j)
+        bind[std::size_t(j)] = ibm.empty() ? nodes.world[std::size_t(skin.joints[std::size_t(j)])]
+                                           : Eigen::Matrix4d(ibm[std::size_t(j)].inverse());
 
     // Frame and joint flags stored by save_gltf.
     const tinygltf::Value* ar = member(model.asset.extras, "autorig");
@@ -761,7 +602,7 @@ Rig load_rigged_gltf(const std::string& path) {
         jt.name = model.nodes[std::size_t(skin.joints[std::size_t(j)])].name;
         jt.parent = jparent[std::size_t(j)] < 0 ? -1 : new_index[std::size_t(jparent[std::size_t(j)])];
         const Vec3 c = bind[std::size_t(j)].block<3, 1>(0, 3);
-        if (!c.allFinite()) rd.fail("joint '" + jt.name + "' has a singular or non-finite bind matrix");
+        if (!c.allFinite()) doc.fail("joint '" + jt.name + "' has a singular or non-finite bind matrix");
         jt.position = Rt * c;
         if (sk_joints) {
             const auto& o = sk_joints->Get(j);
@@ -778,7 +619,7 @@ Rig load_rigged_gltf(const std::string& path) {
         }
     }
     for (int j = 1; j < nj; ++j)
-        if (rig.skeleton.joints[std::size_t(j)].parent < 0) rd.fail("skin joints have more than one root");
+        if (rig.skeleton.joints[std::size_t(j)].parent < 0) doc.fail("skin joints have more than one root");
 
     // --- mesh: primitives sharing a POSITION accessor share vertices ---------------
     // Then the ground: unskinned mesh nodes whose primitives read the skinned mesh's
@@ -801,24 +642,24 @@ Rig load_rigged_gltf(const std::string& path) {
         const auto pit = prim.attributes.find("POSITION");
         if (pit == prim.attributes.end()) {
             if (is_ground) continue;
-            rd.fail("primitive without POSITION");
+            doc.fail("primitive without POSITION");
         }
         int base;
         const auto known = offset_of_position.find(pit->second);
         if (is_ground && known == offset_of_position.end()) continue;
-        const std::size_t count = rd.accessor(pit->second).count;
+        const std::size_t count = doc.count(pit->second);
         if (known != offset_of_position.end()) {
             base = known->second;
         } else {
             base = int(V.size() / 3);
             offset_of_position[pit->second] = base;
-            const auto p = rd.read(pit->second, 3);
+            const auto p = doc.read(pit->second, 3);
             V.insert(V.end(), p.begin(), p.end());
             auto attr = [&](const char* name, int nc, std::vector<double>& dst, bool& all) {
                 const auto it = prim.attributes.find(name);
                 if (it == prim.attributes.end()) { all = false; dst.resize(V.size() / 3 * std::size_t(nc), 0.0); return; }
-                const auto a = rd.read(it->second, nc);
-                if (a.size() != count * std::size_t(nc)) rd.fail(std::string(name) + " count differs from POSITION");
+                const auto a = doc.read(it->second, nc);
+                if (a.size() != count * std::size_t(nc)) doc.fail(std::string(name) + " count differs from POSITION");
                 dst.insert(dst.end(), a.begin(), a.end());
             };
             attr("NORMAL", 3, N, any_normals);
@@ -828,15 +669,15 @@ Rig load_rigged_gltf(const std::string& path) {
                 const auto jt = prim.attributes.find("JOINTS_" + std::to_string(s));
                 const auto wt = prim.attributes.find("WEIGHTS_" + std::to_string(s));
                 if (jt == prim.attributes.end() || wt == prim.attributes.end()) continue;
-                const auto js = rd.read(jt->second, 4), ws = rd.read(wt->second, 4);
-                if (js.size() != count * 4 || ws.size() != count * 4) rd.fail("JOINTS/WEIGHTS count differs from POSITION");
+                const auto js = doc.read(jt->second, 4), ws = doc.read(wt->second, 4);
+                if (js.size() != count * 4 || ws.size() != count * 4) doc.fail("JOINTS/WEIGHTS count differs from POSITION");
                 for (std::size_t v = 0; v < count; ++v)
                     for (int c = 0; c < 4; ++c) {
                         const double w = ws[v * 4 + std::size_t(c)];
                         if (w == 0) continue;
                         const double jd = js[v * 4 + std::size_t(c)];
                         if (!(jd >= 0 && jd < double(nj)) || !std::isfinite(w) || w < 0)
-                            rd.fail("invalid joint index or weight");
+                            doc.fail("invalid joint index or weight");
                         const int j = int(jd);
                         infl[std::size_t(base) + v].push_back({new_index[std::size_t(j)], w});
                     }
@@ -846,46 +687,21 @@ Rig load_rigged_gltf(const std::string& path) {
         if (prim.material >= 0 && std::size_t(prim.material) < model.materials.size()) {
             auto it = material_of.find(prim.material);
             if (it == material_of.end()) {
-                const auto& src = model.materials[std::size_t(prim.material)];
-                Material m;
-                m.name = src.name;
-                const auto& bc = src.pbrMetallicRoughness.baseColorFactor;
-                if (bc.size() == 4) m.base_color = Eigen::Vector4d(bc[0], bc[1], bc[2], bc[3]);
-                m.metallic = src.pbrMetallicRoughness.metallicFactor;
-                m.roughness = src.pbrMetallicRoughness.roughnessFactor;
-                m.double_sided = src.doubleSided;
-                const int ti = src.pbrMetallicRoughness.baseColorTexture.index;
-                if (ti >= 0 && std::size_t(ti) < model.textures.size()) {
-                    const int si = model.textures[std::size_t(ti)].source;
-                    if (si >= 0 && std::size_t(si) < model.images.size()) {
-                        m.base_color_image = model.images[std::size_t(si)].image;
-                        m.base_color_mime = model.images[std::size_t(si)].mimeType;
-                    }
-                }
-                rig.mesh.materials.push_back(m);
+                rig.mesh.materials.push_back(doc.material(prim.material));
                 it = material_of.emplace(prim.material, int(rig.mesh.materials.size()) - 1).first;
             }
             mat = it->second;
         }
-        std::vector<double> idx;
-        if (prim.indices >= 0) {
-            idx = rd.read(prim.indices, 1);
-        } else {
-            idx.resize(count);
-            for (std::size_t i = 0; i < count; ++i) idx[i] = double(i);
-        }
-        if (idx.size() % 3 != 0) rd.fail("triangle index count is not a multiple of 3");
-        for (double x : idx) {
-            if (x < 0 || x >= double(count)) rd.fail("vertex index out of range");
-            F.push_back(base + int(x));
-        }
+        const std::vector<std::size_t> idx = doc.corners(prim, count);
+        if (idx.size() % 3 != 0) doc.fail("triangle index count is not a multiple of 3");
+        for (std::size_t x : idx) F.push_back(base + int(x));
         FM.insert(FM.end(), idx.size() / 3, mat);
         face_ground.insert(face_ground.end(), idx.size() / 3, char(is_ground));
     }
     const Eigen::Index nv = Eigen::Index(V.size() / 3);
-    if (nv == 0 || F.empty()) rd.fail("skinned mesh has no triangles");
+    if (nv == 0 || F.empty()) doc.fail("skinned mesh has no triangles");
     if (!std::all_of(V.begin(), V.end(), [](double x) { return std::isfinite(x); }))
-        rd.fail("non-finite vertex position");
+        doc.fail("non-finite vertex position");
     rig.mesh.source = path;
     rig.mesh.V.resize(nv, 3);
     for (Eigen::Index i = 0; i < nv; ++i) rig.mesh.V.row(i) = (Rt * Vec3(V[std::size_t(i) * 3], V[std::size_t(i) * 3 + 1], V[std::size_t(i) * 3 + 2])).transpose();
@@ -915,7 +731,7 @@ Rig load_rigged_gltf(const std::string& path) {
     std::vector<Eigen::Triplet<double>> trips;
     for (Eigen::Index v = 0; v < nv; ++v) {
         auto& row = infl[std::size_t(v)];
-        if (row.empty()) rd.fail("vertex " + std::to_string(v) + " has no skin weights");
+        if (row.empty()) doc.fail("vertex " + std::to_string(v) + " has no skin weights");
         double sum = 0;
         for (const auto& [j, w] : row) sum += w;
         for (const auto& [j, w] : row) trips.emplace_back(int(v), j, w / sum);
@@ -938,8 +754,7 @@ Rig load_rigged_gltf(const std::string& path) {
     std::vector<Vec3> rest_t(static_cast<std::size_t>(nj));
     std::vector<Eigen::Quaterniond> rest_r(static_cast<std::size_t>(nj));
     for (int j = 0; j < nj; ++j) {
-        const auto& node = model.nodes[std::size_t(skin.joints[std::size_t(j)])];
-        const Eigen::Matrix4d L = node_local(node);
+        const Eigen::Matrix4d L = doc.local_matrix(skin.joints[std::size_t(j)]);
         rest_t[std::size_t(new_index[std::size_t(j)])] = L.block<3, 1>(0, 3);
         rest_r[std::size_t(new_index[std::size_t(j)])] = Eigen::Quaterniond(Eigen::Matrix3d(L.block<3, 3>(0, 0))).normalized();
     }
@@ -948,14 +763,14 @@ Rig load_rigged_gltf(const std::string& path) {
         clip.name = anim.name;
         std::vector<double> times;
         for (const auto& ch : anim.channels) {
-            if (ch.sampler < 0 || std::size_t(ch.sampler) >= anim.samplers.size()) rd.fail("animation channel without sampler");
+            if (ch.sampler < 0 || std::size_t(ch.sampler) >= anim.samplers.size()) doc.fail("animation channel without sampler");
             if (ch.target_node < 0 || std::size_t(ch.target_node) >= nn || skin_index_of[std::size_t(ch.target_node)] < 0) continue;
-            times = rd.read(anim.samplers[std::size_t(ch.sampler)].input, 1);
+            times = doc.read(anim.samplers[std::size_t(ch.sampler)].input, 1);
             break;
         }
         if (times.empty()) continue;
         for (std::size_t f = 1; f < times.size(); ++f)
-            if (!(times[f] > times[f - 1])) rd.fail("animation '" + anim.name + "' times are not increasing");
+            if (!(times[f] > times[f - 1])) doc.fail("animation '" + anim.name + "' times are not increasing");
         const std::size_t nf = times.size();
         clip.times = times;
         clip.rotations.assign(nf, rest_r);
@@ -968,10 +783,10 @@ Rig load_rigged_gltf(const std::string& path) {
             const auto& smp = anim.samplers[std::size_t(ch.sampler)];
             const bool rot = ch.target_path == "rotation";
             if (!rot && ch.target_path != "translation") continue;
-            const auto in = rd.read(smp.input, 1);
-            const auto out = rd.read(smp.output, rot ? 4 : 3);
+            const auto in = doc.read(smp.input, 1);
+            const auto out = doc.read(smp.output, rot ? 4 : 3);
             const std::size_t per = smp.interpolation == "CUBICSPLINE" ? 3 : 1;
-            if (in.empty() || out.size() != in.size() * per * (rot ? 4 : 3)) rd.fail("animation sampler sizes differ");
+            if (in.empty() || out.size() != in.size() * per * (rot ? 4 : 3)) doc.fail("animation sampler sizes differ");
             auto value = [&](std::size_t i) -> std::vector<double> {
                 const std::size_t nc = rot ? 4 : 3, k = i * per + (per == 3 ? 1 : 0);
                 return std::vector<double>(out.begin() + std::ptrdiff_t(k * nc), out.begin() + std::ptrdiff_t((k + 1) * nc));

@@ -2,6 +2,7 @@
 
 #include "autorig/core/errors.h"
 #include "autorig/core/file_util.h"
+#include "autorig/io/gltf_document.h"
 
 #include <OpenMesh/Core/IO/IOManager.hh>
 #include <OpenMesh/Core/IO/importer/BaseImporter.hh>
@@ -41,11 +42,8 @@ std::string lower_extension(const std::string& path) {
 
 [[noreturn]] void fail(const std::string& path, const std::string& why) { throw InputError(path + ": " + why); }
 
-// Limits for untrusted input (docs/security.md). tinygltf takes sizes as unsigned int,
-// so 2 GiB is also the most it can be handed safely.
+// Limit for untrusted input (docs/security.md), the same as for glTF (gltf_document.cpp).
 constexpr std::size_t kMaxMeshBytes = (std::size_t(1) << 31) - 1;
-// An accessor without a bufferView is all zeros and costs nothing on disk: bound it.
-constexpr std::size_t kMaxZeroAccessorValues = std::size_t(1) << 24;
 
 
 // ---------------------------------------------------------------------------------------------
@@ -372,15 +370,14 @@ HeaderCounts check_counts_against_size(const std::string& path, const std::strin
 }
 
 // ---------------------------------------------------------------------------------------------
-// OBJ without OpenMesh's stream machinery (which spends about 480 instructions per byte: 6 ms
-// for a 150 KB demo mesh, 0.15 s at 100k triangles). It makes exactly the importer calls
-// OpenMesh 9's OBJ reader makes for the files it understands: two passes (vertex data,
-// then faces), positions, normals and texture coordinates rounded to float, negative
-// indices counted from the lines seen so far, a corner's texture coordinate and normal
-// set on its vertex even when the face is dropped, repeated corners removed, faces of
-// fewer than three corners skipped. Anything it is not sure to read the same way (a
-// number that is not plain decimal, an out-of-range value, a malformed corner, old Mac
-// line ends, control characters) makes it give up, and OpenMesh reads the file instead.
+// OBJ without OpenMesh's stream machinery, which is slow per byte read. It makes exactly
+// the importer calls OpenMesh 9's OBJ reader makes for the files it understands: two passes
+// (vertex data, then faces), positions, normals and texture coordinates rounded to float,
+// negative indices counted from the lines seen so far, a corner's texture coordinate and
+// normal set on its vertex even when the face is dropped, repeated corners removed, faces
+// of fewer than three corners skipped. Anything it is not sure to read the same way (a
+// number that is not plain decimal, an out-of-range value, a malformed corner, old Mac line
+// ends, control characters) makes it give up, and OpenMesh reads the file instead.
 namespace obj {
 
 bool is_space(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\n'; }
@@ -667,310 +664,16 @@ Mesh load_with_openmesh(const std::string& path, const std::string& ext, const L
 }
 
 // ---------------------------------------------------------------------------------------------
-// glTF through tinygltf, with file access confined to the input's folder.
-struct FsContext {
-    fs::path base;
-    bool allow_external = false;
-    std::size_t max_bytes = 0;
-    std::string refused;
-};
-
-bool inside_base(const fs::path& base, const fs::path& file);
-
-// tinygltf asks whether a file exists before reading it: refuse here already, so that
-// the message says "outside the input's folder" rather than "not found".
-bool fs_exists(const std::string& name, void* user) {
-    auto* ctx = static_cast<FsContext*>(user);
-    // tinygltf also probes the bare URI; a relative one means relative to the input's folder.
-    const fs::path abs = fs::path(name).is_relative() ? ctx->base / name : fs::path(name);
-    if (!ctx->allow_external && !inside_base(ctx->base, abs)) {
-        if (ctx->refused.empty()) ctx->refused = name;
-        return false;
-    }
-    std::error_code ec;
-    return fs::exists(abs, ec);
-}
-
-// Never shell-expand (tinygltf's default uses wordexp). tinygltf joins every URI to the
-// base folder, so an absolute URI arrives as BASE + "/" + "/abs/path": give back the
-// absolute path, so that confinement sees where it really points.
-std::string fs_expand(const std::string& p, void* user) {
-    const auto* ctx = static_cast<const FsContext*>(user);
-    const std::string prefix = ctx->base.string() + "/";
-    if (p.size() > prefix.size() && p.compare(0, prefix.size(), prefix) == 0 && p[prefix.size()] == '/')
-        return p.substr(prefix.size());
-    return p;
-}
-
-bool inside_base(const fs::path& base, const fs::path& file) {
-    std::error_code ec;
-    const fs::path b = fs::weakly_canonical(base, ec);
-    const fs::path f = fs::weakly_canonical(file, ec);
-    auto bi = b.begin(), fi = f.begin();
-    for (; bi != b.end(); ++bi, ++fi)
-        if (fi == f.end() || *bi != *fi) return false;
-    return true;
-}
-
-bool fs_read(std::vector<unsigned char>* out, std::string* err, const std::string& name, void* user) {
-    auto* ctx = static_cast<FsContext*>(user);
-    const std::string path = fs::path(name).is_relative() ? (ctx->base / name).string() : name;
-    if (!ctx->allow_external && !inside_base(ctx->base, path)) {
-        ctx->refused = path;
-        if (err) *err += "refused to read '" + path + "' outside the input's folder (use --allow-external-uris)";
-        return false;
-    }
-    std::error_code ec;
-    if (!fs::is_regular_file(path, ec)) {
-        if (err) *err += "cannot read '" + path + "'";
-        return false;
-    }
-    const auto size = fs::file_size(path, ec);
-    if (ec || (ctx->max_bytes && size > ctx->max_bytes)) {
-        if (err) *err += "'" + path + "' is too large";
-        return false;
-    }
-    std::FILE* f = std::fopen(path.c_str(), "rb");
-    if (!f) return false;
-    out->resize(static_cast<std::size_t>(size));
-    const std::size_t got = size ? std::fread(out->data(), 1, out->size(), f) : 0;
-    std::fclose(f);
-    return got == out->size();
-}
-
-bool fs_write(std::string* err, const std::string&, const std::vector<unsigned char>&, void*) {
-    if (err) *err = "writing is disabled while loading";
-    return false;
-}
-
-// Keep encoded image bytes as they are; we only pass them through to the output.
-bool keep_image_bytes(tinygltf::Image* image, const int, std::string*, std::string*, int, int,
-                      const unsigned char* bytes, int size, void*) {
-    if (size > 0) image->image.assign(bytes, bytes + size);
-    image->as_is = true;
-    return true;
-}
-
-void check_glb_header(const std::string& path, const std::string& data) {
-    if (data.size() < 20) fail(path, "truncated GLB (" + std::to_string(data.size()) + " bytes)");
-    std::uint32_t magic, version, length, chunk_len, chunk_type;
-    std::memcpy(&magic, data.data(), 4);
-    std::memcpy(&version, data.data() + 4, 4);
-    std::memcpy(&length, data.data() + 8, 4);
-    std::memcpy(&chunk_len, data.data() + 12, 4);
-    std::memcpy(&chunk_type, data.data() + 16, 4);
-    if (magic != 0x46546C67u) fail(path, "not a GLB file (bad magic)");
-    if (version != 2) fail(path, "unsupported GLB version " + std::to_string(version));
-    if (length > data.size())
-        fail(path, "GLB header length " + std::to_string(length) + " is past the end of the file (" +
-                       std::to_string(data.size()) + " bytes)");
-    if (chunk_type != 0x4E4F534Au) fail(path, "GLB first chunk is not JSON");
-    if (20ull + chunk_len > length) fail(path, "GLB JSON chunk length is past the end of the file");
-    std::size_t off = 20 + ((chunk_len + 3u) & ~3u);
-    if (off + 8 <= length) {
-        std::uint32_t bin_len;
-        std::memcpy(&bin_len, data.data() + off, 4);
-        if (off + 8ull + bin_len > length) fail(path, "GLB binary chunk length is past the end of the file");
-    }
-}
-
-Eigen::Matrix4d node_local_matrix(const tinygltf::Node& n) {
-    Eigen::Matrix4d m = Eigen::Matrix4d::Identity();
-    if (n.matrix.size() == 16) {
-        for (int c = 0; c < 4; ++c)
-            for (int r = 0; r < 4; ++r) m(r, c) = n.matrix[static_cast<std::size_t>(c * 4 + r)];
-        return m;
-    }
-    Eigen::Affine3d a = Eigen::Affine3d::Identity();
-    if (n.translation.size() == 3) a.translate(Vec3(n.translation[0], n.translation[1], n.translation[2]));
-    if (n.rotation.size() == 4) {
-        Eigen::Quaterniond q(n.rotation[3], n.rotation[0], n.rotation[1], n.rotation[2]);
-        if (q.norm() > 0) a.rotate(q.normalized());
-    }
-    if (n.scale.size() == 3) a.scale(Vec3(n.scale[0], n.scale[1], n.scale[2]));
-    return a.matrix();
-}
-
-// Reads accessor `index` as doubles, n components per element, with every range checked.
-std::vector<double> read_accessor(const std::string& path, const tinygltf::Model& model, int index, int want_components,
-                                  std::size_t* count_out) {
-    if (index < 0 || index >= static_cast<int>(model.accessors.size()))
-        fail(path, "accessor " + std::to_string(index) + " does not exist");
-    const auto& acc = model.accessors[static_cast<std::size_t>(index)];
-    const int comps = tinygltf::GetNumComponentsInType(static_cast<std::uint32_t>(acc.type));
-    const int csize = tinygltf::GetComponentSizeInBytes(static_cast<std::uint32_t>(acc.componentType));
-    if (comps <= 0 || csize <= 0) fail(path, "accessor " + std::to_string(index) + " has an invalid type");
-    if (want_components > 0 && comps != want_components)
-        fail(path, "accessor " + std::to_string(index) + " has " + std::to_string(comps) + " components, expected " +
-                       std::to_string(want_components));
-    if (acc.sparse.isSparse) fail(path, "sparse accessors are not supported (accessor " + std::to_string(index) + ")");
-    const std::size_t count = acc.count;
-    std::vector<double> out;
-    *count_out = count;
-    if (acc.bufferView < 0) { // all zeros by the spec
-        if (count > kMaxZeroAccessorValues / static_cast<std::size_t>(comps))
-            fail(path, "accessor " + std::to_string(index) + " claims " + std::to_string(count) +
-                           " elements without any data (refused)");
-        out.assign(count * static_cast<std::size_t>(comps), 0.0);
-        return out;
-    }
-    if (acc.bufferView >= static_cast<int>(model.bufferViews.size()))
-        fail(path, "accessor " + std::to_string(index) + " refers to a missing bufferView");
-    const auto& view = model.bufferViews[static_cast<std::size_t>(acc.bufferView)];
-    if (view.buffer < 0 || view.buffer >= static_cast<int>(model.buffers.size()))
-        fail(path, "bufferView refers to a missing buffer");
-    const auto& buf = model.buffers[static_cast<std::size_t>(view.buffer)].data;
-    const std::size_t elem = static_cast<std::size_t>(comps) * static_cast<std::size_t>(csize);
-    const std::size_t stride = view.byteStride ? view.byteStride : elem;
-    const std::size_t start = view.byteOffset + acc.byteOffset;
-    // Every element takes at least one byte, so this bounds count before any product
-    // of it can overflow.
-    if (count > buf.size() || start > buf.size() || view.byteOffset > buf.size() || stride > 4096)
-        fail(path, "accessor " + std::to_string(index) + " (count " + std::to_string(count) +
-                       ") reaches past the end of its buffer");
-    if (count > 0) {
-        const unsigned long long last = static_cast<unsigned long long>(start) +
-                                        static_cast<unsigned long long>(stride) * (count - 1) + elem;
-        if (last > view.byteOffset + view.byteLength || last > buf.size())
-            fail(path, "accessor " + std::to_string(index) + " (count " + std::to_string(count) +
-                           ") reaches past the end of its buffer");
-    }
-    out.resize(count * static_cast<std::size_t>(comps));
-    for (std::size_t i = 0; i < count; ++i) {
-        const unsigned char* p = buf.data() + start + i * stride;
-        for (int c = 0; c < comps; ++c) {
-            const unsigned char* q = p + static_cast<std::size_t>(c) * static_cast<std::size_t>(csize);
-            double v = 0;
-            switch (acc.componentType) {
-            case TINYGLTF_COMPONENT_TYPE_FLOAT: { float f; std::memcpy(&f, q, 4); v = f; break; }
-            case TINYGLTF_COMPONENT_TYPE_DOUBLE: { std::memcpy(&v, q, 8); break; }
-            case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT: { std::uint32_t u; std::memcpy(&u, q, 4); v = u; break; }
-            case TINYGLTF_COMPONENT_TYPE_INT: { std::int32_t u; std::memcpy(&u, q, 4); v = u; break; }
-            case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: {
-                std::uint16_t u; std::memcpy(&u, q, 2); v = acc.normalized ? u / 65535.0 : u; break; }
-            case TINYGLTF_COMPONENT_TYPE_SHORT: {
-                std::int16_t u; std::memcpy(&u, q, 2); v = acc.normalized ? std::max(u / 32767.0, -1.0) : u; break; }
-            case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE: { v = acc.normalized ? *q / 255.0 : *q; break; }
-            case TINYGLTF_COMPONENT_TYPE_BYTE: {
-                auto s = static_cast<std::int8_t>(*q); v = acc.normalized ? std::max(s / 127.0, -1.0) : s; break; }
-            default: fail(path, "accessor " + std::to_string(index) + " has an unknown component type");
-            }
-            out[i * static_cast<std::size_t>(comps) + static_cast<std::size_t>(c)] = v;
-        }
-    }
-    return out;
-}
-
-Mesh load_gltf(const std::string& path, const std::string& ext, const LoadOptions& options) {
-    const std::string data = read_file(path, kMaxMeshBytes);
-    if (data.empty()) fail(path, "empty file");
-    if (ext == "glb") {
-        check_glb_header(path, data);
-        std::uint32_t json_len;
-        std::memcpy(&json_len, data.data() + 12, 4);
-        check_json_nesting(path, data.data() + 20, json_len);
-    } else {
-        check_json_nesting(path, data.data(), data.size());
-    }
-    FsContext ctx;
-    ctx.base = fs::absolute(fs::path(path)).parent_path();
-    ctx.allow_external = options.allow_external_uris;
-    ctx.max_bytes = 1ull << 31;
-    tinygltf::TinyGLTF loader;
-    tinygltf::FsCallbacks cb{&fs_exists, &fs_expand, &fs_read, &fs_write, &ctx};
-    loader.SetFsCallbacks(cb);
-    loader.SetImageLoader(&keep_image_bytes, nullptr);
-    tinygltf::Model model;
-    std::string err, warn;
-    bool ok = false;
-    const std::string base_dir = ctx.base.string();
-    try {
-        if (ext == "glb")
-            ok = loader.LoadBinaryFromMemory(&model, &err, &warn, reinterpret_cast<const unsigned char*>(data.data()),
-                                             static_cast<unsigned int>(data.size()), base_dir);
-        else
-            ok = loader.LoadASCIIFromString(&model, &err, &warn, data.data(), static_cast<unsigned int>(data.size()),
-                                            base_dir);
-    } catch (const std::bad_alloc&) {
-        fail(path, "out of memory while parsing glTF (corrupt sizes?)");
-    } catch (const std::exception& e) {
-        fail(path, std::string("invalid glTF: ") + e.what());
-    }
-    if (!ctx.refused.empty())
-        fail(path, "buffer or image URI '" + ctx.refused +
-                       "' points outside the input's folder (refused; use --allow-external-uris)");
-    if (!ok) {
-        std::string msg = err.empty() ? "invalid glTF" : err;
-        std::replace(msg.begin(), msg.end(), '\n', ' ');
-        while (!msg.empty() && msg.back() == ' ') msg.pop_back();
-        fail(path, msg);
-    }
-
-    // Materials.
+// glTF: every triangle primitive of the default scene, placed by its node.
+Mesh load_gltf(const std::string& path, const LoadOptions& options) {
+    const GltfDocument doc(path, options.allow_external_uris ? GltfFileAccess::Anywhere : GltfFileAccess::InputFolder);
+    const tinygltf::Model& model = doc.model();
     Mesh mesh;
     mesh.source = path;
-    for (const auto& m : model.materials) {
-        Material mat;
-        mat.name = m.name;
-        const auto& pbr = m.pbrMetallicRoughness;
-        if (pbr.baseColorFactor.size() == 4)
-            mat.base_color = Eigen::Vector4d(pbr.baseColorFactor[0], pbr.baseColorFactor[1], pbr.baseColorFactor[2],
-                                             pbr.baseColorFactor[3]);
-        mat.metallic = pbr.metallicFactor;
-        mat.roughness = pbr.roughnessFactor;
-        mat.double_sided = m.doubleSided;
-        const int tex = pbr.baseColorTexture.index;
-        if (tex >= 0 && tex < static_cast<int>(model.textures.size())) {
-            const int src = model.textures[static_cast<std::size_t>(tex)].source;
-            if (src >= 0 && src < static_cast<int>(model.images.size())) {
-                const auto& img = model.images[static_cast<std::size_t>(src)];
-                mat.base_color_image = img.image;
-                mat.base_color_mime = img.mimeType;
-                if (mat.base_color_mime.empty()) {
-                    const auto& b = img.image;
-                    if (b.size() > 4 && b[0] == 0x89 && b[1] == 'P') mat.base_color_mime = "image/png";
-                    else if (b.size() > 2 && b[0] == 0xFF && b[1] == 0xD8) mat.base_color_mime = "image/jpeg";
-                }
-                if (mat.base_color_mime.empty()) mat.base_color_image.clear();
-            }
-        }
-        mesh.materials.push_back(std::move(mat));
-    }
+    for (std::size_t m = 0; m < model.materials.size(); ++m) mesh.materials.push_back(doc.material(static_cast<int>(m)));
 
-    // Walk the default scene without recursion; a node reached twice means a cycle.
-    std::vector<int> roots;
-    if (!model.scenes.empty()) {
-        const int s = model.defaultScene >= 0 && model.defaultScene < static_cast<int>(model.scenes.size())
-                          ? model.defaultScene
-                          : 0;
-        roots = model.scenes[static_cast<std::size_t>(s)].nodes;
-    } else {
-        std::vector<char> is_child(model.nodes.size(), 0);
-        for (const auto& n : model.nodes)
-            for (int c : n.children)
-                if (c >= 0 && c < static_cast<int>(model.nodes.size())) is_child[static_cast<std::size_t>(c)] = 1;
-        for (std::size_t i = 0; i < model.nodes.size(); ++i)
-            if (!is_child[i]) roots.push_back(static_cast<int>(i));
-    }
+    const GltfNodes nodes = doc.walk(doc.scene_roots());
     const std::size_t n_nodes = model.nodes.size();
-    std::vector<Eigen::Matrix4d, Eigen::aligned_allocator<Eigen::Matrix4d>> world(n_nodes);
-    std::vector<char> seen(n_nodes, 0);
-    std::vector<int> order;
-    std::vector<std::pair<int, int>> stack; // node, parent
-    for (auto it = roots.rbegin(); it != roots.rend(); ++it) stack.emplace_back(*it, -1);
-    while (!stack.empty()) {
-        auto [n, parent] = stack.back();
-        stack.pop_back();
-        if (n < 0 || n >= static_cast<int>(n_nodes)) fail(path, "scene refers to missing node " + std::to_string(n));
-        if (seen[static_cast<std::size_t>(n)]) fail(path, "node graph has a cycle or a shared node (node " + std::to_string(n) + ")");
-        seen[static_cast<std::size_t>(n)] = 1;
-        const auto& node = model.nodes[static_cast<std::size_t>(n)];
-        const Eigen::Matrix4d local = node_local_matrix(node);
-        world[static_cast<std::size_t>(n)] = parent < 0 ? local : Eigen::Matrix4d(world[static_cast<std::size_t>(parent)] * local);
-        order.push_back(n);
-        for (auto c = node.children.rbegin(); c != node.children.rend(); ++c) stack.emplace_back(*c, n);
-    }
-
     std::vector<Vec3> P, N;
     std::vector<Eigen::Vector2d> T;
     std::map<std::array<int, 3>, int> shared_vertices; // accessors -> first vertex of their first placement
@@ -978,25 +681,22 @@ Mesh load_gltf(const std::string& path, const std::string& ext, const LoadOption
     std::vector<int> tri_mat;
     bool any_normal = false, any_uv = false;
     bool all_normal = true, all_uv = true;
-    for (int n : order) {
+    for (int n : nodes.order) {
         const auto& node = model.nodes[static_cast<std::size_t>(n)];
         if (node.mesh < 0) continue;
         if (node.mesh >= static_cast<int>(model.meshes.size())) fail(path, "node refers to missing mesh");
-        Eigen::Matrix4d M = world[static_cast<std::size_t>(n)];
+        Eigen::Matrix4d M = nodes.world[static_cast<std::size_t>(n)];
         // A skinned mesh is posed by its joints, not its node: use the bind pose of the first joint.
         if (node.skin >= 0 && node.skin < static_cast<int>(model.skins.size())) {
             const auto& skin = model.skins[static_cast<std::size_t>(node.skin)];
             if (!skin.joints.empty() && skin.joints[0] >= 0 && skin.joints[0] < static_cast<int>(n_nodes) &&
-                seen[static_cast<std::size_t>(skin.joints[0])]) {
+                nodes.reached[static_cast<std::size_t>(skin.joints[0])]) {
                 Eigen::Matrix4d ibm = Eigen::Matrix4d::Identity();
                 if (skin.inverseBindMatrices >= 0) {
-                    std::size_t cnt = 0;
-                    auto m = read_accessor(path, model, skin.inverseBindMatrices, 16, &cnt);
-                    if (cnt > 0)
-                        for (int c = 0; c < 4; ++c)
-                            for (int r = 0; r < 4; ++r) ibm(r, c) = m[static_cast<std::size_t>(c * 4 + r)];
+                    const auto m = doc.read_matrices(skin.inverseBindMatrices);
+                    if (!m.empty()) ibm = m[0];
                 }
-                M = world[static_cast<std::size_t>(skin.joints[0])] * ibm;
+                M = nodes.world[static_cast<std::size_t>(skin.joints[0])] * ibm;
             }
         }
         const Eigen::Matrix3d L = M.topLeftCorner<3, 3>();
@@ -1009,8 +709,8 @@ Mesh load_gltf(const std::string& path, const std::string& ext, const LoadOption
                 continue; // points and lines carry no surface
             auto pos_it = prim.attributes.find("POSITION");
             if (pos_it == prim.attributes.end()) continue;
-            std::size_t nv = 0;
-            const auto pos = read_accessor(path, model, pos_it->second, 3, &nv);
+            const auto pos = doc.read(pos_it->second, 3);
+            const std::size_t nv = pos.size() / 3;
             const auto nit = prim.attributes.find("NORMAL");
             const auto tit = prim.attributes.find("TEXCOORD_0");
             // Primitives that read the same vertex accessors, placed alike, share their
@@ -1041,9 +741,8 @@ Mesh load_gltf(const std::string& path, const std::string& ext, const LoadOption
                 shared_vertices.emplace(key, base); // keeps the first
                 P.insert(P.end(), placed.begin(), placed.end());
                 if (nit != prim.attributes.end()) {
-                    std::size_t cnt = 0;
-                    const auto nrm = read_accessor(path, model, nit->second, 3, &cnt);
-                    if (cnt != nv) fail(path, "NORMAL count differs from POSITION count");
+                    const auto nrm = doc.read(nit->second, 3);
+                    if (nrm.size() != pos.size()) fail(path, "NORMAL count differs from POSITION count");
                     for (std::size_t i = 0; i < nv; ++i) {
                         Vec3 v = NM * Vec3(nrm[3 * i], nrm[3 * i + 1], nrm[3 * i + 2]);
                         const double len = v.norm();
@@ -1055,9 +754,8 @@ Mesh load_gltf(const std::string& path, const std::string& ext, const LoadOption
                     N.resize(P.size(), Vec3::Zero());
                 }
                 if (tit != prim.attributes.end()) {
-                    std::size_t cnt = 0;
-                    const auto uv = read_accessor(path, model, tit->second, 2, &cnt);
-                    if (cnt != nv) fail(path, "TEXCOORD_0 count differs from POSITION count");
+                    const auto uv = doc.read(tit->second, 2);
+                    if (uv.size() != 2 * nv) fail(path, "TEXCOORD_0 count differs from POSITION count");
                     for (std::size_t i = 0; i < nv; ++i) T.emplace_back(uv[2 * i], uv[2 * i + 1]);
                     any_uv = true;
                 } else {
@@ -1065,21 +763,7 @@ Mesh load_gltf(const std::string& path, const std::string& ext, const LoadOption
                     T.resize(P.size(), Eigen::Vector2d::Zero());
                 }
             }
-            std::vector<std::size_t> idx;
-            if (prim.indices >= 0) {
-                std::size_t cnt = 0;
-                const auto ind = read_accessor(path, model, prim.indices, 1, &cnt);
-                idx.reserve(cnt);
-                for (double d : ind) {
-                    if (!(d >= 0) || d >= static_cast<double>(nv))
-                        fail(path, "index " + std::to_string(static_cast<long long>(d)) + " out of range (primitive has " +
-                                       std::to_string(nv) + " vertices)");
-                    idx.push_back(static_cast<std::size_t>(d));
-                }
-            } else {
-                idx.resize(nv);
-                for (std::size_t i = 0; i < nv; ++i) idx[i] = i;
-            }
+            const std::vector<std::size_t> idx = doc.corners(prim, nv);
             auto add = [&](std::size_t a, std::size_t b, std::size_t c) {
                 if (options.max_triangles && tris.size() >= options.max_triangles)
                     fail(path, "more than " + std::to_string(options.max_triangles) + " triangles (limit)");
@@ -1166,7 +850,7 @@ Mesh load_mesh(const std::string& path, const LoadOptions& options) {
                                : "unknown extension '." + ext + "' (expected .obj, .off, .ply, .stl, .gltf or .glb)");
     std::error_code ec;
     if (!fs::exists(path, ec)) fail(path, "no such file");
-    Mesh mesh = (ext == "gltf" || ext == "glb") ? load_gltf(path, ext, options) : load_with_openmesh(path, ext, options);
+    Mesh mesh = (ext == "gltf" || ext == "glb") ? load_gltf(path, options) : load_with_openmesh(path, ext, options);
     validate(path, mesh);
     if (mesh.N.rows() != 0 && !mesh.N.allFinite()) mesh.N.resize(0, 3);
     if (mesh.UV.rows() != 0 && !mesh.UV.allFinite()) mesh.UV.resize(0, 2);

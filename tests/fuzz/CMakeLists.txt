@@ -21,8 +21,10 @@ endfunction()
 autorig_fuzz_lib(autorig_fuzz_core ${src}/core/file_util.cpp)
 autorig_fuzz_lib(autorig_fuzz_skeleton ${src}/io/skeleton_io.cpp ${src}/core/skeleton.cpp)
 autorig_fuzz_lib(autorig_fuzz_motion ${src}/io/motion.cpp)
-autorig_fuzz_lib(autorig_fuzz_mesh ${src}/io/mesh_io.cpp)
+autorig_fuzz_lib(autorig_fuzz_mesh ${src}/io/mesh_io.cpp ${src}/io/gltf_document.cpp)
 autorig_fuzz_lib(autorig_fuzz_gltf ${src}/io/gltf_export.cpp ${src}/core/frame.cpp ${src}/core/types.cpp)
+# The rigged-glTF reader reads through gltf_document.cpp, which autorig_fuzz_mesh holds.
+target_link_libraries(autorig_fuzz_gltf PUBLIC autorig_fuzz_mesh)
 
 function(autorig_fuzz_target name)
   add_executable(${name} ${name}.cpp)

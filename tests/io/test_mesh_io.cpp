@@ -201,7 +201,7 @@ TEST_CASE("OBJ: autorig's reader is the one that runs (the whole load at least 1
     INFO("autorig " << ours << " s, OpenMesh " << theirs << " s");
 #if !defined(__SANITIZE_ADDRESS__)
     // Under a sanitizer our code is instrumented and OpenMesh's library is not: no ratio there.
-    CHECK(ours * 1.5 < theirs); // measured 1.9-2.0x; reading the file, checks and arrays are shared
+    CHECK(ours * 1.5 < theirs); // a margin: reading the file, checks and arrays are shared
 #endif
     require_same_mesh(load_mesh(path), load_mesh(path, openmesh_reader()));
 }

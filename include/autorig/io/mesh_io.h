@@ -13,7 +13,7 @@ struct LoadOptions {
     /// against lying headers.
     std::size_t max_triangles = 50'000'000;
     /// OBJ through OpenMesh's reader even where autorig's own reads it (the same mesh,
-    /// about 10x slower; for comparison). autorig's reader makes the calls OpenMesh's
+    /// much slower; for comparison). autorig's reader makes the calls OpenMesh's
     /// would and hands anything unusual to OpenMesh anyway.
     bool openmesh_obj = false;
 };
