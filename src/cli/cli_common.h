@@ -1,10 +1,8 @@
 #pragma once
 // Shared pieces of the thin CLI: each src/cli/cmd_<name>.cpp adds one subcommand.
-#include "autorig/prep/normalize.h"
-#include "autorig/pipeline/pipeline.h"
 #include "autorig/core/progress.h"
-#include "autorig/prep/repair.h"
 #include "autorig/core/types.h"
+#include "autorig/pipeline/pipeline.h"
 #include <CLI/CLI.hpp>
 #include <functional>
 #include <memory>
@@ -22,12 +20,6 @@ struct CommonFlags {
 };
 
 void add_common_flags(CLI::App* app, CommonFlags& flags);
-
-/// --up and --forward ("auto" or an axis) for commands that read meshes; `what` names
-/// the meshes in the help text ("input", "examples").
-void add_orientation_flags(CLI::App* app, std::string& up, std::string& forward, const std::string& what = "input");
-/// --allow-external-uris for commands that read glTF files.
-void add_external_uris_flag(CLI::App* app, bool& allow);
 
 /// A subcommand: its CLI11 app and what to run once it parsed. run returns the exit code
 /// and may throw autorig::Error (mapped to its exit code by main).
@@ -59,18 +51,6 @@ private:
 
 /// Prints j on stdout (2-space indent).
 void print_json(const nlohmann::json& j);
-
-/// A mesh as `rig` prepares it: loaded, repaired, oriented ("auto" or an axis) and framed.
-struct OrientedMesh {
-    Mesh mesh;
-    RepairedMesh repaired;
-    OrientationReport orientation;
-    Frame frame;
-};
-/// load_mesh + repair + resolve_orientation + normalize, timed into `times` as "load",
-/// "repair" and "orientation". Throws InputError for a mesh with no usable face.
-OrientedMesh load_oriented(const std::string& path, bool allow_external_uris, const std::string& up,
-                           const std::string& forward, Console& console, StageTimes& times);
 
 /// {"joint": [x, y, z], ...} of a skeleton's joints.
 nlohmann::json positions_json(const Skeleton& skeleton);

@@ -1,10 +1,8 @@
 // autorig info MESH: what the file holds and what repair would do.
 #include "cli_common.h"
+#include "rig_flags.h"
 
-#include "autorig/io/mesh_io.h"
-#include "autorig/prep/normalize.h"
-#include "autorig/pipeline/pipeline.h"
-#include "autorig/prep/repair.h"
+#include "autorig/pipeline/prepare_mesh.h"
 
 #include <cstdio>
 
@@ -19,34 +17,26 @@ nlohmann::json vec_json(const Vec3& v) { return nlohmann::json::array({v.x(), v.
 Command add_info_command(CLI::App& app) {
     struct Opts {
         std::string mesh;
-        std::string up = "auto", forward = "auto";
-        bool allow_external = false;
+        RigFlags rig;
         CommonFlags common;
     };
     auto opts = std::make_shared<Opts>();
     CLI::App* sub = app.add_subcommand("info", "Print vertices, triangles, bounding box, topology and planned repairs");
     sub->add_option("mesh", opts->mesh, "Mesh file (.obj .off .ply .stl .gltf .glb)")->required();
-    add_orientation_flags(sub, opts->up, opts->forward);
-    add_external_uris_flag(sub, opts->allow_external);
+    add_rig_flags(sub, opts->rig, {"up", "forward", "allow_external_uris"});
     add_common_flags(sub, opts->common);
 
     Command cmd;
     cmd.app = sub;
     cmd.run = [opts]() -> int {
         Console console(opts->common);
-        LoadOptions lo;
-        lo.allow_external_uris = opts->allow_external;
-        if (opts->up != "auto") (void)parse_axis(opts->up);
-        if (opts->forward != "auto") (void)parse_axis(opts->forward);
-        const Mesh mesh = load_mesh(opts->mesh, lo);
-        RepairedMesh rm = repair(mesh, {}, console.progress());
-        const OrientationReport orient =
-            orient_mesh(rm, opts->up, opts->forward, console.progress(), console.threads(), opts->mesh);
-        NormalizeOptions no;
-        no.up = parse_axis(orient.up);
-        no.forward = parse_axis(orient.forward);
+        const PreparedMesh prep =
+            prepare_mesh(opts->mesh, rig_options_from_flags(opts->rig).prepare, console.threads(), console.progress());
+        const Mesh& mesh = prep.mesh;
+        const RepairedMesh& rm = prep.repaired;
+        const OrientationReport& orient = prep.orientation;
         const RepairReport& r = rm.report;
-        const Frame frame = normalize(rm.V, no);
+        const Frame& frame = prep.frame;
         const Vec3 lo_c = frame.to_canonical(rm.V).colwise().minCoeff().transpose();
         const Vec3 hi_c = frame.to_canonical(rm.V).colwise().maxCoeff().transpose();
         const double height = hi_c.y() - lo_c.y();

@@ -4,6 +4,7 @@
 
 #include "autorig/core/errors.h"
 #include "autorig/core/file_util.h"
+#include "autorig/pipeline/rig_options.h"
 #include "autorig/tools/learn.h"
 
 #include <cmath>
@@ -43,7 +44,9 @@ Command add_learn_command(CLI::App& app) {
     sub->add_option("--margin", opts->margin, "Margin against the best good embedding, or the worst (Pinocchio's)")
         ->check(CLI::IsMember({"best", "worst"}))
         ->capture_default_str();
-    add_orientation_flags(sub, opts->up, opts->forward, "examples");
+    sub->add_option("--up", opts->up, "Up axis of the examples: auto|x|y|z|-x|-y|-z")->capture_default_str();
+    sub->add_option("--forward", opts->forward, "Facing direction of the examples: auto|x|y|z|-x|-y|-z")
+        ->capture_default_str();
     add_common_flags(sub, opts->common);
 
     Command cmd;
@@ -52,13 +55,11 @@ Command add_learn_command(CLI::App& app) {
         Console console(opts->common);
         for (const std::string& e : opts->examples) check_output_not_input(e, opts->output);
         check_output_writable(opts->output);
-        if (opts->up != "auto") (void)parse_axis(opts->up);
-        if (opts->forward != "auto") (void)parse_axis(opts->forward);
         StageTimes times;
         ExampleOptions eo;
+        eo.up = axis_from_text(opts->up);
+        eo.forward = axis_from_text(opts->forward);
         eo.skeleton = opts->skeleton;
-        eo.up = opts->up;
-        eo.forward = opts->forward;
         eo.threads = opts->common.threads;
         std::vector<std::unique_ptr<PreparedExample>> prepared;
         {

@@ -30,8 +30,8 @@ Command add_rig_command(CLI::App& app) {
         RigOptions o = rig_options_from_flags(opts->rig);
         o.threads = opts->common.threads;
         check_output_not_input(opts->mesh, opts->output);
-        if (!opts->preview.empty() && o.format != "gltf")
-            throw InputError("--preview needs glTF output (not --format " + o.format + ")");
+        if (!opts->preview.empty() && o.format != OutputFormat::Gltf)
+            throw InputError(std::string("--preview needs glTF output (not --format ") + to_string(o.format) + ")");
         RigStats stats = rig_file(opts->mesh, opts->output, o, console.progress());
         if (!opts->preview.empty()) {
             ScopedTimer t(&stats.times, "preview");
@@ -54,8 +54,8 @@ Command add_rig_command(CLI::App& app) {
             j["times"] = times;
             j["total_seconds"] = stats.times.total();
             j["warnings"] = stats.warnings;
-            j["orientation"] = {{"up", stats.orientation.up},
-                                {"forward", stats.orientation.forward},
+            j["orientation"] = {{"up", to_string(stats.orientation.up)},
+                                {"forward", to_string(stats.orientation.forward)},
                                 {"detected", stats.orientation.detected},
                                 {"confidence", stats.orientation.confidence},
                                 {"fell_back", stats.orientation.fell_back},

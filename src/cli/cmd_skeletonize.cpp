@@ -1,15 +1,10 @@
 // autorig skeletonize MESH -o skeleton.json: an automatic curve skeleton (no template),
 // written as a skeleton file in the mesh's frame (docs/skeletonize.md).
 #include "cli_common.h"
+#include "rig_flags.h"
 
 #include "autorig/core/errors.h"
-#include "autorig/core/file_util.h"
-#include "autorig/io/mesh_io.h"
-#include "autorig/prep/normalize.h"
 #include "autorig/pipeline/pipeline.h"
-#include "autorig/prep/repair.h"
-#include "autorig/io/skeleton_io.h"
-#include "autorig/embed/skeletonize.h"
 
 #include <cstdio>
 
@@ -18,9 +13,8 @@ namespace autorig::cli {
 Command add_skeletonize_command(CLI::App& app) {
     struct Opts {
         std::string mesh, output;
-        std::string up = "auto", forward = "auto";
         SkeletonizeOptions sk;
-        bool allow_external = false;
+        RigFlags rig;
         CommonFlags common;
     };
     auto opts = std::make_shared<Opts>();
@@ -39,40 +33,27 @@ Command add_skeletonize_command(CLI::App& app) {
     sub->add_option("--max-joints", opts->sk.max_joints, "At most this many joints, tips included (0: no limit)")
         ->check(CLI::NonNegativeNumber)
         ->capture_default_str();
-    add_orientation_flags(sub, opts->up, opts->forward);
-    add_external_uris_flag(sub, opts->allow_external);
+    add_rig_flags(sub, opts->rig, {"up", "forward", "allow_external_uris"});
     add_common_flags(sub, opts->common);
 
     Command cmd;
     cmd.app = sub;
     cmd.run = [opts]() -> int {
         Console console(opts->common);
-        StageTimes times;
-        if (opts->up != "auto") (void)parse_axis(opts->up);
-        if (opts->forward != "auto") (void)parse_axis(opts->forward);
+        const PrepareOptions prepare = rig_options_from_flags(opts->rig).prepare;
         if (opts->sk.max_joints == 1) throw InputError("--max-joints must be 0 (no limit) or at least 2");
-        check_output_not_input(opts->mesh, opts->output);
-        check_output_writable(opts->output);
-        const OrientedMesh om =
-            load_oriented(opts->mesh, opts->allow_external, opts->up, opts->forward, console, times);
-        const RepairedMesh& rm = om.repaired;
-        const OrientationReport& orient = om.orientation;
-        const Frame& frame = om.frame;
-        SkeletonizeReport rep;
-        const Skeleton sk = skeletonize_mesh(rm, frame, opts->sk, opts->common.threads, console.progress(), &times,
-                                             opts->mesh, &rep);
+        const SkeletonizeStats st =
+            skeletonize_file(opts->mesh, opts->output, prepare, opts->sk, opts->common.threads, console.progress());
         console.finish_bar();
-        {
-            ScopedTimer t(&times, "write");
-            save_skeleton(opts->output, sk);
-        }
+        const Skeleton& sk = st.skeleton;
+        const SkeletonizeReport& rep = st.report;
         if (opts->common.json) {
             nlohmann::json j;
             j["version"] = AUTORIG_VERSION;
             j["file"] = opts->mesh;
             j["output"] = opts->output;
-            j["up"] = orient.up;
-            j["forward"] = orient.forward;
+            j["up"] = to_string(st.orientation.up);
+            j["forward"] = to_string(st.orientation.forward);
             j["joints"] = sk.joints.size();
             j["junctions"] = rep.junctions;
             j["tips"] = rep.tips;
@@ -81,11 +62,11 @@ Command add_skeletonize_command(CLI::App& app) {
             j["merged"] = rep.merged;
             j["dropped"] = rep.dropped;
             j["positions"] = positions_json(sk);
-            add_report_tail(j, times, console);
+            add_report_tail(j, st.times, console);
             print_json(j);
         } else if (!opts->common.quiet) {
             std::printf("%s: %zu joints (%zu junctions, %zu tips) -> %s (%.2f s)\n", opts->mesh.c_str(),
-                        sk.joints.size(), rep.junctions, rep.tips, opts->output.c_str(), times.total());
+                        sk.joints.size(), rep.junctions, rep.tips, opts->output.c_str(), st.times.total());
         }
         return 0;
     };

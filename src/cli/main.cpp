@@ -23,7 +23,7 @@ namespace {
 #if defined(__linux__) && defined(__GLIBC__) && !defined(__SANITIZE_ADDRESS__)
 /// Transparent huge pages for the heap, without a second start. The field, graph and
 /// solver arrays are touched once each; in 4 KiB pages that is thousands of page faults,
-/// which on virtual machines cost a fifth of a small mesh's run (docs/pipeline.md). Where
+/// which on virtual machines are a large part of a small mesh's run (docs/pipeline.md). Where
 /// the kernel gives huge pages only on request (the usual "madvise" setting), the heap is
 /// grown once by kHeapReserve of untouched address space (no memory is committed until
 /// used) and that range is marked MADV_HUGEPAGE. Kept in the heap by the mallopt calls in

@@ -1,227 +1,41 @@
 #include "autorig/pipeline/pipeline.h"
 
-#include "autorig/field/discretize.h"
-#include "autorig/embed/embedding.h"
-#include "autorig/embed/limb_roots.h"
-#include "autorig/embed/refinement.h"
 #include "autorig/core/errors.h"
 #include "autorig/core/file_util.h"
-#include "autorig/io/gltf_export.h"
-#include "autorig/prep/ground.h"
-#include "autorig/skin/heat_weights.h"
-#include "autorig/embed/penalty_weights.h"
-#include "autorig/io/mesh_io.h"
-#include "autorig/io/motion.h"
-#include "autorig/io/pinocchio_export.h"
-#include "autorig/skin/retarget.h"
-#include "autorig/prep/normalize.h"
-#include "autorig/prep/orientation.h"
-#include "autorig/prep/repair.h"
 #include "autorig/core/skeleton.h"
-#include "autorig/io/skeleton_io.h"
+#include "autorig/embed/embedding.h"
+#include "autorig/embed/limb_roots.h"
+#include "autorig/embed/penalty_weights.h"
+#include "autorig/embed/refinement.h"
 #include "autorig/embed/skeletonize.h"
 #include "autorig/embed/templates.h"
+#include "autorig/field/discretize.h"
+#include "autorig/io/gltf_export.h"
+#include "autorig/io/motion.h"
+#include "autorig/io/pinocchio_export.h"
+#include "autorig/io/skeleton_io.h"
+#include "autorig/skin/heat_weights.h"
+#include "autorig/skin/retarget.h"
 
-#include <nlohmann/json.hpp>
-
+#include <algorithm>
 #include <filesystem>
 #include <optional>
 
 namespace fs = std::filesystem;
-using nlohmann::json;
 
 namespace autorig {
 
-std::string rig_options_to_json(const RigOptions& o) {
-    json j;
-    j["skeleton"] = o.skeleton;
-    j["joints"] = o.joints;
-    if (!o.reuse.empty()) j["reuse"] = o.reuse;
-    json pins = json::object();
-    for (const auto& p : o.pins) pins[p.joint] = {p.position.x(), p.position.y(), p.position.z()};
-    j["pins"] = pins;
-    j["motion"] = o.motion;
-    j["up"] = o.up;
-    j["forward"] = o.forward;
-    j["max_influences"] = o.max_influences;
-    j["format"] = o.format;
-    j["allow_external_uris"] = o.allow_external_uris;
-    j["penalty_weights"] = o.penalty_weights;
-    return j.dump();
-}
-
-RigOptions rig_options_from_json(const std::string& text, const RigOptions& base, const std::string& source) {
-    json j;
-    try {
-        j = json::parse(text);
-    } catch (const std::exception& e) {
-        throw InputError(source + ": not valid JSON: " + e.what());
-    }
-    if (!j.is_object()) throw InputError(source + ": options must be a JSON object");
-    RigOptions o = base;
-    auto str = [&](const char* key, std::string& dst) {
-        if (!j.contains(key)) return;
-        if (!j[key].is_string()) throw InputError(source + ": \"" + key + "\" must be a string");
-        dst = j[key].get<std::string>();
-    };
-    for (auto it = j.begin(); it != j.end(); ++it) {
-        static const char* known[] = {"skeleton", "joints", "pins", "motion", "up", "forward",
-                                      "max_influences", "format", "allow_external_uris", "penalty_weights", "reuse"};
-        bool ok = false;
-        for (const char* k : known) ok = ok || it.key() == k;
-        if (!ok) throw InputError(source + ": unknown option \"" + it.key() + "\"");
-    }
-    // Relative file paths in a sidecar or config are relative to that file's folder.
-    const fs::path base_dir = fs::path(source).parent_path();
-    auto rel = [&](std::string& p) {
-        if (!p.empty() && fs::path(p).is_relative() && !base_dir.empty() && fs::exists(base_dir / p)) p = (base_dir / p).string();
-    };
-    str("skeleton", o.skeleton);
-    if (j.contains("skeleton")) rel(o.skeleton);
-    str("joints", o.joints);
-    rel(o.joints);
-    str("reuse", o.reuse);
-    rel(o.reuse);
-    str("motion", o.motion);
-    if (j.contains("motion")) rel(o.motion);
-    str("penalty_weights", o.penalty_weights);
-    if (j.contains("penalty_weights")) rel(o.penalty_weights);
-    str("up", o.up);
-    str("forward", o.forward);
-    str("format", o.format);
-    if (j.contains("max_influences")) {
-        if (!j["max_influences"].is_number_integer() || j["max_influences"].get<int>() < 1 ||
-            j["max_influences"].get<int>() > 8)
-            throw InputError(source + ": \"max_influences\" must be an integer 1..8");
-        o.max_influences = j["max_influences"].get<int>();
-    }
-    if (j.contains("allow_external_uris")) {
-        if (!j["allow_external_uris"].is_boolean()) throw InputError(source + ": \"allow_external_uris\" must be true or false");
-        o.allow_external_uris = j["allow_external_uris"].get<bool>();
-    }
-    if (j.contains("pins")) {
-        if (!j["pins"].is_object()) throw InputError(source + ": \"pins\" must map joint names to [x, y, z]");
-        o.pins.clear();
-        for (auto it = j["pins"].begin(); it != j["pins"].end(); ++it) {
-            const auto& v = it.value();
-            if (!v.is_array() || v.size() != 3 || !v[0].is_number() || !v[1].is_number() || !v[2].is_number())
-                throw InputError(source + ": pin \"" + it.key() + "\" must be [x, y, z]");
-            o.pins.push_back({it.key(), Vec3(v[0].get<double>(), v[1].get<double>(), v[2].get<double>())});
-        }
-    }
-    if (o.up != "auto") (void)parse_axis(o.up);
-    if (o.forward != "auto") (void)parse_axis(o.forward);
-    if (o.format != "gltf" && o.format != "pinocchio") throw InputError(source + ": \"format\" must be gltf or pinocchio");
-    return o;
-}
-
 namespace {
 
-// Log messages of a run that may be discarded, passed on only if it is kept. Progress and
-// cancellation go through as they come.
-struct HeldLog {
-    Progress quiet;
-    std::vector<std::pair<LogLevel, std::string>> held;
-    explicit HeldLog(const Progress* progress) {
-        if (progress) {
-            quiet.on_progress = progress->on_progress;
-            quiet.cancel = progress->cancel;
-        }
-        quiet.on_log = [this](LogLevel level, const std::string& message) { held.emplace_back(level, message); };
-    }
-    HeldLog(const HeldLog&) = delete;
-    HeldLog& operator=(const HeldLog&) = delete;
-    void pass_on(const Progress* progress) const {
-        for (const auto& [level, message] : held) log_message(progress, level, message);
-    }
-};
+// A learned penalty-weights file, read before the expensive stages; none for the built-in weights.
+std::optional<PenaltyWeights> read_penalty_weights(const RigOptions& options) {
+    if (options.penalty_weights.empty()) return std::nullopt;
+    return load_penalty_weights(options.penalty_weights);
+}
 
 } // namespace
 
-OrientationReport resolve_orientation(const Points& V, const Triangles& F, const std::string& up,
-                                      const std::string& forward, const Progress* progress, int threads) {
-    OrientationReport rep;
-    const bool auto_up = up == "auto", auto_fwd = forward == "auto";
-    if (!auto_up && !auto_fwd) {
-        rep.up = to_string(parse_axis(up));
-        rep.forward = to_string(parse_axis(forward));
-        return rep;
-    }
-    OrientationOptions oo;
-    oo.threads = threads;
-    if (!auto_up) {
-        oo.fixed_up = true;
-        oo.up = parse_axis(up);
-    }
-    if (!auto_fwd) {
-        oo.fixed_forward = true;
-        oo.forward = parse_axis(forward);
-    }
-    const OrientationResult o = detect_orientation(V, F, oo);
-    rep.detected = true;
-    rep.confidence = o.confidence;
-    rep.notes = o.notes;
-    rep.up = to_string(o.up);
-    rep.forward = to_string(o.forward);
-    if (o.confidence < OrientationResult::kConfident) {
-        // Unsure: the file's most likely convention is glTF's, unless the user fixed one axis.
-        const Axis fallback_up = auto_up ? Axis::PosY : parse_axis(up);
-        Axis fallback_fwd = auto_fwd ? Axis::PosZ : parse_axis(forward);
-        if (std::abs(axis_vector(fallback_up).dot(axis_vector(fallback_fwd))) > 0.5)
-            fallback_fwd = std::abs(axis_vector(fallback_up).z()) > 0.5 ? Axis::NegY : Axis::PosZ;
-        log_warning(progress, "orientation unsure (confidence " + std::to_string(o.confidence).substr(0, 4) +
-                                  "; best guess up " + rep.up + ", forward " + rep.forward + "): using up " +
-                                  to_string(fallback_up) + ", forward " + to_string(fallback_fwd) +
-                                  "; pass --up/--forward to choose");
-        rep.up = to_string(fallback_up);
-        rep.forward = to_string(fallback_fwd);
-        rep.fell_back = true;
-    }
-    return rep;
-}
-
-OrientationReport orient_mesh(RepairedMesh& mesh, const std::string& up, const std::string& forward,
-                              const Progress* progress, int threads, const std::string& source) {
-    const std::vector<GroundPiece> ground = find_ground(mesh);
-    if (ground.empty()) return resolve_orientation(mesh.V, mesh.F, up, forward, progress, threads);
-    std::vector<int> pieces;
-    for (const GroundPiece& g : ground) pieces.push_back(g.component);
-    RepairedMesh body = without_pieces(mesh, pieces);
-    if (body.F.rows() == 0) return resolve_orientation(mesh.V, mesh.F, up, forward, progress, threads);
-    // The orientation of the rest decides whether a candidate is under it; when that is
-    // unsure, a flat piece everything stands on is itself the best evidence of up.
-    HeldLog log(progress);
-    OrientationReport o = resolve_orientation(body.V, body.F, up, forward, &log.quiet, threads);
-    std::string ground_note;
-    if (o.fell_back && up == "auto") {
-        const Vec3 n = ground.front().normal;
-        Eigen::Index k = 0;
-        n.cwiseAbs().maxCoeff(&k);
-        if (std::abs(n[k]) >= std::cos(10.0 * M_PI / 180.0)) {
-            const std::string axis = std::string(n[k] > 0 ? "+" : "-") + "xyz"[k];
-            log.held.clear();
-            o = resolve_orientation(body.V, body.F, axis, forward, &log.quiet, threads);
-            o.detected = true;
-            ground_note = "up " + axis + ": the normal of the ground piece (the rest alone was unsure)";
-        }
-    }
-    const Vec3 u = axis_vector(parse_axis(o.up));
-    std::vector<int> accepted;
-    std::size_t faces = 0;
-    for (const GroundPiece& g : ground)
-        if (g.normal.dot(u) >= std::cos(25.0 * M_PI / 180.0)) accepted.push_back(g.component), faces += g.faces;
-    if (accepted.empty()) return resolve_orientation(mesh.V, mesh.F, up, forward, progress, threads);
-    log.pass_on(progress);
-    if (accepted.size() != pieces.size()) body = without_pieces(mesh, accepted);
-    log_warning(progress, (source.empty() ? "" : source + ": ") + std::to_string(accepted.size()) + " flat piece(s) under the character (" +
-                              std::to_string(faces) + " faces) taken for the ground: left out of orientation, " +
-                              "embedding and skinning, and written to its own unskinned node");
-    if (!ground_note.empty()) o.notes.push_back(ground_note);
-    o.notes.push_back("ground: " + std::to_string(accepted.size()) + " flat piece(s) under the feet set aside");
-    o.ground_pieces = accepted.size();
-    mesh = std::move(body);
-    return o;
-}
+void check_penalty_weights(const RigOptions& options) { (void)read_penalty_weights(options); }
 
 Points embed_and_refine(const Points& U, const Triangles& F, const Discretization& disc, const Skeleton& templ,
                         const Eigen::AlignedBox3d& bounds, const EmbeddingOptions& eopt,
@@ -240,8 +54,7 @@ Points embed_and_refine(const Points& U, const Triangles& F, const Discretizatio
     // Second pass with the limb roots the shape shows (limb_roots.h) pinned, when both
     // limbs of a pair show one and the user pinned neither: the arms then start where the
     // shoulders are (and the chest is found between them), the legs at the crotch. The
-    // roots are read off the refined first pass (off the discrete one BrainStem's worst
-    // joint was 0.105 of its height against 0.087).
+    // roots are read off the refined first pass, which is closer than the discrete one.
     std::vector<LimbRoot> roots;
     {
         ScopedTimer t(times, "limb_roots");
@@ -278,7 +91,7 @@ Points embed_and_refine(const Points& U, const Triangles& F, const Discretizatio
 
     // The template's limbs moved out (or in) to the roots' half-width, their chains with
     // them: the search then scores the pinned limbs as the template's own, not as bones
-    // too long or too short (BrainStem's arms: 8,500 expansions -> a few hundred).
+    // too long or too short, and needs far fewer expansions.
     const Points& scaled = embedding->template_positions;
     Eigen::Index far = 0;
     scaled.rowwise().norm().maxCoeff(&far);
@@ -367,9 +180,9 @@ Points embed_and_refine(const Points& U, const Triangles& F, const Discretizatio
         knees = find_knees(U, F, templ, joints, leg_roots);
     }
     pin_pairs(knees);
-    // A straight low-poly leg shows no corner; its knee loop, if it has one (the corner
-    // fit first: on RiggedFigure's bent legs the loop's middle lost 3.6 points of part
-    // agreement to it, docs/quality.md "Elbows and knees of low-poly limbs").
+    // A straight low-poly leg shows no corner; its knee loop, if it has one. The corner
+    // fit goes first: on bent legs it beats the loop's middle (docs/quality.md "Elbows
+    // and knees of low-poly limbs").
     std::vector<LimbRoot> straight;
     for (const LimbRoot& r : leg_roots)
         if (std::none_of(knees.begin(), knees.end(), [&](const ShapeJoint& k) { return joint(k.joint).parent == r.joint; }))
@@ -380,8 +193,8 @@ Points embed_and_refine(const Points& U, const Triangles& F, const Discretizatio
     }
     // Heads where the neck has widened into them (limb_roots.h), read off the first pass
     // likewise; the template head otherwise sits at a share of the path to the head-top
-    // joint, which ends at the top sphere's centre, and falls in the neck (0.010-0.012 of
-    // the height below the shared artists' head joints).
+    // joint, which ends at the top sphere's centre, and falls in the neck, below where
+    // artists put the head joint.
     std::vector<ShapeJoint> heads;
     {
         ScopedTimer t(times, "limb_roots");
@@ -390,31 +203,25 @@ Points embed_and_refine(const Points& U, const Triangles& F, const Discretizatio
     for (const ShapeJoint& h : heads) {
         if (user_pinned(h.joint)) continue;
         // Side to side, midway between the shoulders: the first pass's head can lean to one
-        // side (BrainStem's by 0.05 of the box), and the profile's axis goes through it.
+        // side, and the profile's axis goes through it.
         Vec3 at = h.position;
         for (const Pair& pr : pairs)
             if (!pr.side[0]->leg) at.x() = 0.5 * (pr.at[0].x() + pr.at[1].x());
         if (const std::optional<Vec3> p = inside(at)) again.pins.push_back({joint(h.joint).name, *p});
     }
     // The second search with every pin. Pins can leave no embedding the search reaches
-    // within its budget, weighted searches included (BrainStem scaled by 10: float
-    // rounding gave a poorer first pass, roots read off it 0.01 of the box higher, and
-    // 60,000 expansions ending in a greedy completion), or none at all: a pinned joint
-    // takes the sphere nearest its pin, and when every path from there leaves through a
-    // thin sphere that another bone's path takes, everything is pruned (BrainStem
-    // jittered by 1e-7 of its box, hips and a leg root: 6 of 36 jitters). So each pin set
-    // is tried with the nearest sphere, then with any of the 8 nearest; first with every
-    // pin, then with the user's and the roots' only, then with the user's and the legs'
-    // roots and hips only, then the arms' (an arm root read off a poor first pass can
-    // leave its arm no direction the template allows: BrainStem posed with its arms 10
-    // degrees up or its legs 10 degrees apart, bench/repose.py); failing all, the first
-    // pass stands, an optimal embedding of its own problem. A greedy completion is kept
-    // only from the 8-sphere searches with every pin or every root, and only when feasible
-    // (penalty within max_penalty): there it beat the first pass every time it was
-    // measured (BrainStem 10x 0.0450 against 0.0700, two jitters 0.041-0.042 against
-    // 0.070), while through single nearest spheres it had put two joints on one sphere,
-    // and with one limb group's pins a joint 0.30 off (BrainStem jitter seed 29, legs
-    // pinned; its first pass 0.073 mean). A discarded search's warnings are not passed on.
+    // within its budget (a slightly poorer first pass moves the roots read off it), or
+    // none at all: a pinned joint takes the sphere nearest its pin, and when every path
+    // from there leaves through a thin sphere that another bone's path takes, everything
+    // is pruned. So each pin set is tried with the nearest sphere, then with any of the 8
+    // nearest; first with every pin, then with the user's and the roots' only, then with
+    // the user's and the legs' roots and hips only, then the arms' (an arm root read off a
+    // poor first pass can leave its arm no direction the template allows); failing all,
+    // the first pass stands, an optimal embedding of its own problem. A greedy completion
+    // is kept only from the 8-sphere searches with every pin or every root, and only when
+    // feasible (penalty within max_penalty): there it beats the first pass, while through
+    // single nearest spheres, or with one limb group's pins, it can put two joints on one
+    // sphere or a joint far off. A discarded search's warnings are not passed on.
     const Embedding first = *embedding;
     HeldLog log(progress);
     const std::vector<JointPin> all_pins = again.pins;
@@ -494,6 +301,12 @@ EmbedResult embed_repaired(const RepairedMesh& rm, const Frame& frame, const Ske
     return res;
 }
 
+EmbedResult embed_mesh(const PreparedMesh& mesh, const Skeleton& templ, const RigOptions& options,
+                       const PenaltyWeights* weights, const Progress* progress, StageTimes* times) {
+    return embed_repaired(mesh.repaired, mesh.frame, templ, options.pins, options.threads, progress, times,
+                          mesh.mesh.source, weights);
+}
+
 Rig rig_mesh(const Mesh& mesh, const RigOptions& options, const Progress* caller, RigStats* stats) {
     RigStats local;
     RigStats& st = stats ? *stats : local;
@@ -507,8 +320,7 @@ Rig rig_mesh(const Mesh& mesh, const RigOptions& options, const Progress* caller
     const Progress* progress = &forward;
     st.vertices = static_cast<std::size_t>(mesh.V.rows());
     st.triangles = static_cast<std::size_t>(mesh.F.rows());
-    if (options.max_influences < 1 || options.max_influences > 8)
-        throw InputError("max influences must be 1..8 (got " + std::to_string(options.max_influences) + ")");
+    validate_rig_options(options, mesh.source);
     // Bad skeleton or motion files are input errors: read them before the expensive stages.
     Skeleton given_joints, templ;
     const bool automatic = options.skeleton == "auto" || !options.reuse.empty();
@@ -527,39 +339,27 @@ Rig rig_mesh(const Mesh& mesh, const RigOptions& options, const Progress* caller
     } else if (!automatic) {
         templ = skeleton_from_argument(options.skeleton);
     }
-    PenaltyWeights weights;
-    if (!options.penalty_weights.empty()) weights = load_penalty_weights(options.penalty_weights);
+    const std::optional<PenaltyWeights> weights = read_penalty_weights(options);
     MotionClip motion;
     if (!options.motion.empty()) {
         ScopedTimer t(&st.times, "motion");
         motion = load_motion(options.motion);
     }
-    RepairedMesh rm;
-    {
-        ScopedTimer t(&st.times, "repair");
-        rm = repair(mesh, {}, progress);
-    }
+    PreparedMesh prep = prepare_mesh(mesh, options.prepare, options.threads, progress, &st.times);
+    const RepairedMesh& rm = prep.repaired;
     st.components = rm.report.components;
-    if (rm.F.rows() == 0) throw InputError(mesh.source + ": no usable faces after repair (all degenerate)");
-    {
-        ScopedTimer t(&st.times, "orientation");
-        st.orientation = orient_mesh(rm, options.up, options.forward, progress, options.threads, mesh.source);
-    }
-    NormalizeOptions no;
-    no.up = parse_axis(st.orientation.up);
-    no.forward = parse_axis(st.orientation.forward);
-    const Frame frame = normalize(rm.V, no);
+    st.orientation = prep.orientation;
     check_cancel(progress);
 
     Rig rig;
-    rig.frame = frame;
+    rig.frame = prep.frame;
     if (!options.joints.empty()) {
         // Weights only: the joints are given in the mesh's own units and frame.
         rig.skeleton = std::move(given_joints);
     } else if (automatic) {
         // The automatic skeleton's joints are already in the mesh: no embedding.
         SkeletonizeReport sr;
-        rig.skeleton = skeletonize_mesh(rm, frame, {}, options.threads, progress, &st.times, mesh.source, &sr);
+        rig.skeleton = skeletonize_mesh(rm, prep.frame, {}, options.threads, progress, &st.times, mesh.source, &sr);
         st.spheres = sr.spheres;
         if (!options.reuse.empty()) {
             ReuseReport rr;
@@ -568,8 +368,7 @@ Rig rig_mesh(const Mesh& mesh, const RigOptions& options, const Progress* caller
                                    std::to_string(rr.recomputed) + " afresh");
         }
     } else {
-        EmbedResult er = embed_repaired(rm, frame, templ, options.pins, options.threads, progress, &st.times, mesh.source,
-                                        options.penalty_weights.empty() ? nullptr : &weights);
+        EmbedResult er = embed_mesh(prep, templ, options, weights ? &*weights : nullptr, progress, &st.times);
         st.spheres = er.discretization.spheres;
         rig.skeleton = std::move(er.skeleton);
     }
@@ -584,9 +383,9 @@ Rig rig_mesh(const Mesh& mesh, const RigOptions& options, const Progress* caller
         ScopedTimer t(&st.times, "heat_weights");
         W = heat_weights(rm.V, rm.F, rig.skeleton, ho, progress);
     }
-    rig.weights = weights_to_input(W, rm, mesh.V, rig.skeleton);
-    rig.mesh = mesh;
+    rig.weights = weights_to_input(W, rm, prep.mesh.V, rig.skeleton);
     if (std::find(rm.grounded.begin(), rm.grounded.end(), char(1)) != rm.grounded.end()) rig.ground = rm.grounded;
+    rig.mesh = std::move(prep.mesh);
     if (!motion.joints.empty()) {
         ScopedTimer t(&st.times, "motion");
         rig.clips.push_back(retarget_to_rig(motion, rig));
@@ -598,35 +397,70 @@ Rig rig_mesh(const Mesh& mesh, const RigOptions& options, const Progress* caller
 RigStats rig_file(const std::string& input, const std::string& output, const RigOptions& options,
                   const Progress* progress) {
     RigStats st;
-    LoadOptions lo;
-    lo.allow_external_uris = options.allow_external_uris;
     check_output_not_input(input, output);
-    // Fail before the work when the output cannot be written (a folder for pinocchio).
-    if (options.format == "pinocchio") {
+    // Fail before the work when the output cannot be written (a folder for Pinocchio's format).
+    if (options.format == OutputFormat::Pinocchio) {
         std::error_code ec;
         if (fs::exists(output, ec) && !fs::is_directory(output, ec))
             throw OutputError(output + ": --format pinocchio needs a folder, and this is a file");
     } else {
         check_output_writable(output);
     }
-    Mesh mesh;
-    {
-        ScopedTimer t(&st.times, "load");
-        mesh = load_mesh(input, lo);
-    }
+    const Mesh mesh = load_input_mesh(input, options.prepare, &st.times);
     Rig rig = rig_mesh(mesh, options, progress, &st);
     check_cancel(progress);
-    ScopedTimer t(&st.times, "write");
-    if (options.format == "pinocchio") {
-        save_pinocchio(output, rig);
-        st.outputs.push_back((fs::path(output) / "skeleton.out").string());
-        st.outputs.push_back((fs::path(output) / "attachment.out").string());
-    } else {
-        GltfExportOptions go;
-        go.max_influences = options.max_influences;
-        go.generator = std::string("autorig ") + AUTORIG_VERSION;
-        save_gltf(output, rig, go);
-        st.outputs.push_back(output);
+    {
+        ScopedTimer t(&st.times, "write");
+        if (options.format == OutputFormat::Pinocchio) {
+            save_pinocchio(output, rig);
+            st.outputs.push_back((fs::path(output) / "skeleton.out").string());
+            st.outputs.push_back((fs::path(output) / "attachment.out").string());
+        } else {
+            GltfExportOptions go;
+            go.max_influences = options.max_influences;
+            go.generator = std::string("autorig ") + AUTORIG_VERSION;
+            save_gltf(output, rig, go);
+            st.outputs.push_back(output);
+        }
+    }
+    return st;
+}
+
+EmbedStats embed_file(const std::string& input, const std::string& output, const RigOptions& options,
+                      const Progress* progress) {
+    EmbedStats st;
+    check_output_not_input(input, output);
+    const Skeleton templ = skeleton_from_argument(options.skeleton);
+    const std::optional<PenaltyWeights> weights = read_penalty_weights(options);
+    if (templ.space == SkeletonSpace::Mesh)
+        log_info(progress, "note: " + options.skeleton + " is in mesh space; only its directions and proportions are used");
+    const PreparedMesh prep = prepare_mesh(input, options.prepare, options.threads, progress, &st.times);
+    st.orientation = prep.orientation;
+    st.result = embed_mesh(prep, templ, options, weights ? &*weights : nullptr, progress, &st.times);
+    {
+        ScopedTimer t(&st.times, "write");
+        try {
+            save_skeleton(output, st.result.skeleton);
+        } catch (const OutputError&) {
+            throw;
+        } catch (const Error& e) {
+            throw OutputError(output + ": " + e.what());
+        }
+    }
+    return st;
+}
+
+SkeletonizeStats skeletonize_file(const std::string& input, const std::string& output, const PrepareOptions& prepare,
+                                  const SkeletonizeOptions& options, int threads, const Progress* progress) {
+    SkeletonizeStats st;
+    check_output_not_input(input, output);
+    check_output_writable(output);
+    const PreparedMesh prep = prepare_mesh(input, prepare, threads, progress, &st.times);
+    st.orientation = prep.orientation;
+    st.skeleton = skeletonize_mesh(prep.repaired, prep.frame, options, threads, progress, &st.times, input, &st.report);
+    {
+        ScopedTimer t(&st.times, "write");
+        save_skeleton(output, st.skeleton);
     }
     return st;
 }

@@ -6,6 +6,7 @@
 #include "autorig/io/gltf_export.h"
 #include "autorig/io/mesh_io.h"
 #include "autorig/pipeline/pipeline.h"
+#include "autorig/pipeline/prepare_mesh.h"
 #include "autorig/core/skeleton.h"
 #include "autorig/io/skeleton_io.h"
 #include "autorig/embed/templates.h"
@@ -347,13 +348,14 @@ std::unique_ptr<PreparedExample> prepare_example(const std::string& path, const 
     if (ref.artist_joint(ex->templ.joints[0].name) < 0)
         throw InputError(path + ": the reference rig has no joint for the template's root '" + ex->templ.joints[0].name + "'");
 
-    ex->mesh = repair(ref.mesh, {}, progress);
-    if (ex->mesh.F.rows() == 0) throw InputError(path + ": no usable faces after repair");
-    const OrientationReport orient = orient_mesh(ex->mesh, options.up, options.forward, progress, options.threads, path);
-    NormalizeOptions no;
-    no.up = parse_axis(orient.up);
-    no.forward = parse_axis(orient.forward);
-    ex->frame = normalize(ex->mesh.V, no);
+    Mesh mesh = ref.mesh;
+    mesh.source = path;
+    PrepareOptions po;
+    po.up = options.up;
+    po.forward = options.forward;
+    PreparedMesh prep = prepare_mesh(std::move(mesh), po, options.threads, progress);
+    ex->mesh = std::move(prep.repaired);
+    ex->frame = prep.frame;
     const Points U = ex->frame.to_unit(ex->mesh.V);
     DiscretizeOptions dopt;
     dopt.threads = options.threads;

@@ -38,10 +38,10 @@ Run embed_and_score(const Reference& ref, Axis up, Axis forward) {
     mesh.V = ref.mesh.V * R; // reference -> authored, row-wise
     const RepairedMesh rm = repair(mesh);
     Run run;
-    run.orientation = resolve_orientation(rm.V, rm.F, "auto", "auto");
+    run.orientation = resolve_orientation(rm.V, rm.F);
     NormalizeOptions no;
-    no.up = parse_axis(run.orientation.up);
-    no.forward = parse_axis(run.orientation.forward);
+    no.up = run.orientation.up;
+    no.forward = run.orientation.forward;
     const Frame frame = normalize(rm.V, no);
     const EmbedResult er = embed_repaired(rm, frame, template_skeleton(ref.template_name), {}, 0);
     const double height = reference_height(ref);
@@ -119,15 +119,15 @@ TEST_CASE("rotated characters are found by auto orientation and embed as well as
         const Reference ref = load_reference(data(std::string("characters/") + name));
         const Run upright = embed_and_score(ref, Axis::PosY, Axis::PosZ);
         INFO(name << " upright: mean joint error " << upright.mean_error);
-        CHECK(upright.orientation.up == "+y");
-        CHECK(upright.orientation.forward == "+z");
+        CHECK(upright.orientation.up == Axis::PosY);
+        CHECK(upright.orientation.forward == Axis::PosZ);
         for (const auto& [up, forward] : frames) {
             const Run r = embed_and_score(ref, up, forward);
             INFO("authored with up " << to_string(up) << ", facing " << to_string(forward) << ": found up "
-                                     << r.orientation.up << ", forward " << r.orientation.forward << ", mean error "
+                                     << to_string(r.orientation.up) << ", forward " << to_string(r.orientation.forward) << ", mean error "
                                      << r.mean_error);
-            CHECK(r.orientation.up == to_string(up));
-            CHECK(r.orientation.forward == to_string(forward));
+            CHECK(r.orientation.up == up);
+            CHECK(r.orientation.forward == forward);
             CHECK_FALSE(r.orientation.fell_back);
             CHECK(std::abs(r.mean_error - upright.mean_error) <= 0.02);
         }
@@ -164,10 +164,10 @@ TEST_CASE("human characters re-posed through their artists' skins embed near the
         for (const auto& [pose, turn] : poses) {
             const Reference p = posed(ref, turn);
             const Run r = embed_and_score(p, Axis::PosY, Axis::PosZ);
-            INFO(name << ", " << pose << ": found up " << r.orientation.up << ", forward " << r.orientation.forward
+            INFO(name << ", " << pose << ": found up " << to_string(r.orientation.up) << ", forward " << to_string(r.orientation.forward)
                       << ", mean joint error " << r.mean_error << ", max " << r.max_error << " (" << r.worst << ")");
-            CHECK(r.orientation.up == "+y");
-            CHECK(r.orientation.forward == "+z");
+            CHECK(r.orientation.up == Axis::PosY);
+            CHECK(r.orientation.forward == Axis::PosZ);
             const bool low = pose == "arms down 40";
             CHECK(r.mean_error <= (brainstem ? 0.05 : low ? 0.03 : 0.025));
             CHECK(r.max_error <= (low ? 0.09 : 0.10));
@@ -211,11 +211,11 @@ TEST_CASE("the Fox with its front legs swung forward is still found facing forwa
     const Reference p =
         posed(ref, turn_pair(ref, "FrontUpperLeg", "FrontLowerLeg", 20.0, [](const std::string&) { return Vec3(0, 0, 1); }));
     const Run r = embed_and_score(p, Axis::PosY, Axis::PosZ);
-    INFO("at rest " << rest.mean_error << "; swung: found up " << r.orientation.up << ", forward "
-                    << r.orientation.forward << ", mean joint error " << r.mean_error << ", max " << r.max_error << " ("
+    INFO("at rest " << rest.mean_error << "; swung: found up " << to_string(r.orientation.up) << ", forward "
+                    << to_string(r.orientation.forward) << ", mean joint error " << r.mean_error << ", max " << r.max_error << " ("
                     << r.worst << ")");
-    CHECK(r.orientation.up == "+y");
-    CHECK(r.orientation.forward == "+z");
+    CHECK(r.orientation.up == Axis::PosY);
+    CHECK(r.orientation.forward == Axis::PosZ);
     CHECK(r.mean_error <= rest.mean_error + 0.01);
     CHECK(r.max_error <= 0.10);
 }

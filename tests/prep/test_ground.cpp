@@ -117,8 +117,8 @@ TEST_CASE("a floor under the character is found and set aside in any axis conven
     // The whole rig, authored upright and Z-up (which rigged not at all with the floor in).
     const double upright = [&] {
         RigOptions o;
-        o.up = "+y";
-        o.forward = "+z";
+        o.prepare.up = Axis::PosY;
+        o.prepare.forward = Axis::PosZ;
         return mean_joint_error(ref, rig_mesh(ref.mesh, o).skeleton, Eigen::Matrix3d::Identity());
     }();
     for (const auto& [up, forward] : {std::pair{Axis::PosY, Axis::PosZ}, std::pair{Axis::PosZ, Axis::NegY}}) {
@@ -128,10 +128,10 @@ TEST_CASE("a floor under the character is found and set aside in any axis conven
         RigStats st;
         const Rig rig = rig_mesh(authored, RigOptions{}, nullptr, &st);
         const double err = mean_joint_error(ref, rig.skeleton, R);
-        INFO("authored with up " << to_string(up) << ": found " << st.orientation.up << ", mean joint error " << err
+        INFO("authored with up " << to_string(up) << ": found " << to_string(st.orientation.up) << ", mean joint error " << err
                                  << " (upright without the floor " << upright << ")");
-        CHECK(st.orientation.up == to_string(up));
-        CHECK(st.orientation.forward == to_string(forward));
+        CHECK(st.orientation.up == up);
+        CHECK(st.orientation.forward == forward);
         CHECK(st.orientation.ground_pieces == 1);
         CHECK(std::abs(err - upright) <= 0.005);
         // The floor is rigid with the root; no body vertex is bound to it.
@@ -165,9 +165,9 @@ TEST_CASE("flat pieces the character does not stand on stay with it") {
     RepairedMesh rm = repair(caped);
     CHECK(find_ground(rm).size() == 1);
     const Eigen::Index faces = rm.F.rows();
-    const OrientationReport o = orient_mesh(rm, "auto", "auto");
+    const OrientationReport o = orient_mesh(rm);
     CHECK(o.ground_pieces == 0);
-    CHECK(o.up == "+y");
+    CHECK(o.up == Axis::PosY);
     CHECK(rm.F.rows() == faces);
     CHECK(rm.grounded.empty());
 }
@@ -176,18 +176,18 @@ TEST_CASE("a floor decides up when the character alone leaves it unsure") {
     // cheb's feet stand close together: alone, its orientation is unsure (docs/orientation.md).
     const Mesh m = load_mesh(data("pinocchio/meshes/cheb.obj"));
     RepairedMesh alone = repair(m);
-    REQUIRE(orient_mesh(alone, "auto", "auto").fell_back);
+    REQUIRE(orient_mesh(alone).fell_back);
     const Vec3 lo = m.V.colwise().minCoeff().transpose(), hi = m.V.colwise().maxCoeff().transpose();
     Mesh floored = with_quad(m, Vec3(0.5 * (lo.x() + hi.x()), lo.y() - 1e-3 * (hi.y() - lo.y()), 0.5 * (lo.z() + hi.z())),
                              Vec3(hi.x() - lo.x(), 0, 0), Vec3(0, 0, hi.z() - lo.z()));
     const Eigen::Matrix3d R = orientation_rotation(Axis::PosZ, Axis::NegY); // Z-up, facing -Y
     floored.V = floored.V * R;
     RepairedMesh rm = repair(floored);
-    const OrientationReport o = orient_mesh(rm, "auto", "auto");
+    const OrientationReport o = orient_mesh(rm);
     CHECK(o.ground_pieces == 1);
     CHECK_FALSE(o.fell_back);
-    CHECK(o.up == "+z");
-    CHECK(o.forward == "-y");
+    CHECK(o.up == Axis::PosZ);
+    CHECK(o.forward == Axis::NegY);
 }
 
 TEST_CASE("the ground is written to its own unskinned node and holds still when the skeleton moves") {

@@ -34,6 +34,25 @@ inline void log_warning(const Progress* p, const std::string& msg) { log_message
 /// Throws Cancelled when the caller asked to stop.
 void check_cancel(const Progress* p);
 
+/// Log messages of a try that may be discarded, passed on only if it is kept: give
+/// `&quiet` to the try. Progress and cancellation go through as they come.
+struct HeldLog {
+    Progress quiet;
+    std::vector<std::pair<LogLevel, std::string>> held;
+    explicit HeldLog(const Progress* progress) {
+        if (progress) {
+            quiet.on_progress = progress->on_progress;
+            quiet.cancel = progress->cancel;
+        }
+        quiet.on_log = [this](LogLevel level, const std::string& message) { held.emplace_back(level, message); };
+    }
+    HeldLog(const HeldLog&) = delete;
+    HeldLog& operator=(const HeldLog&) = delete;
+    void pass_on(const Progress* progress) const {
+        for (const auto& [level, message] : held) log_message(progress, level, message);
+    }
+};
+
 /// Wall time of each named phase, in order, for `--json` reports.
 struct StageTimes {
     std::vector<std::pair<std::string, double>> entries; // name, seconds

@@ -1,13 +1,16 @@
 #pragma once
 // The whole job as one call: mesh file + skeleton -> rigged file. The CLI's `rig`
-// and `batch` both go through here, so a batch rigs exactly as `autorig rig` does.
-#include "autorig/field/discretize.h"
-#include "autorig/embed/embedding.h"
-#include "autorig/embed/refinement.h"
+// and `batch` both go through here, so a batch rigs exactly as `autorig rig` does;
+// `embed` and `skeletonize` run the same steps up to their own output.
 #include "autorig/core/progress.h"
-#include "autorig/prep/repair.h"
 #include "autorig/core/rig.h"
 #include "autorig/core/types.h"
+#include "autorig/embed/embedding.h"
+#include "autorig/embed/refinement.h"
+#include "autorig/embed/skeletonize.h"
+#include "autorig/field/discretize.h"
+#include "autorig/pipeline/prepare_mesh.h"
+#include "autorig/pipeline/rig_options.h"
 #include <string>
 #include <vector>
 
@@ -15,51 +18,9 @@ namespace autorig {
 
 struct PenaltyWeights; // embed/penalty_weights.h
 
-/// A joint fixed by the user (`--pin JOINT=x,y,z`), in the input's units and frame.
-struct Pin {
-    std::string joint;
-    Vec3 position{0, 0, 0};
-};
-
-struct RigOptions {
-    std::string skeleton = "human"; ///< built-in template name, a skeleton file, or "auto" (skeletonize.h)
-    std::string joints;             ///< joint positions file: weights only, no embedding
-    std::string reuse;              ///< old rig (.glb/.gltf) to keep unchanged joints from; implies "auto"
-    std::vector<Pin> pins;
-    std::string motion;             ///< BVH or Pinocchio motion file, empty for none
-    std::string up = "auto";        ///< input up axis (x|y|z|-x|-y|-z) or auto (detect_orientation)
-    std::string forward = "auto";   ///< input facing direction, or auto
-    int max_influences = 4;         ///< 1..8
-    std::string format = "gltf";    ///< "gltf" (.glb/.gltf by extension) or "pinocchio"
-    bool allow_external_uris = false;
-    std::string penalty_weights;    ///< penalty-weights file (`autorig learn`), empty = built-in weights
-    int threads = 0;                ///< 0 = all cores; outputs do not depend on it
-};
-
-/// The orientation used and how it was found.
-struct OrientationReport {
-    std::string up = "+y", forward = "+z";
-    bool detected = false;   ///< found by detect_orientation (else given)
-    double confidence = 1.0; ///< of the detection
-    bool fell_back = false;  ///< detection unsure: the glTF convention (+y up, +z forward) was used
-    std::size_t ground_pieces = 0; ///< flat pieces under the character set aside (orient_mesh)
-    std::vector<std::string> notes;
-};
-
-/// Resolves options.up/forward ("auto" or an axis) for this mesh. Below
-/// OrientationResult::kConfident it falls back to +Y up, +Z forward and warns through progress.
-/// threads: 0 = all cores; the result does not depend on it.
-OrientationReport resolve_orientation(const Points& V, const Triangles& F, const std::string& up,
-                                      const std::string& forward, const Progress* progress = nullptr,
-                                      int threads = 0);
-
-/// resolve_orientation for a repaired mesh, setting its ground aside (ground.h): a candidate
-/// whose normal is within 25 degrees of the up axis — given, or detected on the rest of the
-/// mesh, or when that is unsure the candidate's own axis (within 10 degrees of one) — is
-/// removed from `mesh` (its input vertices marked `grounded`), with a warning naming
-/// `source`. No candidate, or none confirmed: exactly resolve_orientation on the whole mesh.
-OrientationReport orient_mesh(RepairedMesh& mesh, const std::string& up, const std::string& forward,
-                              const Progress* progress = nullptr, int threads = 0, const std::string& source = "");
+/// Reads the penalty-weights file options.penalty_weights names, if any, so that a malformed
+/// one fails before any work (InputError naming it).
+void check_penalty_weights(const RigOptions& options);
 
 /// What one rig run did, for reports.
 struct RigStats {
@@ -70,12 +31,6 @@ struct RigStats {
     std::vector<std::string> warnings;
     std::vector<std::string> outputs; ///< files written
 };
-
-/// Options as JSON (stable keys; used for sidecars, configs, reports and batch stamps).
-std::string rig_options_to_json(const RigOptions& options);
-/// Overlays the keys present in a JSON object on `base`. Unknown keys or wrong types ->
-/// InputError naming `source`.
-RigOptions rig_options_from_json(const std::string& json, const RigOptions& base, const std::string& source);
 
 /// The joints found for one mesh: skeleton in the input's units and frame, and the search's record.
 /// Stages 2 and 3 on a discretized mesh, as `rig` and `embed` run them: discrete embedding
@@ -106,15 +61,46 @@ EmbedResult embed_repaired(const RepairedMesh& mesh, const Frame& frame, const S
                            StageTimes* times = nullptr, const std::string& source = "",
                            const PenaltyWeights* weights = nullptr);
 
-/// Rigs a loaded mesh: repair, normalize, discretize, embed + refine (or read `joints`),
-/// heat weights, motion retargeting. Returns the rig in the input's units and frame.
+/// embed_repaired of a prepared mesh with options.pins and options.threads, as `rig` and
+/// `embed` run it.
+EmbedResult embed_mesh(const PreparedMesh& mesh, const Skeleton& templ, const RigOptions& options,
+                       const PenaltyWeights* weights, const Progress* progress = nullptr, StageTimes* times = nullptr);
+
+/// Rigs a loaded mesh: prepare_mesh, then embed + refine the template (or read `joints`, or
+/// build the skeleton from the shape), heat weights, motion retargeting. Returns the rig in
+/// the input's units and frame.
 Rig rig_mesh(const Mesh& mesh, const RigOptions& options, const Progress* progress = nullptr,
              RigStats* stats = nullptr);
 
-/// load_mesh + rig_mesh + the writer for options.format, written atomically to `output`
-/// (for "pinocchio", `output` is a folder receiving skeleton.out and attachment.out).
-/// Throws InputError (2), RigError (3), OutputError (4), Cancelled.
+/// load_input_mesh + rig_mesh + the writer for options.format, written atomically to
+/// `output` (for Pinocchio's format, `output` is a folder receiving skeleton.out and
+/// attachment.out). Throws InputError (2), RigError (3), OutputError (4), Cancelled.
 RigStats rig_file(const std::string& input, const std::string& output, const RigOptions& options,
                   const Progress* progress = nullptr);
+
+/// What embed_file did.
+struct EmbedStats {
+    OrientationReport orientation;
+    EmbedResult result;
+    StageTimes times;
+};
+
+/// `autorig embed`: the template options.skeleton placed in the mesh at `input` as rig_mesh
+/// places it (reading options.pins, prepare, penalty_weights and threads), the joints
+/// written to `output` as a skeleton file in the input's frame.
+EmbedStats embed_file(const std::string& input, const std::string& output, const RigOptions& options,
+                      const Progress* progress = nullptr);
+
+/// What skeletonize_file did.
+struct SkeletonizeStats {
+    OrientationReport orientation;
+    Skeleton skeleton; ///< space == SkeletonSpace::Mesh
+    SkeletonizeReport report;
+    StageTimes times;
+};
+
+/// `autorig skeletonize`: prepare_mesh + skeletonize_mesh, the skeleton written to `output`.
+SkeletonizeStats skeletonize_file(const std::string& input, const std::string& output, const PrepareOptions& prepare,
+                                  const SkeletonizeOptions& options, int threads, const Progress* progress = nullptr);
 
 } // namespace autorig

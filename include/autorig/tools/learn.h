@@ -24,6 +24,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -84,14 +85,14 @@ struct PreparedExample {
 
 struct ExampleOptions {
     std::string skeleton = "human"; ///< template when the example does not name one (glb, no map.json)
-    std::string up = "auto", forward = "auto";
+    std::optional<Axis> up, forward; ///< the examples' axes; empty: detected
     int threads = 0;
 };
 
 /// Reads an example: NAME.obj (or any mesh) with NAME.joints.json and NAME.map.json beside
 /// it (as in data/characters; map.json's "template" picks the template), or a rigged
-/// .glb/.gltf whose joint names are the template's. Repairs, orients (resolve_orientation),
-/// normalizes and discretizes it; the reference joints are the template placed on the
+/// .glb/.gltf whose joint names are the template's. Prepares it as `rig` does (prepare_mesh)
+/// and discretizes it; the reference joints are the template placed on the
 /// artist joints (template_on_reference). Throws InputError for missing or malformed files
 /// or when no template joint matches.
 std::unique_ptr<PreparedExample> prepare_example(const std::string& path, const ExampleOptions& options = {},

@@ -1,0 +1,47 @@
+#include "autorig/pipeline/prepare_mesh.h"
+
+#include "autorig/core/errors.h"
+#include "autorig/io/mesh_io.h"
+#include "autorig/prep/normalize.h"
+
+namespace autorig {
+
+Mesh load_input_mesh(const std::string& path, const PrepareOptions& options, StageTimes* times) {
+    LoadOptions lo;
+    lo.allow_external_uris = options.allow_external_uris;
+    ScopedTimer t(times, "load");
+    return load_mesh(path, lo);
+}
+
+PreparedMesh prepare_mesh(Mesh mesh, const PrepareOptions& options, int threads, const Progress* caller,
+                          StageTimes* times) {
+    PreparedMesh p;
+    p.mesh = std::move(mesh);
+    Progress progress;
+    if (caller) progress = *caller;
+    progress.on_log = [caller, &p](LogLevel level, const std::string& message) {
+        if (level == LogLevel::Warning) p.warnings.push_back(message);
+        log_message(caller, level, message);
+    };
+    {
+        ScopedTimer t(times, "repair");
+        p.repaired = repair(p.mesh, {}, &progress);
+    }
+    if (p.repaired.F.rows() == 0) throw InputError(p.mesh.source + ": no usable faces after repair (all degenerate)");
+    {
+        ScopedTimer t(times, "orientation");
+        p.orientation = orient_mesh(p.repaired, options.up, options.forward, &progress, threads, p.mesh.source);
+    }
+    NormalizeOptions no;
+    no.up = p.orientation.up;
+    no.forward = p.orientation.forward;
+    p.frame = normalize(p.repaired.V, no);
+    return p;
+}
+
+PreparedMesh prepare_mesh(const std::string& path, const PrepareOptions& options, int threads,
+                          const Progress* progress, StageTimes* times) {
+    return prepare_mesh(load_input_mesh(path, options, times), options, threads, progress, times);
+}
+
+} // namespace autorig
