@@ -54,6 +54,11 @@ target_link_libraries(autorig_cli PRIVATE autorig::autorig CLI11::CLI11 nlohmann
 
 install(TARGETS autorig_cli RUNTIME DESTINATION bin)
 
+# Third-party meshes, rigs and motions are never in the repository: the tests and benchmarks
+# read them from here (tests without them are skipped).
+get_filename_component(AUTORIG_SHARED_DATA_DEFAULT "${PROJECT_SOURCE_DIR}/../shared/data" ABSOLUTE)
+set(AUTORIG_SHARED_DATA_DIR "${AUTORIG_SHARED_DATA_DEFAULT}" CACHE PATH "Folder of the shared third-party data")
+
 if(AUTORIG_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
@@ -71,6 +76,6 @@ if(AUTORIG_BUILD_BENCH)
     get_filename_component(name ${src} NAME_WE)
     add_executable(${name} ${src})
     target_link_libraries(${name} PRIVATE autorig::autorig nlohmann_json::nlohmann_json)
-    target_compile_definitions(${name} PRIVATE AUTORIG_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
+    target_compile_definitions(${name} PRIVATE AUTORIG_SHARED_DATA_DIR="${AUTORIG_SHARED_DATA_DIR}")
   endforeach()
 endif()

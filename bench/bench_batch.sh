@@ -12,9 +12,9 @@ mkdir -p "$work/in"
 # 24 meshes: copies of the shared humans and Pinocchio's demo meshes (each copy is rigged from scratch).
 i=0
 for k in 1 2 3; do
-  for f in "$here"/data/characters/cesiumman.obj "$here"/data/characters/riggedfigure.obj \
-           "$here"/data/pinocchio/meshes/{human_male,human_female,anime_male,anime_female,cheb}.obj \
-           "$here"/data/characters/brainstem.obj; do
+  for f in "$here"/../shared/data/characters/cesiumman.obj "$here"/../shared/data/characters/riggedfigure.obj \
+           "$here"/../shared/data/pinocchio/meshes/{human_male,human_female,anime_male,anime_female,cheb}.obj \
+           "$here"/../shared/data/characters/brainstem.obj; do
     cp "$f" "$work/in/$(printf %02d $i)_$(basename "$f")"; i=$((i + 1))
   done
 done

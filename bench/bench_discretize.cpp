@@ -28,7 +28,7 @@ namespace {
 
 int run_one(long target, int threads) {
     const std::string base = target < 4672 ? "fox" : "cesiumman";
-    const Mesh mesh = load_mesh(std::string(AUTORIG_DATA_DIR) + "/characters/" + base + ".obj");
+    const Mesh mesh = load_mesh(std::string(AUTORIG_SHARED_DATA_DIR) + "/characters/" + base + ".obj");
     const RepairedMesh r = repair(mesh);
     Points V = r.V;
     Triangles F = r.F;

@@ -84,7 +84,7 @@ void subdivide(Points& V, Triangles& F, Weights& W) {
 }
 
 synthetic::Animation cesium(int subdivisions) {
-    const Rig rig = autorig_test::character_rig(AUTORIG_DATA_DIR, "cesiumman");
+    const Rig rig = autorig_test::character_rig(AUTORIG_SHARED_DATA_DIR, "cesiumman");
     synthetic::Animation a;
     a.rest = rig.mesh.V;
     a.F = rig.mesh.F;

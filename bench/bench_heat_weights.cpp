@@ -121,7 +121,7 @@ int main(int argc, char** argv) {
             return 1;
         }
     }
-    const Reference ref = load_reference(std::string(AUTORIG_DATA_DIR) + "/characters/" + character);
+    const Reference ref = load_reference(std::string(AUTORIG_SHARED_DATA_DIR) + "/characters/" + character);
     const Skeleton rig = template_on_reference(ref, template_skeleton(ref.template_name));
     const RepairedMesh rm = repair(ref.mesh);
     Points V = rm.V;

@@ -49,7 +49,7 @@ int main(int argc, char** argv) {
     std::vector<CollectReport> reports;
     for (const std::string& n : names) {
         const auto t = std::chrono::steady_clock::now();
-        ex.push_back(prepare_example(std::string(AUTORIG_DATA_DIR) + "/characters/" + n + ".obj"));
+        ex.push_back(prepare_example(std::string(AUTORIG_SHARED_DATA_DIR) + "/characters/" + n + ".obj"));
         const double tp = seconds_since(t);
         CollectReport rep;
         collected.push_back(collect_example(*ex.back(), lo.collect, {}, &rep));

@@ -65,7 +65,7 @@ double median(std::vector<double> v) {
 
 int main(int argc, char** argv) {
     const int runs = argc > 1 ? std::atoi(argv[1]) : 7;
-    Rig rig = autorig_test::character_rig(AUTORIG_DATA_DIR, "cesiumman", true);
+    Rig rig = autorig_test::character_rig(AUTORIG_SHARED_DATA_DIR, "cesiumman", true);
     rig = subdivide(subdivide(rig)); // 4672 -> 74752 triangles
     // Then split triangles at their centroid until exactly 100k.
     const Eigen::Index target = 100000;

@@ -24,7 +24,7 @@ int main() {
     std::vector<RepairedMesh> meshes;
     std::vector<Frame> frames;
     for (const auto& n : names) {
-        refs.push_back(load_reference(std::string(AUTORIG_DATA_DIR) + "/characters/" + n));
+        refs.push_back(load_reference(std::string(AUTORIG_SHARED_DATA_DIR) + "/characters/" + n));
         meshes.push_back(repair(refs.back().mesh));
         frames.push_back(normalize(meshes.back().V)); // the references are +Y up, facing +Z
     }

@@ -14,7 +14,7 @@ tmp="$(mktemp -d)"
 trap 'rm -rf "$tmp"' EXIT
 "$build/make_subdivided" "$tmp" 10000 100000 200000 >/dev/null
 
-meshes=("$here"/data/pinocchio/meshes/*.obj "$tmp"/cesiumman_10000.obj "$tmp"/cesiumman_100000.obj
+meshes=("$here"/../shared/data/pinocchio/meshes/*.obj "$tmp"/cesiumman_10000.obj "$tmp"/cesiumman_100000.obj
         "$tmp"/cesiumman_200000.obj)
 printf '%-26s %9s %9s %9s %9s %9s %8s\n' mesh vertices triangles median_s min_s max_s peak_MB
 for mesh in "${meshes[@]}"; do

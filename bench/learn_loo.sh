@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Leave-one-out of `autorig learn` over data/characters (docs/learning.md): learn the
+# Leave-one-out of `autorig learn` over ../shared/data/characters (docs/learning.md): learn the
 # penalty weights on three characters, embed the fourth, against the built-in weights.
 # Usage: bench/learn_loo.sh [BUILD_DIR] [SEED] [RESTARTS] [ROUNDS] [worst|best]
 set -euo pipefail

@@ -13,7 +13,7 @@ work="$(mktemp -d)"
 trap 'rm -rf "$work"' EXIT
 
 # Mesh-space skeletons from the characters' reference joints (parent indices -> names).
-python3 - "$here/data/characters" "$work" <<'PY'
+python3 - "$here/../shared/data/characters" "$work" <<'PY'
 import json, sys
 src, dst = sys.argv[1], sys.argv[2]
 for name in ["cesiumman", "fox", "riggedfigure"]:
@@ -31,7 +31,7 @@ for n in 20 100 200; do
     chars=(cesiumman fox riggedfigure)
     for ((i = 0; i < n; ++i)); do
         c="${chars[$((i % 3))]}"
-        cp "$here/data/characters/$c.obj" "$in/m$(printf %03d $i).obj"
+        cp "$here/../shared/data/characters/$c.obj" "$in/m$(printf %03d $i).obj"
         printf '{"joints": "%s"}\n' "$work/$c.skel.json" > "$in/m$(printf %03d $i).rig.json"
     done
     set +e

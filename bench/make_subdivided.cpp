@@ -18,7 +18,7 @@ int main(int argc, char** argv) {
         std::fprintf(stderr, "usage: make_subdivided OUTDIR TRIANGLES...\n");
         return 1;
     }
-    const RepairedMesh r = repair(load_mesh(std::string(AUTORIG_DATA_DIR) + "/characters/cesiumman.obj"));
+    const RepairedMesh r = repair(load_mesh(std::string(AUTORIG_SHARED_DATA_DIR) + "/characters/cesiumman.obj"));
     for (int k = 2; k < argc; ++k) {
         const long target = std::atol(argv[k]);
         Points V = r.V;

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Rig quality against the artists' rigs: rigs every shared character from its raw file
-# (data/characters/NAME.obj, and NAME.orig.glb when present in data/characters or
-# ../shared/data/characters) and prints `autorig eval` metrics as a Markdown table.
+# (../shared/data/characters/NAME.obj beside the checkout, and NAME.orig.glb when present)
+# and prints `autorig eval` metrics as a Markdown table.
 # The only option given to `autorig rig` is --skeleton, the template NAME.map.json is
 # written for (human or quadruped); everything else is the default.
 # Usage: bench/quality.sh [BUILD_DIR] [OUT_DIR]   (OUT_DIR keeps the rigs and eval JSON)
@@ -11,8 +11,8 @@ build="${1:-$here/build}"
 cli="$build/autorig"
 [ -x "$cli" ] || { echo "no $cli (build the autorig_cli target first)" >&2; exit 2; }
 if [ -n "${2:-}" ]; then work="$2"; mkdir -p "$work"; else work="$(mktemp -d)"; trap 'rm -rf "$work"' EXIT; fi
-data="$here/data/characters"
-shared="$here/../shared/data/characters"
+data="$here/../shared/data/characters"
+[ -d "$data" ] || { echo "no $data (the shared characters live beside the checkout)" >&2; exit 2; }
 
 # Targets (issue #8): mean joint error <= 0.04 of height; part agreement per character.
 declare -A agree_target=([cesiumman]=0.80 [brainstem]=0.80 [riggedfigure]=0.65 [fox]=0.70)
@@ -24,8 +24,7 @@ printf '|---|---|---:|---:|---:|---|---|---:|---:|---:|---:|---:|---:|---:|---|\
 for name in cesiumman brainstem riggedfigure fox; do
   template="$(field "$data/$name.map.json" 'j["template"]')"
   inputs=("$data/$name.obj")
-  if [ -f "$data/$name.orig.glb" ]; then inputs+=("$data/$name.orig.glb")
-  elif [ -f "$shared/$name.orig.glb" ]; then inputs+=("$shared/$name.orig.glb"); fi
+  if [ -f "$data/$name.orig.glb" ]; then inputs+=("$data/$name.orig.glb"); fi
   for input in "${inputs[@]}"; do
     base="$(basename "$input")"
     rig="$work/$base.rig.glb"

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Rig quality in other poses: each character of data/characters re-posed through its
+"""Rig quality in other poses: each character of ../shared/data/characters re-posed through its
 artist's own skin (linear blend skinning with the artist's weights and joints), rigged from the
 posed OBJ with `autorig rig` and scored with `autorig eval` against the posed artist joints.
 
@@ -220,7 +220,7 @@ def main():
     print("| character | pose | mean | max (joint) | embedded | agreement | rig |")
     print("|---|---|---:|---|---|---:|---|")
     for name in names:
-        ref = Reference(os.path.join(HERE, "data", "characters", name))
+        ref = Reference(os.path.join(HERE, "..", "shared", "data", "characters", name))
         template = ref.map["template"]
         for pose in poses:
             d = os.path.join(work, name + "_" + pose)

@@ -4,9 +4,11 @@ include(Catch)
 add_library(autorig_test_main OBJECT catch_main.cpp)
 target_link_libraries(autorig_test_main PUBLIC Catch2::Catch2 autorig::autorig)
 
-# Paths the tests read from and write to.
+# Paths the tests read from and write to: data/ holds only files the project wrote; the
+# third-party ones are in AUTORIG_SHARED_DATA_DIR (test_util.h: shared_data, require_shared).
 set(AUTORIG_TEST_DEFS
   AUTORIG_DATA_DIR="${PROJECT_SOURCE_DIR}/data"
+  AUTORIG_SHARED_DATA_DIR="${AUTORIG_SHARED_DATA_DIR}"
   AUTORIG_TESTS_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
   AUTORIG_TEST_OUT="${CMAKE_CURRENT_BINARY_DIR}/out"
   AUTORIG_CLI="$<TARGET_FILE:autorig_cli>")
@@ -28,9 +30,11 @@ foreach(src ${AUTORIG_TEST_SOURCES})
   target_compile_definitions(${name} PRIVATE ${AUTORIG_TEST_DEFS})
   add_dependencies(${name} autorig_cli)
   if(name IN_LIST AUTORIG_SLOW_TESTS)
-    catch_discover_tests(${name} TEST_PREFIX "${name}:" EXTRA_ARGS --warn NoTests PROPERTIES TIMEOUT 600 LABELS slow)
+    catch_discover_tests(${name} TEST_PREFIX "${name}:" EXTRA_ARGS --warn NoTests PROPERTIES TIMEOUT 600 LABELS slow
+                         SKIP_REGULAR_EXPRESSION "skipped: shared data")
   else()
-    catch_discover_tests(${name} TEST_PREFIX "${name}:" EXTRA_ARGS --warn NoTests PROPERTIES TIMEOUT 300)
+    catch_discover_tests(${name} TEST_PREFIX "${name}:" EXTRA_ARGS --warn NoTests PROPERTIES TIMEOUT 300
+                         SKIP_REGULAR_EXPRESSION "skipped: shared data")
   endif()
 endforeach()
 

@@ -1,5 +1,5 @@
 #pragma once
-// Test helper: a complete Rig from an artist-rigged character in data/characters
+// Test helper: a complete Rig from an artist-rigged character of the shared data
 // (NAME.obj + NAME.joints.json + NAME.weights.json), without the rigging pipeline.
 #include "autorig/io/mesh_io.h"
 #include "autorig/core/rig.h"
@@ -20,7 +20,7 @@ inline nlohmann::json read_json(const std::string& path) {
     return nlohmann::json::parse(in);
 }
 
-/// The artist rig of data/characters/NAME. When `template_names` is set, joints that
+/// The artist rig of DATA_DIR/characters/NAME. When `template_names` is set, joints that
 /// NAME.map.json assigns to a template role are renamed to that role (hips, spine, ...),
 /// so that motions retarget onto the artist skeleton.
 inline autorig::Rig character_rig(const std::string& data_dir, const std::string& name, bool template_names = false) {

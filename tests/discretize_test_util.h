@@ -6,6 +6,7 @@
 #include "autorig/prep/normalize.h"
 #include "autorig/prep/repair.h"
 #include "autorig/core/types.h"
+#include "test_util.h"
 
 #include <algorithm>
 #include <array>
@@ -123,7 +124,7 @@ inline Shape torus(const Vec3& center, double R, double r, int nu = 96, int nv =
 
 /// A shared character, repaired and mapped into the unit box (+Y up as the manifest says).
 inline Shape character(const std::string& name) {
-    const Mesh mesh = load_mesh(std::string(AUTORIG_DATA_DIR) + "/characters/" + name + ".obj");
+    const Mesh mesh = load_mesh(shared_data("characters/" + name + ".obj"));
     const RepairedMesh r = repair(mesh);
     const Frame frame = normalize(r.V);
     return Shape{frame.to_unit(r.V), r.F};

@@ -1,14 +1,36 @@
 #pragma once
-// Helpers shared by the tests: data paths and running the CLI.
+// Helpers shared by the tests: data paths, skipping without the shared data, running the CLI.
+#include <catch2/catch.hpp>
+
 #include <array>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <string>
 #include <sys/wait.h>
 
 namespace autorig::test {
 
+/// A file the project wrote itself (data/formats, ...).
 inline std::string data(const std::string& rel) { return std::string(AUTORIG_DATA_DIR) + "/" + rel; }
+
+/// The third-party meshes, rigs and motions live outside the repository (../shared/data
+/// beside the checkout unless configured otherwise); $AUTORIG_SHARED_DATA overrides it
+/// when the tests run.
+inline std::string shared_data_dir() {
+    const char* env = std::getenv("AUTORIG_SHARED_DATA");
+    return env && *env ? std::string(env) : std::string(AUTORIG_SHARED_DATA_DIR);
+}
+inline std::string shared_data(const std::string& rel) { return shared_data_dir() + "/" + rel; }
+
+/// False, after a warning naming the missing folder, when shared_data(folder) does not
+/// exist, so that a test needing it returns early: `if (!require_shared("characters")) return;`.
+/// ctest reports such a test as skipped (tests/CMakeLists.txt matches the message).
+inline bool require_shared(const std::string& folder) {
+    if (std::filesystem::is_directory(shared_data(folder))) return true;
+    WARN("skipped: shared data " << shared_data(folder) << " not found");
+    return false;
+}
 inline std::string out(const std::string& rel) {
     std::filesystem::create_directories(AUTORIG_TEST_OUT);
     return std::string(AUTORIG_TEST_OUT) + "/" + rel;

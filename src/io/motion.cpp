@@ -1,5 +1,5 @@
 // Motion readers. BVH: the de-facto format of motion capture (Biovision); Pinocchio's
-// text format: data/pinocchio/MOTION-FORMAT.md.
+// text format: docs/motion.md.
 #include "autorig/io/motion.h"
 
 #include "autorig/core/errors.h"
@@ -305,7 +305,7 @@ const char* const kPinNames[kPinJoints] = {
 const bool kPinEnd[kPinJoints] = {false, false, false, false, true,  false, false, false, true, false,
                                   true,  false, false, false, true,  false, false, false, true};
 
-// The reference pose of data/pinocchio/motions/reference-pose.txt (the root's
+// The reference pose of Pinocchio's motions/reference-pose.txt (the root's
 // rotation zeroed, as the demo does): 19 x (axis-angle, translation).
 const double kPinReference[kPinJoints * 6] = {
     0.0, 0.0, 0.0, -239.747966657787, 528.8079085296968, 824.003250634485,

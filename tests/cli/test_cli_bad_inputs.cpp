@@ -171,7 +171,8 @@ TEST_CASE("usage errors exit 1, --help and --version exit 0") {
 }
 
 TEST_CASE("info --json reports topology of a multi-piece open mesh") {
-    const auto r = run_cli("info --json " + quote(data("characters/brainstem.obj")));
+    if (!require_shared("characters")) return;
+    const auto r = run_cli("info --json " + quote(shared_data("characters/brainstem.obj")));
     REQUIRE(r.exit_code == 0);
     const auto j = nlohmann::json::parse(r.out);
     CHECK(j["components"] == 391);

@@ -52,22 +52,28 @@ void check_rig(const std::string& mesh_path, const std::string& skeleton, std::s
 } // namespace
 
 TEST_CASE("rig the shared characters") {
-    check_rig(data("characters/cesiumman.obj"), "human", 23);
-    check_rig(data("characters/riggedfigure.obj"), "human", 23);
-    check_rig(data("characters/fox.obj"), "quadruped", 24);
+    if (!require_shared("characters")) return;
+    check_rig(shared_data("characters/cesiumman.obj"), "human", 23);
+    check_rig(shared_data("characters/riggedfigure.obj"), "human", 23);
+    check_rig(shared_data("characters/fox.obj"), "quadruped", 24);
 }
 
-TEST_CASE("rig BrainStem (391 open pieces)") { check_rig(data("characters/brainstem.obj"), "human", 23); }
+TEST_CASE("rig BrainStem (391 open pieces)") {
+    if (!require_shared("characters")) return;
+    check_rig(shared_data("characters/brainstem.obj"), "human", 23);
+}
 
 TEST_CASE("rig the Pinocchio demo meshes") {
+    if (!require_shared("pinocchio")) return;
     for (const char* m : {"test", "cheb", "human_male", "human_female", "anime_male", "anime_female"})
-        check_rig(data(std::string("pinocchio/meshes/") + m + ".obj"), "human", 23);
+        check_rig(shared_data(std::string("pinocchio/meshes/") + m + ".obj"), "human", 23);
 }
 
 TEST_CASE("rig and batch take -s for the template as embed does") {
+    if (!require_shared("pinocchio")) return;
     for (const char* sub : {"rig", "batch", "embed"}) {
         INFO(sub);
-        const auto r = run_cli(std::string(sub) + " " + quote(data("pinocchio/meshes/test.obj")) + " -s no_such_template -o " +
+        const auto r = run_cli(std::string(sub) + " " + quote(shared_data("pinocchio/meshes/test.obj")) + " -s no_such_template -o " +
                                quote(out(std::string("short_flag_") + sub + (std::string(sub) == "rig" ? ".glb" : ""))));
         // Read as the template (exit 2 naming it), not refused as an unknown option (exit 1).
         CHECK(r.exit_code != 1);

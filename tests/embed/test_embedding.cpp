@@ -11,6 +11,7 @@
 #include "autorig/core/skeleton.h"
 #include "autorig/io/skeleton_io.h"
 #include "autorig/embed/templates.h"
+#include "test_util.h"
 
 #include <catch2/catch.hpp>
 #include <random>
@@ -60,7 +61,7 @@ const Prepared& prepare(const std::string& path, Axis up = Axis::PosY, Axis forw
     return *cache.emplace(key, std::move(p)).first->second;
 }
 
-std::string character(const std::string& name) { return std::string(AUTORIG_DATA_DIR) + "/characters/" + name; }
+std::string character(const std::string& name) { return autorig::test::shared_data("characters/" + name); }
 
 struct Result {
     Embedding embedding;
@@ -177,12 +178,16 @@ void check_human(const std::vector<const char*>& names) {
 }
 
 TEST_CASE("human template on the shared human characters: joints near the artist's, inside, mirrored") {
+    if (!autorig::test::require_shared("characters")) return;
     check_human({"cesiumman", "riggedfigure"});
 }
 
 // BrainStem is 391 separate pieces with a hollow torso; its shoulders are found by the
 // arm-root pass (limb_roots.h).
-TEST_CASE("human template on brainstem (multi-piece robot)") { check_human({"brainstem"}); }
+TEST_CASE("human template on brainstem (multi-piece robot)") {
+    if (!autorig::test::require_shared("characters")) return;
+    check_human({"brainstem"});
+}
 
 namespace {
 
@@ -273,6 +278,7 @@ BoxMesh tube(const std::vector<Vec3>& centre, const Vec3& a, const Vec3& b, doub
 } // namespace
 
 TEST_CASE("limb roots: found on both arms and legs of the human characters, near the artist's joints, mirrored") {
+    if (!autorig::test::require_shared("characters")) return;
     const Skeleton sk = template_skeleton("human");
     for (const char* name : {"cesiumman", "brainstem", "riggedfigure"}) {
         INFO(name);
@@ -317,6 +323,7 @@ TEST_CASE("limb roots: found on both arms and legs of the human characters, near
 }
 
 TEST_CASE("wrists: where the hands widen, nearer the artist's wrists than the first pass's hands") {
+    if (!autorig::test::require_shared("characters")) return;
     const Skeleton sk = template_skeleton("human");
     // The characters whose map names the artist's hands (BrainStem's does not).
     double sum_found = 0.0, sum_before = 0.0;
@@ -383,6 +390,7 @@ TEST_CASE("wrists: a box hand on a tapering forearm, the wrist at the step") {
 }
 
 TEST_CASE("heads: where the neck has widened into the head, nearer the artist's head joint than the first pass") {
+    if (!autorig::test::require_shared("characters")) return;
     const Skeleton sk = template_skeleton("human");
     const int head = sk.find("head");
     double sum_found = 0.0, sum_before = 0.0;
@@ -451,6 +459,7 @@ TEST_CASE("heads: a box head on a neck, the head joint at the step, no widening 
 }
 
 TEST_CASE("knees: at the corner of a bent leg, nearer the artist's knees than the first pass") {
+    if (!autorig::test::require_shared("characters")) return;
     const Skeleton sk = template_skeleton("human");
     // BrainStem's armoured legs show no clean corner (its knees are left to the template).
     for (const char* name : {"cesiumman", "riggedfigure"}) {
@@ -573,6 +582,7 @@ TEST_CASE("limb loops: a low-poly arm's one vertex loop gives the elbow, a dense
 }
 
 TEST_CASE("limb loops: RiggedFigure's elbow and knee loops give its artist's joints, the dense characters' limbs none") {
+    if (!autorig::test::require_shared("characters")) return;
     const Skeleton sk = template_skeleton("human");
     for (const char* name : {"cesiumman", "brainstem", "riggedfigure"}) {
         INFO(name);
@@ -596,6 +606,7 @@ TEST_CASE("limb loops: RiggedFigure's elbow and knee loops give its artist's joi
 }
 
 TEST_CASE("quadruped template on the fox") {
+    if (!autorig::test::require_shared("characters")) return;
     const Skeleton sk = template_skeleton("quadruped");
     const Prepared& p = prepare(character("fox.obj"));
     const double height = p.mesh.V.col(1).maxCoeff() - p.mesh.V.col(1).minCoeff();
@@ -622,6 +633,7 @@ TEST_CASE("quadruped template on the fox") {
 }
 
 TEST_CASE("a pinned joint stays where pinned and the rest still embeds") {
+    if (!autorig::test::require_shared("characters")) return;
     const Skeleton sk = template_skeleton("human");
     const Prepared& p = prepare(character("cesiumman.obj"));
     Result free = run(p, sk);
@@ -643,6 +655,7 @@ TEST_CASE("a pinned joint stays where pinned and the rest still embeds") {
 }
 
 TEST_CASE("a custom skeleton from a file embeds") {
+    if (!autorig::test::require_shared("characters")) return;
     // A simpler biped: no toes, no spine joint, written in Pinocchio's original format.
     const std::string path = std::string(AUTORIG_TEST_OUT) + "/custom_biped.txt";
     {
@@ -676,6 +689,7 @@ TEST_CASE("a custom skeleton from a file embeds") {
 }
 
 TEST_CASE("Z-up input embeds the same character") {
+    if (!autorig::test::require_shared("characters")) return;
     // cesiumman rotated so that its up is +Z and it faces -Y.
     const Prepared& y = prepare(character("cesiumman.obj"));
     Mesh m = load_mesh(character("cesiumman.obj"));
@@ -706,10 +720,11 @@ TEST_CASE("Z-up input embeds the same character") {
 }
 
 TEST_CASE("Pinocchio demo meshes: joints inside, feet at the bottom") {
+    if (!autorig::test::require_shared("pinocchio")) return;
     const Skeleton sk = template_skeleton("human");
     for (const char* name : {"test.obj", "human_male.obj", "human_female.obj", "anime_male.obj", "anime_female.obj"}) {
         INFO(name);
-        const Prepared& p = prepare(std::string(AUTORIG_DATA_DIR) + "/pinocchio/meshes/" + name);
+        const Prepared& p = prepare(autorig::test::shared_data(std::string("pinocchio/meshes/") + name));
         Result r = run(p, sk);
         check_inside(p, r, sk);
         const double height = p.bounds.sizes().y();
@@ -722,6 +737,7 @@ TEST_CASE("Pinocchio demo meshes: joints inside, feet at the bottom") {
 }
 
 TEST_CASE("penalty_vector is the search's own measure and is deterministic") {
+    if (!autorig::test::require_shared("characters")) return;
     const Skeleton sk = template_skeleton("human");
     const Prepared& p = prepare(character("riggedfigure.obj"));
     EmbeddingProblem problem(p.disc.graph, sk, p.bounds);
@@ -746,6 +762,7 @@ TEST_CASE("penalty_vector is the search's own measure and is deterministic") {
 }
 
 TEST_CASE("a search that runs out of budget: weighted searches within their bound and then greedy") {
+    if (!autorig::test::require_shared("characters")) return;
     const Skeleton sk = template_skeleton("human");
     int weighted = 0;
     for (const char* name : {"cesiumman.obj", "brainstem.obj"}) {
@@ -788,6 +805,7 @@ TEST_CASE("a search that runs out of budget: weighted searches within their boun
 }
 
 TEST_CASE("BrainStem rescaled: the second search holds the shape's pins") {
+    if (!autorig::test::require_shared("characters")) return;
     // Float rounding of the rescaled file moves BrainStem's sphere graph slightly. At
     // 0.01x the optimum took 21,712 expansions (the budget is 20,000): the weighted search
     // reaches it. At 10x the limb roots read off a poorer first pass leave the second
@@ -823,6 +841,7 @@ TEST_CASE("BrainStem rescaled: the second search holds the shape's pins") {
 }
 
 TEST_CASE("BrainStem jittered by 1e-7 of its box: every jitter rigs and the pinned second search holds") {
+    if (!autorig::test::require_shared("characters")) return;
     // A jitter far below any file's precision moves a few of BrainStem's medial samples
     // (728-742 spheres) and with them the sphere a pin picks. Seeds 14 and 29 left every
     // pinned embedding pruned (the hips' or a leg root's nearest sphere reached the rest
@@ -866,6 +885,7 @@ TEST_CASE("BrainStem jittered by 1e-7 of its box: every jitter rigs and the pinn
 }
 
 TEST_CASE("autorig embed writes a mesh-space skeleton, bad skeletons exit 2") {
+    if (!autorig::test::require_shared("characters")) return;
     const std::string out = std::string(AUTORIG_TEST_OUT) + "/embed_cli.json";
     std::remove(out.c_str());
     const std::string cli = AUTORIG_CLI;

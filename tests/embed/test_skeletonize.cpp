@@ -281,11 +281,12 @@ TEST_CASE("skeletonize is deterministic and honours max_joints and min_bone") {
 }
 
 TEST_CASE("humanoids: automatic joints near the artist's head, hands and feet") {
+    if (!autorig::test::require_shared("characters")) return;
     // Brainstem (391 plates) gives extra branches on its armour (docs/skeletonize.md), but
     // its extremities are found too.
     for (const std::string name : {"cesiumman", "riggedfigure", "brainstem"}) {
         DYNAMIC_SECTION(name) {
-            const Reference ref = load_reference(test::data("characters/" + name));
+            const Reference ref = load_reference(test::shared_data("characters/" + name));
             Mesh mesh = ref.mesh;
             mesh.source = name;
             const Skeleton sk = auto_skeleton(mesh);

@@ -81,6 +81,7 @@ double distance_to_segment(const Vec3& p, const Vec3& a, const Vec3& b) {
 } // namespace
 
 TEST_CASE("fast winding number matches the exact sum", "[discretize]") {
+    if (!autorig::test::require_shared("characters")) return;
     const Shape s = test::character("cesiumman");
     const WindingNumber w(s.V, s.F);
     double max_diff = 0;
@@ -124,6 +125,7 @@ TEST_CASE("distance field matches brute force on a torus", "[discretize]") {
 }
 
 TEST_CASE("distance field matches brute force on a shared character", "[discretize]") {
+    if (!autorig::test::require_shared("characters")) return;
     const Shape s = test::character("cesiumman");
     DistanceFieldOptions o;
     const DistanceField field = build_distance_field(s.V, s.F, o);
@@ -208,6 +210,7 @@ TEST_CASE("medial samples of a capsule lie near its axis, of a sphere near its c
 }
 
 TEST_CASE("packed spheres lie inside the mesh and the graph of a connected solid is connected", "[discretize]") {
+    if (!autorig::test::require_shared("characters")) return;
     const std::vector<std::pair<std::string, Shape>> shapes = {
         {"torus", test::torus(Vec3(0.5, 0.5, 0.5), 0.3, 0.12)},
         {"capsule", test::capsule(Vec3(0.5, 0.5, 0.5), 0.3, 0.1)},
@@ -256,6 +259,7 @@ TEST_CASE("a torus's graph goes around the hole", "[discretize]") {
 }
 
 TEST_CASE("an open mesh gives nearly the same inside/outside as the closed one", "[discretize]") {
+    if (!autorig::test::require_shared("characters")) return;
     const Shape closed = test::character("cesiumman");
     // Cut a hole: drop the faces near the top of the head.
     int top = 0;
@@ -291,6 +295,7 @@ TEST_CASE("an open mesh gives nearly the same inside/outside as the closed one",
 }
 
 TEST_CASE("discretization does not depend on the thread count", "[discretize]") {
+    if (!autorig::test::require_shared("characters")) return;
     const Shape s = test::character("cesiumman");
     DiscretizeOptions one, two;
     one.threads = 1;
@@ -468,6 +473,7 @@ TEST_CASE("a large piece a little beyond a bridge is linked to the body and a sm
 }
 
 TEST_CASE("a robot of 391 open plates gives one main body", "[discretize]") {
+    if (!autorig::test::require_shared("characters")) return;
     const test::Shape s = test::character("brainstem");
     const Discretization d = discretize(s.V, s.F);
     CHECK(d.report.mesh_pieces == 391);

@@ -8,6 +8,7 @@
 #include "autorig/skin/retarget.h"
 
 #include "character_rig.h"
+#include "test_util.h"
 
 #include <catch2/catch.hpp>
 #include <nlohmann/json.hpp>
@@ -23,7 +24,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-const std::string kData = AUTORIG_DATA_DIR;
+const std::string kData = autorig::test::shared_data_dir();
 const std::string kOut = std::string(AUTORIG_TEST_OUT) + "/gltf_export";
 
 std::string out_path(const std::string& name) {
@@ -88,6 +89,7 @@ double weight(const Weights& W, int v, int j) { return W.coeff(v, j); }
 } // namespace
 
 TEST_CASE("Rigged characters round-trip through .glb and .gltf", "[gltf]") {
+    if (!autorig::test::require_shared("characters")) return;
     for (const auto& name : autorig_test::character_names()) {
         INFO(name);
         const Rig rig = autorig_test::character_rig(kData, name);
@@ -120,6 +122,7 @@ TEST_CASE("Rigged characters round-trip through .glb and .gltf", "[gltf]") {
 }
 
 TEST_CASE("glTF output follows the rules of docs/gltf.md", "[gltf]") {
+    if (!autorig::test::require_shared("characters")) return;
     const Rig rig = autorig_test::character_rig(kData, "cesiumman");
     const std::string path = out_path("rules.glb");
     save_gltf(path, rig);
@@ -196,6 +199,7 @@ TEST_CASE("glTF output follows the rules of docs/gltf.md", "[gltf]") {
 }
 
 TEST_CASE("Output is deterministic", "[gltf]") {
+    if (!autorig::test::require_shared("characters") || !autorig::test::require_shared("motion")) return;
     Rig rig = autorig_test::character_rig(kData, "riggedfigure", true);
     rig.clips.push_back(retarget(load_motion(kData + "/motion/fair1_jumping.bvh"), rig.skeleton));
     for (const char* ext : {".glb", ".gltf"}) {
@@ -206,6 +210,7 @@ TEST_CASE("Output is deterministic", "[gltf]") {
 }
 
 TEST_CASE("A Z-up input is written Y-up without a node transform", "[gltf]") {
+    if (!autorig::test::require_shared("characters")) return;
     const Rig yup = autorig_test::character_rig(kData, "cesiumman");
     Rig zup = yup;
     const Eigen::Matrix3d R = orientation_rotation(Axis::PosZ, Axis::NegY);
@@ -241,6 +246,7 @@ TEST_CASE("A Z-up input is written Y-up without a node transform", "[gltf]") {
 }
 
 TEST_CASE("More than four influences go to JOINTS_1/WEIGHTS_1", "[gltf]") {
+    if (!autorig::test::require_shared("characters")) return;
     Rig rig = autorig_test::character_rig(kData, "riggedfigure");
     // Six influences per vertex: the joints nearest to it, weights 6..1.
     const int nj = int(rig.skeleton.joints.size());
@@ -285,6 +291,7 @@ TEST_CASE("More than four influences go to JOINTS_1/WEIGHTS_1", "[gltf]") {
 }
 
 TEST_CASE("Materials and UVs: one primitive per material over one vertex buffer", "[gltf]") {
+    if (!autorig::test::require_shared("characters")) return;
     Rig rig = autorig_test::character_rig(kData, "riggedfigure");
     const Eigen::Index nv = rig.mesh.V.rows();
     rig.mesh.UV.resize(nv, 2);
@@ -327,6 +334,7 @@ TEST_CASE("Materials and UVs: one primitive per material over one vertex buffer"
 }
 
 TEST_CASE("A ground piece is an unskinned node over the same vertex buffer, read back as the ground", "[gltf]") {
+    if (!autorig::test::require_shared("characters")) return;
     Rig rig = autorig_test::character_rig(kData, "riggedfigure");
     const Eigen::Index nv = rig.mesh.V.rows(), nf = rig.mesh.F.rows();
     autorig_test::add_ground_quad(rig, 1.0);
@@ -363,6 +371,7 @@ TEST_CASE("A ground piece is an unskinned node over the same vertex buffer, read
 }
 
 TEST_CASE("Animation clips: strictly increasing times, unit quaternions, round trip", "[gltf]") {
+    if (!autorig::test::require_shared("characters") || !autorig::test::require_shared("pinocchio")) return;
     Rig rig = autorig_test::character_rig(kData, "cesiumman", true);
     rig.clips.push_back(retarget(load_motion(kData + "/pinocchio/motions/walk.txt"), rig.skeleton));
     const AnimationClip& clip = rig.clips[0];
@@ -397,6 +406,7 @@ TEST_CASE("Animation clips: strictly increasing times, unit quaternions, round t
 }
 
 TEST_CASE("Write errors leave no file behind", "[gltf]") {
+    if (!autorig::test::require_shared("characters")) return;
     const Rig rig = autorig_test::character_rig(kData, "riggedfigure");
     SECTION("unknown extension") {
         const std::string p = out_path("bad.fbx");
@@ -430,6 +440,7 @@ TEST_CASE("Write errors leave no file behind", "[gltf]") {
 }
 
 TEST_CASE("Unweighted vertices are bound to the root", "[gltf]") {
+    if (!autorig::test::require_shared("characters")) return;
     Rig rig = autorig_test::character_rig(kData, "riggedfigure");
     Weights W = rig.weights;
     W.prune([](const Weights::Index& row, const Weights::Index&, const double&) { return row != 0; });
@@ -441,6 +452,7 @@ TEST_CASE("Unweighted vertices are bound to the root", "[gltf]") {
 }
 
 TEST_CASE("Pinocchio skeleton.out and attachment.out", "[pinocchio]") {
+    if (!autorig::test::require_shared("characters")) return;
     const Rig rig = autorig_test::character_rig(kData, "cesiumman");
     const std::string dir = out_path("pinocchio");
     save_pinocchio(dir, rig);

@@ -13,6 +13,8 @@
 
 using namespace autorig;
 using autorig::test::data;
+using autorig::test::require_shared;
+using autorig::test::shared_data;
 
 namespace {
 
@@ -58,9 +60,10 @@ TEST_CASE("every format loads the same small mesh to the same geometry") {
 }
 
 TEST_CASE("glTF input applies node transforms and keeps UVs, normals and materials") {
+    if (!require_shared("characters")) return;
     // The artist file and the OBJ derived from it hold the same bind-pose vertices.
-    const Mesh glb = load_mesh(data("characters/cesiumman.orig.glb"));
-    const Mesh obj = load_mesh(data("characters/cesiumman.obj"));
+    const Mesh glb = load_mesh(shared_data("characters/cesiumman.orig.glb"));
+    const Mesh obj = load_mesh(shared_data("characters/cesiumman.obj"));
     REQUIRE(glb.V.rows() == obj.V.rows());
     REQUIRE(glb.F.rows() == obj.F.rows());
     CHECK((glb.V - obj.V).cwiseAbs().maxCoeff() < 1e-4);
@@ -108,11 +111,12 @@ LoadOptions openmesh_reader() {
 } // namespace
 
 TEST_CASE("OBJ: autorig's reader gives exactly OpenMesh's mesh, on real files and on OBJ's corner cases") {
-    std::vector<std::string> files = {data("formats/shape.obj"), data("anim/cragl-cube/cube.obj")};
+    if (!require_shared("characters") || !require_shared("pinocchio") || !require_shared("anim")) return;
+    std::vector<std::string> files = {data("formats/shape.obj"), shared_data("anim/cragl-cube/cube.obj")};
     for (const char* name : {"brainstem", "cesiumman", "fox", "riggedfigure"})
-        files.push_back(data(std::string("characters/") + name + ".obj"));
+        files.push_back(shared_data(std::string("characters/") + name + ".obj"));
     for (const char* name : {"anime_female", "cheb", "human_half_male", "test"})
-        files.push_back(data(std::string("pinocchio/meshes/") + name + ".obj"));
+        files.push_back(shared_data(std::string("pinocchio/meshes/") + name + ".obj"));
     // Negative and relative indices, v//vn, mixed 2D/3D texture coordinates (OpenMesh indexes
     // its 3D list separately), repeated corners, two-corner faces, attributes out of range,
     // colours after positions, CRLF, tabs, comments, ignored keywords, no final newline,

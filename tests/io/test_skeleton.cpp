@@ -3,6 +3,7 @@
 #include "autorig/core/skeleton.h"
 #include "autorig/io/skeleton_io.h"
 #include "autorig/embed/templates.h"
+#include "test_util.h"
 
 #include <catch2/catch.hpp>
 
@@ -29,7 +30,7 @@ int count_non_tips(const Skeleton& sk) {
 }
 
 std::string pinocchio_data(const std::string& file) {
-    return std::string(AUTORIG_DATA_DIR) + "/pinocchio/skeletons/" + file;
+    return autorig::test::shared_data("pinocchio/skeletons/" + file);
 }
 
 } // namespace
@@ -228,7 +229,8 @@ TEST_CASE("Pinocchio's original text format") {
     CHECK_THROWS_AS(load_skeleton(out_path("pinocchio_one.txt")), InputError);
 }
 
-TEST_CASE("the extended text format of data/pinocchio/skeletons") {
+TEST_CASE("the extended text format of the Pinocchio skeleton files") {
+    if (!autorig::test::require_shared("pinocchio")) return;
     Skeleton kinect = load_skeleton(pinocchio_data("Human-Kinect-1.txt"));
     REQUIRE(kinect.joints.size() == 20);
     CHECK(kinect.joints[0].name == "HipCenter");

@@ -7,14 +7,22 @@ if(NOT AUTORIG_NODE OR NOT AUTORIG_NPM)
   message(STATUS "node/npm not found: skipping the glTF JavaScript checks")
   return()
 endif()
+# Every check here reads third-party files (characters, Pinocchio meshes, motions).
+foreach(folder characters pinocchio anim motion)
+  if(NOT IS_DIRECTORY ${AUTORIG_SHARED_DATA_DIR}/${folder})
+    message(STATUS "${AUTORIG_SHARED_DATA_DIR}/${folder} not found: skipping the glTF JavaScript checks")
+    return()
+  endif()
+endforeach()
+set(AUTORIG_JS_DATA ${AUTORIG_SHARED_DATA_DIR})
 
 set(AUTORIG_JS_PREFIX ${CMAKE_CURRENT_BINARY_DIR}/npm)
 set(AUTORIG_JS_OUT ${CMAKE_CURRENT_BINARY_DIR}/files)
 
-# Small program writing the test files from the artist rigs in data/characters.
+# Small program writing the test files from the artist rigs of the shared characters.
 add_executable(make_gltf_test_files make_test_files.cpp)
 target_link_libraries(make_gltf_test_files PRIVATE autorig::autorig nlohmann_json::nlohmann_json)
-target_compile_definitions(make_gltf_test_files PRIVATE AUTORIG_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
+target_compile_definitions(make_gltf_test_files PRIVATE AUTORIG_SHARED_DATA_DIR="${AUTORIG_JS_DATA}")
 
 # Fixtures: npm packages, then the files; each check requires both. `npm ci --prefix`
 # reads the lock file from the prefix, so both manifests are copied there.
@@ -47,8 +55,8 @@ set_tests_properties(js:validate js:skin_check PROPERTIES
 add_test(NAME js:cli_rig_walk
   COMMAND ${CMAKE_COMMAND}
           -DCLI=$<TARGET_FILE:autorig_cli> -DNODE=${AUTORIG_NODE}
-          -DMESH=${PROJECT_SOURCE_DIR}/data/pinocchio/meshes/test.obj
-          -DMOTION=${PROJECT_SOURCE_DIR}/data/pinocchio/motions/walk.txt
+          -DMESH=${AUTORIG_JS_DATA}/pinocchio/meshes/test.obj
+          -DMOTION=${AUTORIG_JS_DATA}/pinocchio/motions/walk.txt
           -DOUT=${AUTORIG_JS_OUT}/cli_test_walk.glb
           -DSCRIPTS=${CMAKE_CURRENT_SOURCE_DIR}
           -P ${CMAKE_CURRENT_SOURCE_DIR}/cli_rig_walk.cmake)
@@ -59,17 +67,17 @@ set_tests_properties(js:cli_rig_walk PROPERTIES
 
 # Every shared character and Pinocchio demo mesh rigged by the CLI, and a
 # from-animation output, through the validator and three.js (issues 6 and 9).
-file(GLOB AUTORIG_DEMO_MESHES ${PROJECT_SOURCE_DIR}/data/pinocchio/meshes/*.obj)
+file(GLOB AUTORIG_DEMO_MESHES ${AUTORIG_JS_DATA}/pinocchio/meshes/*.obj)
 set(AUTORIG_RIG_ALL_MESHES
-  ${PROJECT_SOURCE_DIR}/data/characters/cesiumman.obj ${PROJECT_SOURCE_DIR}/data/characters/brainstem.obj
-  ${PROJECT_SOURCE_DIR}/data/characters/riggedfigure.obj ${PROJECT_SOURCE_DIR}/data/characters/fox.obj
+  ${AUTORIG_JS_DATA}/characters/cesiumman.obj ${AUTORIG_JS_DATA}/characters/brainstem.obj
+  ${AUTORIG_JS_DATA}/characters/riggedfigure.obj ${AUTORIG_JS_DATA}/characters/fox.obj
   ${AUTORIG_DEMO_MESHES})
 string(REPLACE ";" "|" AUTORIG_RIG_ALL_ARG "${AUTORIG_RIG_ALL_MESHES}")
 add_test(NAME js:cli_rig_all
   COMMAND ${CMAKE_COMMAND}
           -DCLI=$<TARGET_FILE:autorig_cli> -DNODE=${AUTORIG_NODE}
           "-DMESHES=${AUTORIG_RIG_ALL_ARG}"
-          "-DFRAMES=${PROJECT_SOURCE_DIR}/data/anim/cragl-cylinder/*.obj"
+          "-DFRAMES=${AUTORIG_JS_DATA}/anim/cragl-cylinder/*.obj"
           -DOUTDIR=${AUTORIG_JS_OUT}/rig_all
           -DSCRIPTS=${CMAKE_CURRENT_SOURCE_DIR}
           -P ${CMAKE_CURRENT_SOURCE_DIR}/cli_rig_all.cmake)
@@ -83,7 +91,7 @@ set_tests_properties(js:cli_rig_all PROPERTIES
 add_test(NAME js:cli_rig_auto
   COMMAND ${CMAKE_COMMAND}
           -DCLI=$<TARGET_FILE:autorig_cli> -DNODE=${AUTORIG_NODE}
-          -DMESH=${PROJECT_SOURCE_DIR}/data/characters/cesiumman.obj
+          -DMESH=${AUTORIG_JS_DATA}/characters/cesiumman.obj
           -DOUT=${AUTORIG_JS_OUT}/cli_test_auto.glb
           -DSCRIPTS=${CMAKE_CURRENT_SOURCE_DIR}
           -P ${CMAKE_CURRENT_SOURCE_DIR}/cli_rig_auto.cmake)
@@ -108,8 +116,8 @@ endif()
 add_test(NAME js:cli_rig_bad_motion
   COMMAND ${CMAKE_COMMAND}
           -DCLI=$<TARGET_FILE:autorig_cli>
-          -DMESH=${PROJECT_SOURCE_DIR}/data/pinocchio/meshes/test.obj
-          -DBVH=${PROJECT_SOURCE_DIR}/data/motion/cmu1_jumping_jacks.bvh
+          -DMESH=${AUTORIG_JS_DATA}/pinocchio/meshes/test.obj
+          -DBVH=${AUTORIG_JS_DATA}/motion/cmu1_jumping_jacks.bvh
           -DWORK=${AUTORIG_JS_OUT}/bad_motion
           -P ${CMAKE_CURRENT_SOURCE_DIR}/cli_rig_bad_motion.cmake)
 set_tests_properties(js:cli_rig_bad_motion PROPERTIES TIMEOUT 600)

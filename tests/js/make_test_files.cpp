@@ -56,7 +56,7 @@ int main(int argc, char** argv) {
         return 1;
     }
     const std::string out = argv[1];
-    const std::string data = AUTORIG_DATA_DIR;
+    const std::string data = AUTORIG_SHARED_DATA_DIR;
     try {
         std::filesystem::create_directories(out);
         for (const auto& name : autorig_test::character_names())

@@ -19,7 +19,8 @@
 #include <string>
 
 using namespace autorig;
-using autorig::test::data;
+using autorig::test::require_shared;
+using autorig::test::shared_data;
 
 namespace {
 
@@ -114,9 +115,10 @@ std::map<int, Eigen::Matrix3d> turn_pair(const Reference& ref, const std::string
 } // namespace
 
 TEST_CASE("rotated characters are found by auto orientation and embed as well as upright") {
+    if (!require_shared("characters")) return;
     const std::pair<Axis, Axis> frames[] = {{Axis::PosZ, Axis::NegY}, {Axis::PosY, Axis::NegZ}, {Axis::PosY, Axis::PosX}};
     for (const char* name : {"cesiumman", "brainstem", "riggedfigure", "fox"}) {
-        const Reference ref = load_reference(data(std::string("characters/") + name));
+        const Reference ref = load_reference(shared_data(std::string("characters/") + name));
         const Run upright = embed_and_score(ref, Axis::PosY, Axis::PosZ);
         INFO(name << " upright: mean joint error " << upright.mean_error);
         CHECK(upright.orientation.up == Axis::PosY);
@@ -135,6 +137,7 @@ TEST_CASE("rotated characters are found by auto orientation and embed as well as
 }
 
 TEST_CASE("human characters re-posed through their artists' skins embed near the posed joints") {
+    if (!require_shared("characters")) return;
     // Arms raised and lowered 20 degrees, legs 10 degrees apart: CesiumMan and RiggedFigure
     // (A-pose) stay within 0.025 of their height on mean joint error (upright 0.013-0.014;
     // measured 0.013-0.017). Lowered 40 degrees (67 below horizontal, nearly at the sides)
@@ -147,7 +150,7 @@ TEST_CASE("human characters re-posed through their artists' skins embed near the
     // does (docs/quality.md), so they are not scored here.
     const Vec3 up(0, 1, 0);
     for (const char* name : {"cesiumman", "riggedfigure", "brainstem"}) {
-        const Reference ref = load_reference(data(std::string("characters/") + name));
+        const Reference ref = load_reference(shared_data(std::string("characters/") + name));
         const Vec3 left = (ref.skeleton.joints[ref.artist_joint("leftUpperLeg")].position -
                            ref.skeleton.joints[ref.artist_joint("rightUpperLeg")].position)
                               .normalized();
@@ -176,11 +179,12 @@ TEST_CASE("human characters re-posed through their artists' skins embed near the
 }
 
 TEST_CASE("BrainStem with its arms raised 10 degrees keeps its right arm: the plates that come apart are linked") {
+    if (!require_shared("characters")) return;
     // Raised through the artist's skin, the right arm's plates part at the shoulder by more
     // than a bridge spans (0.047 of the box between sphere surfaces): the arm, gun and all
     // (4% of the body's volume), was a separate component and the skeleton's right arm
     // went into the chest (forearm 0.37 of the height off).
-    const Reference ref = load_reference(data("characters/brainstem"));
+    const Reference ref = load_reference(shared_data("characters/brainstem"));
     const Reference p = posed(ref, turn_pair(ref, "UpperArm", "LowerArm", 10.0, [](const std::string&) {
                                   return Vec3(0, 1, 0);
                               }));
@@ -202,11 +206,12 @@ TEST_CASE("BrainStem with its arms raised 10 degrees keeps its right arm: the pl
 }
 
 TEST_CASE("the Fox with its front legs swung forward is still found facing forward and embeds as at rest") {
+    if (!require_shared("characters")) return;
     // Swung 20 degrees forward (a stride), the front paws leave the lowest slab: the toes
     // cue then read the hind paws against the front ones (-0.22 of the length), and at the
     // upright weight it outvoted the head end (0.43 of the height higher): the Fox was
     // "found" facing -Z with confidence 0.95 and rigged back to front (mean error 0.72).
-    const Reference ref = load_reference(data("characters/fox"));
+    const Reference ref = load_reference(shared_data("characters/fox"));
     const Run rest = embed_and_score(ref, Axis::PosY, Axis::PosZ);
     const Reference p =
         posed(ref, turn_pair(ref, "FrontUpperLeg", "FrontLowerLeg", 20.0, [](const std::string&) { return Vec3(0, 0, 1); }));

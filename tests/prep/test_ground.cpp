@@ -19,7 +19,8 @@
 #include <iterator>
 
 using namespace autorig;
-using autorig::test::data;
+using autorig::test::require_shared;
+using autorig::test::shared_data;
 using autorig::test::out;
 
 namespace {
@@ -79,7 +80,8 @@ double mean_joint_error(const Reference& ref, const Skeleton& rig, const Eigen::
 } // namespace
 
 TEST_CASE("a floor under the character is found and set aside in any axis convention") {
-    const Reference ref = load_reference(data("characters/cesiumman"));
+    if (!require_shared("characters")) return;
+    const Reference ref = load_reference(shared_data("characters/cesiumman"));
     const Mesh floored = on_floor(ref.mesh);
     const Eigen::Index body_vertices = ref.mesh.V.rows();
 
@@ -144,7 +146,8 @@ TEST_CASE("a floor under the character is found and set aside in any axis conven
 }
 
 TEST_CASE("flat pieces the character does not stand on stay with it") {
-    const Mesh m = load_reference(data("characters/cesiumman")).mesh;
+    if (!require_shared("characters")) return;
+    const Mesh m = load_reference(shared_data("characters/cesiumman")).mesh;
     const double lowest = m.V.col(1).minCoeff(), top = m.V.col(1).maxCoeff();
     // A sole under the left foot only: the right foot comes as low and is not over it.
     Vec3 lo(1e9, 1e9, 1e9), hi(-1e9, -1e9, -1e9);
@@ -173,8 +176,9 @@ TEST_CASE("flat pieces the character does not stand on stay with it") {
 }
 
 TEST_CASE("a floor decides up when the character alone leaves it unsure") {
+    if (!require_shared("pinocchio")) return;
     // cheb's feet stand close together: alone, its orientation is unsure (docs/orientation.md).
-    const Mesh m = load_mesh(data("pinocchio/meshes/cheb.obj"));
+    const Mesh m = load_mesh(shared_data("pinocchio/meshes/cheb.obj"));
     RepairedMesh alone = repair(m);
     REQUIRE(orient_mesh(alone).fell_back);
     const Vec3 lo = m.V.colwise().minCoeff().transpose(), hi = m.V.colwise().maxCoeff().transpose();
@@ -191,13 +195,14 @@ TEST_CASE("a floor decides up when the character alone leaves it unsure") {
 }
 
 TEST_CASE("the ground is written to its own unskinned node and holds still when the skeleton moves") {
-    const Reference ref = load_reference(data("characters/cesiumman"));
+    if (!require_shared("characters") || !require_shared("pinocchio")) return;
+    const Reference ref = load_reference(shared_data("characters/cesiumman"));
     const Mesh floored = on_floor(ref.mesh);
     const Eigen::Index body_vertices = ref.mesh.V.rows(), body_faces = ref.mesh.F.rows();
     Mesh authored = floored; // Z-up, so the file's frame rotation applies to both nodes
     authored.V = floored.V * orientation_rotation(Axis::PosZ, Axis::NegY);
     RigOptions o;
-    o.motion = data("pinocchio/motions/walk.txt");
+    o.motion = shared_data("pinocchio/motions/walk.txt");
     const Rig rig = rig_mesh(authored, o);
     REQUIRE(rig.ground.size() == std::size_t(floored.V.rows()));
     for (Eigen::Index i = 0; i < floored.V.rows(); ++i) CHECK(int(rig.ground[std::size_t(i)]) == int(i >= body_vertices));

@@ -8,7 +8,8 @@
 #include <catch2/catch.hpp>
 
 using namespace autorig;
-using autorig::test::data;
+using autorig::test::require_shared;
+using autorig::test::shared_data;
 
 namespace {
 // The character as if authored with `up` and `forward` (the shared files are +Y up, facing +Z).
@@ -19,11 +20,12 @@ Points posed_as(const Points& V, Axis up, Axis forward) {
 } // namespace
 
 TEST_CASE("auto orientation finds up and forward of the shared characters in any axis convention") {
+    if (!require_shared("characters")) return;
     const std::pair<Axis, Axis> frames[] = {{Axis::PosY, Axis::PosZ}, {Axis::PosZ, Axis::NegY}, {Axis::PosY, Axis::NegZ},
                                             {Axis::PosY, Axis::PosX}, {Axis::PosZ, Axis::PosX}, {Axis::PosZ, Axis::PosY},
                                             {Axis::NegY, Axis::PosZ}};
     for (const char* name : {"cesiumman", "brainstem", "riggedfigure", "fox"}) {
-        const RepairedMesh r = repair(load_mesh(data(std::string("characters/") + name + ".obj")));
+        const RepairedMesh r = repair(load_mesh(shared_data(std::string("characters/") + name + ".obj")));
         for (const auto& [up, forward] : frames) {
             INFO(name << " authored with up " << to_string(up) << ", facing " << to_string(forward));
             const OrientationResult o = detect_orientation(posed_as(r.V, up, forward), r.F);
@@ -35,7 +37,8 @@ TEST_CASE("auto orientation finds up and forward of the shared characters in any
 }
 
 TEST_CASE("auto orientation honours a fixed up axis and is deterministic") {
-    const RepairedMesh r = repair(load_mesh(data("pinocchio/meshes/human_male.obj")));
+    if (!require_shared("pinocchio")) return;
+    const RepairedMesh r = repair(load_mesh(shared_data("pinocchio/meshes/human_male.obj")));
     OrientationOptions o;
     o.fixed_up = true;
     o.up = Axis::PosY;
@@ -65,11 +68,12 @@ void add_box(Points& V, Triangles& F, const Vec3& c, const Vec3& h) {
 } // namespace
 
 TEST_CASE("a crate standing apart from the character does not decide its orientation") {
+    if (!require_shared("characters")) return;
     // A 0.24 m crate 6 cm beside CesiumMan's right hand, at knee height: 18% of the surface,
     // one-sided, so the mirror plane across x no longer fitted and front-back (z) did better:
     // the character was taken to stand on its side (up -x, forward -y) at confidence 0.51.
     // Pieces that stand apart are left out; the character then reads as its file alone.
-    const RepairedMesh r = repair(load_mesh(data("characters/cesiumman.obj")));
+    const RepairedMesh r = repair(load_mesh(shared_data("characters/cesiumman.obj")));
     Points V = r.V;
     Triangles F = r.F;
     const double side = V.col(0).minCoeff();
@@ -101,13 +105,14 @@ TEST_CASE("a crate standing apart from the character does not decide its orienta
 }
 
 TEST_CASE("a sword held forward or a shield at the side does not tip the character over") {
+    if (!require_shared("characters")) return;
     // Held props are part of the body's piece cluster and one-sided. A 0.9 m sword held
     // forward from CesiumMan's right hand (10% of the surface) pulled the centroid's mirror
     // plane 4 cm aside and made the body look long and low; a 0.5 m shield against its
     // side (25%) made front-to-back the better mirror. Both fell back unsure (confidence
     // 0.10 and 0.00). Mirror distances now count up to a cap, the plane is sought near the
     // centroid, and the proportions come from the samples that mirror.
-    const RepairedMesh r = repair(load_mesh(data("characters/cesiumman.obj")));
+    const RepairedMesh r = repair(load_mesh(shared_data("characters/cesiumman.obj")));
     const double side = r.V.col(0).minCoeff();
     Eigen::Index hand = 0;
     r.V.col(0).minCoeff(&hand); // the right hand's outermost vertex

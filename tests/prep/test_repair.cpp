@@ -10,11 +10,12 @@
 #include <nlohmann/json.hpp>
 
 using namespace autorig;
-using autorig::test::data;
+using autorig::test::require_shared;
+using autorig::test::shared_data;
 
 namespace {
 nlohmann::json manifest_item(const std::string& name) {
-    std::ifstream in(data("characters/manifest.json"));
+    std::ifstream in(shared_data("characters/manifest.json"));
     nlohmann::json j;
     in >> j;
     return j["items"][name];
@@ -22,11 +23,12 @@ nlohmann::json manifest_item(const std::string& name) {
 } // namespace
 
 TEST_CASE("welding and topology on the shared characters match the manifest") {
+    if (!require_shared("characters")) return;
     // The manifest's figures were computed independently (welding by exact position).
     for (const char* name : {"cesiumman", "brainstem", "riggedfigure", "fox"}) {
         INFO(name);
         const auto item = manifest_item(name);
-        const Mesh mesh = load_mesh(data(std::string("characters/") + name + ".obj"));
+        const Mesh mesh = load_mesh(shared_data(std::string("characters/") + name + ".obj"));
         REQUIRE(mesh.V.rows() == item["vertices"].get<long>());
         REQUIRE(mesh.F.rows() == item["faces"].get<long>());
         const RepairedMesh r = repair(mesh);
@@ -48,7 +50,8 @@ TEST_CASE("welding and topology on the shared characters match the manifest") {
 }
 
 TEST_CASE("Fox: every triangle's vertices are split and welding joins them") {
-    const Mesh mesh = load_mesh(data("characters/fox.obj"));
+    if (!require_shared("characters")) return;
+    const Mesh mesh = load_mesh(shared_data("characters/fox.obj"));
     CHECK(mesh.V.rows() == 3 * mesh.F.rows());
     const RepairedMesh r = repair(mesh);
     CHECK(r.report.welded_vertices == static_cast<std::size_t>(mesh.V.rows() - r.V.rows()));
@@ -76,7 +79,8 @@ TEST_CASE("degenerate, duplicate and unreferenced elements are dropped, the rest
 }
 
 TEST_CASE("normalization maps the bounding box into the unit box and back") {
-    const RepairedMesh r = repair(load_mesh(data("characters/fox.obj")));
+    if (!require_shared("characters")) return;
+    const RepairedMesh r = repair(load_mesh(shared_data("characters/fox.obj")));
     NormalizeOptions o;
     o.up = Axis::PosZ;
     o.forward = Axis::NegY;

@@ -9,6 +9,7 @@
 #include "autorig/prep/repair.h"
 #include "autorig/core/skeleton.h"
 #include "autorig/embed/templates.h"
+#include "test_util.h"
 
 #include <cmath>
 #include <string>
@@ -115,7 +116,7 @@ struct CharacterRun {
 };
 
 CharacterRun run_character(const std::string& name, const HeatWeightsOptions& options = {}) {
-    CharacterRun run{load_reference(std::string(AUTORIG_DATA_DIR) + "/characters/" + name), {}, {}};
+    CharacterRun run{load_reference(autorig::test::shared_data("characters/" + name)), {}, {}};
     run.rig = template_on_reference(run.ref, template_skeleton(run.ref.template_name));
     const RepairedMesh rm = repair(run.ref.mesh);
     const Weights Wr = heat_weights(rm.V, rm.F, run.rig, options);
@@ -266,6 +267,7 @@ TEST_CASE("options are validated and influences limited") {
 }
 
 TEST_CASE("CesiumMan: dominant body part agrees with the artist on >= 91% of the area") {
+    if (!autorig::test::require_shared("characters")) return;
     const CharacterRun run = run_character("cesiumman");
     check_rows(run.W, 4);
     const PartMetrics pm = part_metrics(run.rig, run.W, run.ref);
@@ -283,6 +285,7 @@ TEST_CASE("CesiumMan: dominant body part agrees with the artist on >= 91% of the
 }
 
 TEST_CASE("RiggedFigure: dominant body part agrees with the artist on >= 64% of the area") {
+    if (!autorig::test::require_shared("characters")) return;
     const CharacterRun run = run_character("riggedfigure");
     check_rows(run.W, 4);
     const PartMetrics pm = part_metrics(run.rig, run.W, run.ref);
@@ -291,6 +294,7 @@ TEST_CASE("RiggedFigure: dominant body part agrees with the artist on >= 64% of 
 }
 
 TEST_CASE("Fox: dominant body part agrees with the artist on >= 75% of the area") {
+    if (!autorig::test::require_shared("characters")) return;
     const CharacterRun run = run_character("fox");
     check_rows(run.W, 4);
     const PartMetrics pm = part_metrics(run.rig, run.W, run.ref);
@@ -299,6 +303,7 @@ TEST_CASE("Fox: dominant body part agrees with the artist on >= 75% of the area"
 }
 
 TEST_CASE("BrainStem (391 pieces, open, non-manifold): every vertex weighted, pieces follow their body part") {
+    if (!autorig::test::require_shared("characters")) return;
     HeatWeightsOptions options;
     options.max_influences = 8;
     const CharacterRun run = run_character("brainstem", options);

@@ -6,6 +6,7 @@
 #include "autorig/embed/templates.h"
 
 #include "character_rig.h"
+#include "test_util.h"
 
 #include <catch2/catch.hpp>
 
@@ -18,7 +19,7 @@ using namespace autorig;
 
 namespace {
 
-const std::string kData = AUTORIG_DATA_DIR;
+const std::string kData = autorig::test::shared_data_dir();
 const std::vector<std::string> kBvhs{"cmu1_jumping_jacks", "cmu_02_03_run_dazfriendly", "fair1_jumping", "rokoko_jesse_dance"};
 
 std::string slurp(const std::string& path) {
@@ -75,6 +76,7 @@ double angle_between(const Vec3& a, const Vec3& b) { return std::atan2(a.cross(b
 } // namespace
 
 TEST_CASE("BVH files load with the declared frames and channels", "[motion]") {
+    if (!autorig::test::require_shared("motion")) return;
     for (const auto& name : kBvhs) {
         const std::string path = kData + "/motion/" + name + ".bvh";
         const std::string text = slurp(path);
@@ -102,6 +104,7 @@ TEST_CASE("BVH files load with the declared frames and channels", "[motion]") {
 }
 
 TEST_CASE("Pinocchio motion loads in Y-up with the documented skeleton", "[motion]") {
+    if (!autorig::test::require_shared("pinocchio")) return;
     const MotionClip clip = load_motion(kData + "/pinocchio/motions/walk.txt");
     CHECK(clip.format == "pinocchio");
     CHECK(clip.frame_count() == 1990);           // MOTION-FORMAT.md
@@ -127,6 +130,7 @@ TEST_CASE("Pinocchio motion loads in Y-up with the documented skeleton", "[motio
 }
 
 TEST_CASE("Bad motion files are InputErrors naming file and line", "[motion]") {
+    if (!autorig::test::require_shared("motion") || !autorig::test::require_shared("pinocchio")) return;
     const std::string bvh = slurp(kData + "/motion/cmu1_jumping_jacks.bvh");
     const std::size_t motion = bvh.find("MOTION");
     REQUIRE(motion != std::string::npos);
@@ -177,6 +181,7 @@ TEST_CASE("Bad motion files are InputErrors naming file and line", "[motion]") {
 }
 
 TEST_CASE("Joint roles are found for every naming convention", "[retarget]") {
+    if (!autorig::test::require_shared("motion") || !autorig::test::require_shared("pinocchio")) return;
     const Skeleton human = template_skeleton("human");
     struct Expect {
         std::string file, upper_arm, lower_leg, hips, head;
@@ -211,6 +216,7 @@ TEST_CASE("Joint roles are found for every naming convention", "[retarget]") {
 }
 
 TEST_CASE("User joint map overrides and is checked", "[retarget]") {
+    if (!autorig::test::require_shared("motion")) return;
     const Skeleton human = template_skeleton("human");
     const MotionClip m = load_motion(kData + "/motion/fair1_jumping.bvh");
     RetargetOptions o;
@@ -225,6 +231,7 @@ TEST_CASE("User joint map overrides and is checked", "[retarget]") {
 }
 
 TEST_CASE("Retargeted bones follow the motion's joint angles", "[retarget]") {
+    if (!autorig::test::require_shared("characters") || !autorig::test::require_shared("motion") || !autorig::test::require_shared("pinocchio")) return;
     const Skeleton rig = cesiumman_canonical(); // A-pose rig; the captures are T-pose
     std::vector<std::string> files;
     for (const auto& b : kBvhs) files.push_back("motion/" + b + ".bvh");
@@ -280,6 +287,7 @@ TEST_CASE("Retargeted bones follow the motion's joint angles", "[retarget]") {
 }
 
 TEST_CASE("A T-pose capture at rest puts an A-pose rig into T-pose", "[retarget]") {
+    if (!autorig::test::require_shared("characters")) return;
     const Skeleton rig = cesiumman_canonical();
     // A small T-pose skeleton facing +z, Y up, one frame at its rest pose.
     MotionClip m;
@@ -336,6 +344,7 @@ TEST_CASE("A T-pose capture at rest puts an A-pose rig into T-pose", "[retarget]
 }
 
 TEST_CASE("retarget_to_rig works in canonical space whatever the input frame", "[retarget]") {
+    if (!autorig::test::require_shared("characters") || !autorig::test::require_shared("motion")) return;
     Rig yup = autorig_test::character_rig(kData, "cesiumman", true);
     Rig zup = yup;
     const Eigen::Matrix3d R = orientation_rotation(Axis::PosZ, Axis::NegY);
@@ -354,6 +363,7 @@ TEST_CASE("retarget_to_rig works in canonical space whatever the input frame", "
 }
 
 TEST_CASE("Captures that travel move the rig the way it faces", "[retarget]") {
+    if (!autorig::test::require_shared("characters") || !autorig::test::require_shared("motion") || !autorig::test::require_shared("pinocchio")) return;
     // A run and the start of Pinocchio's walk go straight ahead; after facing the rig's
     // forward (+Z) in the first frame, the hips must travel along +Z. A left/right mix-up
     // would make the character face backwards and move along -Z.

@@ -13,7 +13,8 @@
 #include <limits>
 
 using namespace autorig;
-using autorig::test::data;
+using autorig::test::require_shared;
+using autorig::test::shared_data;
 using autorig::test::out;
 using autorig::test::run_cli;
 
@@ -158,8 +159,9 @@ TEST_CASE("UV-seam copies are welded and keep the input vertex order", "[from_an
 }
 
 TEST_CASE("CraGL cylinder and cube are reconstructed with distortion under 1%", "[from_animation]") {
+    if (!require_shared("anim")) return;
     for (const std::string name : {"cylinder", "cube"}) {
-        const std::string dir = data("anim/cragl-" + name + "/");
+        const std::string dir = shared_data("anim/cragl-" + name + "/");
         const AnimatedMesh anim = load_frame_sequence(glob_files(dir + name + "-*.obj"), dir + name + ".obj");
         REQUIRE(anim.frames.size() == 4);
         SkinningDecompositionOptions o;
@@ -176,7 +178,8 @@ TEST_CASE("CraGL cylinder and cube are reconstructed with distortion under 1%", 
 }
 
 TEST_CASE("from-animation CLI writes a glTF whose clip replays the frames", "[from_animation][cli]") {
-    const std::string dir = data("anim/cragl-cylinder/");
+    if (!require_shared("anim")) return;
+    const std::string dir = shared_data("anim/cragl-cylinder/");
     const std::string glb = out("from_animation_cylinder.glb"), report = out("from_animation_cylinder.json");
     const auto r = run_cli("from-animation -q --frames " + quote(dir + "cylinder-*.obj") + " --rest " +
                            quote(dir + "cylinder.obj") + " --bones 4 -o " + quote(glb) + " --report " + quote(report));

@@ -37,8 +37,8 @@ fs::path make_input_folder(const std::string& name) {
     const fs::path root = fs::path(out(name));
     fs::remove_all(root);
     fs::create_directories(root / "sub");
-    fs::copy_file(data("characters/riggedfigure.obj"), root / "figure.obj");
-    fs::copy_file(data("pinocchio/meshes/human_male.obj"), root / "sub" / "male.obj");
+    fs::copy_file(shared_data("characters/riggedfigure.obj"), root / "figure.obj");
+    fs::copy_file(shared_data("pinocchio/meshes/human_male.obj"), root / "sub" / "male.obj");
     fs::copy_file(std::string(AUTORIG_TESTS_DIR) + "/bad-inputs/garbage.stl", root / "sub" / "corrupt.stl");
     std::ofstream sheet(root / "sheet.obj");
     sheet << "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3\nf 1 3 4\n";
@@ -63,6 +63,7 @@ std::size_t temp_files(const fs::path& dir) {
 } // namespace
 
 TEST_CASE("batch: good files rigged, bad ones reported, exit 3, reruns skip, --force redoes") {
+    if (!require_shared("characters") || !require_shared("pinocchio")) return;
     const fs::path in = make_input_folder("batch_in");
     const fs::path outdir = fs::path(out("batch_out"));
     fs::remove_all(outdir);
@@ -109,10 +110,11 @@ TEST_CASE("batch: good files rigged, bad ones reported, exit 3, reruns skip, --f
 }
 
 TEST_CASE("batch: editing a file the options name (penalty weights) re-rigs, an untouched one is skipped") {
+    if (!require_shared("pinocchio")) return;
     const fs::path in = fs::path(out("batch_files_in"));
     fs::remove_all(in);
     fs::create_directories(in);
-    fs::copy_file(data("pinocchio/meshes/human_half_male.obj"), in / "half.obj");
+    fs::copy_file(shared_data("pinocchio/meshes/human_half_male.obj"), in / "half.obj");
     const fs::path outdir = fs::path(out("batch_files_out"));
     fs::remove_all(outdir);
     const std::string weights = out("batch_weights.json");
@@ -140,6 +142,7 @@ TEST_CASE("batch: editing a file the options name (penalty weights) re-rigs, an 
 }
 
 TEST_CASE("batch: -j1 and -j2 outputs are byte-identical, shards cover every file once") {
+    if (!require_shared("characters") || !require_shared("pinocchio")) return;
     const fs::path in = make_input_folder("batch_det_in");
     const fs::path o1 = fs::path(out("batch_j1")), o2 = fs::path(out("batch_j2"));
     fs::remove_all(o1);
@@ -170,11 +173,12 @@ TEST_CASE("batch: -j1 and -j2 outputs are byte-identical, shards cover every fil
 }
 
 TEST_CASE("batch: an interrupted run leaves no partial output and a rerun completes it") {
+    if (!require_shared("characters")) return;
     const fs::path in = fs::path(out("batch_int_in"));
     fs::remove_all(in);
     fs::create_directories(in);
     for (int i = 0; i < 6; ++i)
-        fs::copy_file(data("characters/cesiumman.obj"), in / ("c" + std::to_string(i) + ".obj"));
+        fs::copy_file(shared_data("characters/cesiumman.obj"), in / ("c" + std::to_string(i) + ".obj"));
     const fs::path outdir = fs::path(out("batch_int_out"));
     fs::remove_all(outdir);
     const std::string cmd = std::string(AUTORIG_CLI) + " batch " + quote(in.string()) + " -o " + quote(outdir.string()) +
@@ -212,11 +216,12 @@ TEST_CASE("batch: an interrupted run leaves no partial output and a rerun comple
 }
 
 TEST_CASE("batch: sidecar and config options apply per file, bad sidecar is that file's failure") {
+    if (!require_shared("characters")) return;
     const fs::path in = fs::path(out("batch_cfg_in"));
     fs::remove_all(in);
     fs::create_directories(in / "quad");
-    fs::copy_file(data("characters/riggedfigure.obj"), in / "hero.obj");
-    fs::copy_file(data("characters/fox.obj"), in / "quad" / "fox.obj");
+    fs::copy_file(shared_data("characters/riggedfigure.obj"), in / "hero.obj");
+    fs::copy_file(shared_data("characters/fox.obj"), in / "quad" / "fox.obj");
     std::ofstream(in / "hero.rig.json") << R"({"max_influences": 2})";
     const std::string cfg = out("batch_cfg.json");
     std::ofstream(cfg) << R"({"rules": [{"match": "quad/*", "options": {"skeleton": "quadruped"}}]})";
@@ -241,11 +246,12 @@ TEST_CASE("batch: sidecar and config options apply per file, bad sidecar is that
 }
 
 TEST_CASE("batch: a malformed sidecar fails only its own file") {
+    if (!require_shared("characters")) return;
     const fs::path in = fs::path(out("batch_sidecar_in"));
     fs::remove_all(in);
     fs::create_directories(in);
-    fs::copy_file(data("characters/riggedfigure.obj"), in / "a.obj");
-    fs::copy_file(data("characters/riggedfigure.obj"), in / "b.obj");
+    fs::copy_file(shared_data("characters/riggedfigure.obj"), in / "a.obj");
+    fs::copy_file(shared_data("characters/riggedfigure.obj"), in / "b.obj");
     std::ofstream(in / "b.rig.json") << "{ not json";
     const std::string rep = out("batch_sidecar.json");
     const auto r = run_cli("batch " + quote(in.string()) + " -o " + quote(out("batch_sidecar_out")) + " -q --force --report " +

@@ -17,7 +17,8 @@
 #include <string>
 
 using namespace autorig;
-using autorig::test::data;
+using autorig::test::require_shared;
+using autorig::test::shared_data;
 using autorig::test::out;
 using autorig::test::quote;
 using autorig::test::run_cli;
@@ -44,9 +45,9 @@ Points points_of(const Skeleton& s) {
 }
 
 // The artist's own rig with its mapped joints renamed to their template roles.
-Rig artist_rig(const std::string& name) { return autorig_test::character_rig(AUTORIG_DATA_DIR, name, true); }
+Rig artist_rig(const std::string& name) { return autorig_test::character_rig(autorig::test::shared_data_dir(), name, true); }
 
-std::string reference(const std::string& name) { return data("characters/" + name); }
+std::string reference(const std::string& name) { return shared_data("characters/" + name); }
 
 } // namespace
 
@@ -83,6 +84,7 @@ TEST_CASE("chamfer metrics on hand-made joint sets") {
 }
 
 TEST_CASE("the artist's own joints and weights score perfectly, a moved joint shows its distance") {
+    if (!require_shared("characters")) return;
     for (const std::string name : {"cesiumman", "fox"}) {
         INFO(name);
         const Reference ref = load_reference(reference(name));
@@ -133,6 +135,7 @@ TEST_CASE("the artist's own joints and weights score perfectly, a moved joint sh
 }
 
 TEST_CASE("one weightless vertex and swapped sides are counted") {
+    if (!require_shared("characters")) return;
     const Reference ref = load_reference(reference("cesiumman"));
     Rig rig = artist_rig("cesiumman");
     Weights W = rig.weights;
@@ -159,6 +162,7 @@ TEST_CASE("one weightless vertex and swapped sides are counted") {
 }
 
 TEST_CASE("rig vertices match the reference's by position, in any order") {
+    if (!require_shared("characters")) return;
     const Reference ref = load_reference(reference("cesiumman"));
     const Eigen::Index n = ref.mesh.V.rows();
     // Same order: the identity.
@@ -193,6 +197,7 @@ TEST_CASE("rig vertices match the reference's by position, in any order") {
 }
 
 TEST_CASE("artist weights through a saved glb: same scores within float precision") {
+    if (!require_shared("characters")) return;
     const Reference ref = load_reference(reference("cesiumman"));
     const std::string glb = out("eval_artist_cesiumman.glb");
     save_gltf(glb, artist_rig("cesiumman"));
@@ -214,9 +219,10 @@ TEST_CASE("artist weights through a saved glb: same scores within float precisio
 }
 
 TEST_CASE("autorig eval on an autorig rig of CesiumMan: embedded, sensible numbers") {
+    if (!require_shared("characters")) return;
     const std::string glb = out("eval_cesiumman.glb");
     {
-        const auto rig = run_cli("rig " + quote(data("characters/cesiumman.obj")) + " -o " + quote(glb) + " --quiet");
+        const auto rig = run_cli("rig " + quote(shared_data("characters/cesiumman.obj")) + " -o " + quote(glb) + " --quiet");
         INFO(rig.err);
         REQUIRE(rig.exit_code == 0);
     }
@@ -250,7 +256,7 @@ TEST_CASE("autorig eval on an autorig rig of CesiumMan: embedded, sensible numbe
     CHECK(j["height"].get<double>() == Approx(1.50655).epsilon(1e-3));
 
     // The text table says the same.
-    const auto text = run_cli("eval " + quote(glb) + " --reference " + quote(data("characters/cesiumman.obj")));
+    const auto text = run_cli("eval " + quote(glb) + " --reference " + quote(shared_data("characters/cesiumman.obj")));
     REQUIRE(text.exit_code == 0);
     CHECK(text.out.find("embedded ok      yes") != std::string::npos);
     CHECK(text.out.find("leftUpperArm") != std::string::npos);
@@ -259,13 +265,13 @@ TEST_CASE("autorig eval on an autorig rig of CesiumMan: embedded, sensible numbe
         const auto missing = run_cli("eval " + quote(out("no_such_rig.glb")) + " --reference " + quote(reference("cesiumman")));
         CHECK(missing.exit_code == 2);
         CHECK(missing.err.find("no_such_rig.glb") != std::string::npos);
-        const auto no_ref = run_cli("eval " + quote(glb) + " --reference " + quote(data("characters/nobody")));
+        const auto no_ref = run_cli("eval " + quote(glb) + " --reference " + quote(shared_data("characters/nobody")));
         CHECK(no_ref.exit_code == 2);
         CHECK(no_ref.err.find("nobody") != std::string::npos);
         const auto other = run_cli("eval " + quote(glb) + " --reference " + quote(reference("brainstem")));
         CHECK(other.exit_code == 2);
         CHECK(other.err.find("eval_cesiumman.glb") != std::string::npos);
-        const auto not_gltf = run_cli("eval " + quote(data("characters/cesiumman.obj")) + " --reference " +
+        const auto not_gltf = run_cli("eval " + quote(shared_data("characters/cesiumman.obj")) + " --reference " +
                                       quote(reference("cesiumman")));
         CHECK(not_gltf.exit_code == 2);
         CHECK(not_gltf.err.find("cesiumman.obj") != std::string::npos);
@@ -277,6 +283,7 @@ TEST_CASE("autorig eval on an autorig rig of CesiumMan: embedded, sensible numbe
 }
 
 TEST_CASE("RiggedFigure from its raw OBJ and from its original glb: the issue's 65 percent part agreement") {
+    if (!require_shared("characters")) return;
     // Issue 8's target for RiggedFigure's own embedding. Its arms are low-poly boxes whose
     // only vertices between shoulder and wrist are the elbow loops (limb_roots.h
     // find_limb_loops); with the elbows at the template's share of the arm instead, 0.009-0.012
@@ -284,7 +291,7 @@ TEST_CASE("RiggedFigure from its raw OBJ and from its original glb: the issue's 
     for (const char* input : {"riggedfigure.obj", "riggedfigure.orig.glb"}) {
         INFO(input);
         const std::string glb = out(std::string("eval_target_") + input + ".glb");
-        const auto rig = run_cli("rig " + quote(data(std::string("characters/") + input)) + " --skeleton human -o " +
+        const auto rig = run_cli("rig " + quote(shared_data(std::string("characters/") + input)) + " --skeleton human -o " +
                                  quote(glb) + " --quiet");
         INFO(rig.err);
         REQUIRE(rig.exit_code == 0);
@@ -297,6 +304,7 @@ TEST_CASE("RiggedFigure from its raw OBJ and from its original glb: the issue's 
         CHECK(j["part_agreement"].get<double>() >= 0.65);
     }
 }
+
 TEST_CASE("the height is the reference's extent along the manifest's up axis") {
     // A box 0.4 wide (X), 0.3 deep (Y) and 2 tall along Z: a Z-up character.
     namespace fs = std::filesystem;

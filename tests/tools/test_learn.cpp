@@ -14,7 +14,8 @@
 #include <random>
 
 using namespace autorig;
-using autorig::test::data;
+using autorig::test::require_shared;
+using autorig::test::shared_data;
 using autorig::test::out;
 using autorig::test::quote;
 using autorig::test::run_cli;
@@ -158,7 +159,7 @@ TEST_CASE("penalty-weights file: read, validate") {
 }
 
 TEST_CASE("bad penalty-weights files through the CLI exit 2 before any work") {
-    const std::string mesh = data("characters/cesiumman.obj");
+    const std::string mesh = shared_data("characters/cesiumman.obj");
     const std::string eight = out("learn_weights_eight.json"), word = out("learn_weights_word.json");
     write(eight, weights_json("[0.27, 0.23, 0.07, 0.46, 0.14, 0.12, 0.72, 0.05]"));
     write(word, weights_json("[0.27, 0.23, 0.07, 0.46, 0.14, 0.12, \"heavy\", 0.05, 0.33]"));
@@ -180,7 +181,8 @@ TEST_CASE("bad penalty-weights files through the CLI exit 2 before any work") {
 }
 
 TEST_CASE("collect_example on cesiumman: good embeddings near the artist's joints, bad ones far") {
-    const auto ex = prepare_example(data("characters/cesiumman.obj"));
+    if (!require_shared("characters")) return;
+    const auto ex = prepare_example(shared_data("characters/cesiumman.obj"));
     REQUIRE(ex->templ.name == "human");
     CollectOptions co;
     co.random_searches = 6;
@@ -201,7 +203,8 @@ TEST_CASE("collect_example on cesiumman: good embeddings near the artist's joint
 }
 
 TEST_CASE("learn and --penalty-weights through the CLI") {
-    const std::string mesh = data("characters/cesiumman.obj");
+    if (!require_shared("characters")) return;
+    const std::string mesh = shared_data("characters/cesiumman.obj");
     const std::string a = out("learn_cm_a.json"), b = out("learn_cm_b.json");
     const std::string args = " --restarts 3 --rounds 2 --searches 3 -q -o ";
     auto r = run_cli("learn " + quote(mesh) + args + quote(a));

@@ -35,7 +35,7 @@ using autorig_test::character_rig;
 
 namespace {
 
-Rig rig_of(const std::string& name) { return character_rig(AUTORIG_DATA_DIR, name, /*template_names=*/true); }
+Rig rig_of(const std::string& name) { return character_rig(autorig::test::shared_data_dir(), name, /*template_names=*/true); }
 
 bool grey(const Image& img, std::size_t pixel) {
     const std::uint8_t* p = &img.rgba[pixel * 4];
@@ -50,6 +50,7 @@ double edge(const Eigen::Vector2d& a, const Eigen::Vector2d& b, const Eigen::Vec
 } // namespace
 
 TEST_CASE("front silhouette fills the projected bounding box and nothing outside it", "[preview]") {
+    if (!autorig::test::require_shared("characters")) return;
     for (const std::string name : {"riggedfigure", "cesiumman", "fox", "brainstem"}) {
         INFO(name);
         const Rig rig = rig_of(name);
@@ -96,6 +97,7 @@ TEST_CASE("front silhouette fills the projected bounding box and nothing outside
 }
 
 TEST_CASE("the mask matches an independent point-in-triangle test", "[preview]") {
+    if (!autorig::test::require_shared("characters")) return;
     const Rig rig = rig_of("cesiumman");
     PreviewOptions po;
     po.size = 200;
@@ -135,6 +137,7 @@ TEST_CASE("the mask matches an independent point-in-triangle test", "[preview]")
 }
 
 TEST_CASE("every joint of a rigged character is drawn inside its silhouette", "[preview]") {
+    if (!autorig::test::require_shared("characters")) return;
     for (const std::string name : {"cesiumman", "riggedfigure", "brainstem"}) {
         const std::string glb = autorig::test::out("preview_" + name + ".glb");
         save_gltf(glb, rig_of(name));
@@ -168,6 +171,7 @@ TEST_CASE("every joint of a rigged character is drawn inside its silhouette", "[
 }
 
 TEST_CASE("weights=JOINT colours exactly the vertices weighted to that joint", "[preview]") {
+    if (!autorig::test::require_shared("characters")) return;
     const Rig rig = rig_of("cesiumman");
     for (const std::string joint : {"leftLowerArm", "hips", "rightUpperLeg"}) {
         INFO(joint);
@@ -213,6 +217,7 @@ TEST_CASE("weights=JOINT colours exactly the vertices weighted to that joint", "
 }
 
 TEST_CASE("the test pose moves limbs, keeps the root and mirrors left and right", "[preview]") {
+    if (!autorig::test::require_shared("characters")) return;
     const Rig rig = rig_of("cesiumman");
     const Points rest = preview_positions(rig, PreviewPose::Rest);
     const Points bent = preview_positions(rig, PreviewPose::Test);
@@ -259,6 +264,7 @@ TEST_CASE("the test pose moves limbs, keeps the root and mirrors left and right"
 }
 
 TEST_CASE("PNG round trip, determinism across threads", "[preview]") {
+    if (!autorig::test::require_shared("characters")) return;
     const Rig rig = rig_of("fox");
     PreviewOptions po;
     po.size = 96;
@@ -284,6 +290,7 @@ TEST_CASE("PNG round trip, determinism across threads", "[preview]") {
 }
 
 TEST_CASE("autorig preview writes the PNG and rejects bad options", "[preview][cli]") {
+    if (!autorig::test::require_shared("characters")) return;
     using namespace autorig::test;
     const std::string glb = out("preview_cli_cesiumman.glb");
     save_gltf(glb, rig_of("cesiumman"));
@@ -303,5 +310,5 @@ TEST_CASE("autorig preview writes the PNG and rejects bad options", "[preview][c
     stbi_image_free(px);
     CHECK(run_cli("preview " + quote(glb) + " -o " + quote(png) + " --weights nope").exit_code == 2);
     CHECK(run_cli("preview " + quote(glb) + " -o " + quote(png) + " --views back").exit_code == 2);
-    CHECK(run_cli("preview " + quote(data("characters/cesiumman.obj")) + " -o " + quote(png)).exit_code == 2);
+    CHECK(run_cli("preview " + quote(shared_data("characters/cesiumman.obj")) + " -o " + quote(png)).exit_code == 2);
 }

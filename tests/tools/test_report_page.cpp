@@ -65,7 +65,7 @@ std::vector<BatchResult> sample_results() {
     const std::vector<std::pair<std::string, std::size_t>> chars{{"cesiumman", 3273}, {"fox", 1728}, {"riggedfigure", 370}};
     for (const auto& [name, verts] : chars) {
         const std::string glb = autorig::test::out("report_" + name + ".glb");
-        save_gltf(glb, autorig_test::character_rig(AUTORIG_DATA_DIR, name));
+        save_gltf(glb, autorig_test::character_rig(autorig::test::shared_data_dir(), name));
         results.push_back(ok_result(name, glb, verts, 1.0 + double(verts) / 1000));
     }
     results[1].stats.warnings = {"fox: the tail <tip> has little weight"};
@@ -88,6 +88,7 @@ std::vector<BatchResult> sample_results() {
 } // namespace
 
 TEST_CASE("report page: failures first, one thumbnail per readable output, escaped text", "[report]") {
+    if (!autorig::test::require_shared("characters")) return;
     const std::vector<BatchResult> results = sample_results();
     const std::string html = batch_report_html(results, 12.5);
     // 3 rigged + 1 skipped with an existing output; the missing one gets no image.
@@ -119,6 +120,7 @@ TEST_CASE("report page: failures first, one thumbnail per readable output, escap
 }
 
 TEST_CASE("report page loads in headless chromium without console errors", "[report][chromium]") {
+    if (!autorig::test::require_shared("characters")) return;
     const std::string browser = chromium();
     if (browser.empty()) {
         WARN("chromium not installed: skipping the browser check (scripts/install-deps.sh installs it)");

@@ -40,7 +40,7 @@ struct MotionClip {
 /// differs from "Frames:".
 MotionClip load_bvh(const std::string& path);
 
-/// Reads Pinocchio's motion text format (data/pinocchio/MOTION-FORMAT.md): one frame
+/// Reads Pinocchio's motion text format (docs/motion.md): one frame
 /// per line, 114 numbers = 19 joints x (axis-angle rotation, translation), 120 frames
 /// per second, rotations relative to the built-in reference pose. The capture's Z-up
 /// frame is turned into Y up. Joints get BVH-like names (Hips, LeftUpLeg, ...).

@@ -20,7 +20,7 @@ Skeleton parse_skeleton_json(const std::string& text, const std::string& source)
 /// Parses Pinocchio's text formats (space Template):
 ///  - original: one joint a line, `name x y z parent`, parent `-1` for the root,
 ///    absolute positions, +Y up, facing +Z (the template frame);
-///  - extended (data/pinocchio/skeletons/*.txt): `#` comments, the root line without
+///  - extended (skeletons/*.txt of Pinocchio's inniyah fork): `#` comments, the root line without
 ///    a parent, `-successor-` for "the joint on the line before", each position an
 ///    offset from the parent, axes X forward, Y left, Z up.
 /// Neither has symmetry or foot flags: they are inferred (infer_symmetry, infer_feet);

@@ -90,7 +90,7 @@ struct ExampleOptions {
 };
 
 /// Reads an example: NAME.obj (or any mesh) with NAME.joints.json and NAME.map.json beside
-/// it (as in data/characters; map.json's "template" picks the template), or a rigged
+/// it (as in ../shared/data/characters; map.json's "template" picks the template), or a rigged
 /// .glb/.gltf whose joint names are the template's. Prepares it as `rig` does (prepare_mesh)
 /// and discretizes it; the reference joints are the template placed on the
 /// artist joints (template_on_reference). Throws InputError for missing or malformed files
