@@ -68,5 +68,6 @@ Command add_preview_command(CLI::App& app);
 Command add_skeletonize_command(CLI::App& app);
 Command add_learn_command(CLI::App& app);
 Command add_eval_command(CLI::App& app);
+Command add_example_command(CLI::App& app);
 
 } // namespace autorig::cli

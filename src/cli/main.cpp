@@ -74,6 +74,7 @@ int main(int argc, char** argv) {
     commands.push_back(add_skeletonize_command(app));
     commands.push_back(add_learn_command(app));
     commands.push_back(add_eval_command(app));
+    commands.push_back(add_example_command(app));
 
     try {
         app.parse(argc, argv);
