@@ -25,29 +25,21 @@ Mesh box(const Vec3& lo, const Vec3& hi) {
     return m;
 }
 
-// m with a quad just under its lowest point spanning twice its footprint: a floor it stands on.
-Mesh on_floor(const Mesh& m) {
-    const Vec3 lo = m.V.colwise().minCoeff().transpose(), hi = m.V.colwise().maxCoeff().transpose();
-    const Vec3 c(0.5 * (lo.x() + hi.x()), lo.y() - 1e-3 * (hi.y() - lo.y()), 0.5 * (lo.z() + hi.z()));
-    const Vec3 a(hi.x() - lo.x(), 0, 0), b(0, 0, hi.z() - lo.z());
-    Mesh out = m;
-    const Eigen::Index n = m.V.rows(), nf = m.F.rows();
-    out.V.conservativeResize(n + 4, 3);
-    out.V.row(n + 0) = (c - a - b).transpose();
-    out.V.row(n + 1) = (c + a - b).transpose();
-    out.V.row(n + 2) = (c + a + b).transpose();
-    out.V.row(n + 3) = (c - a + b).transpose();
-    out.F.conservativeResize(nf + 2, 3);
-    out.F.row(nf + 0) << int(n), int(n + 2), int(n + 1);
-    out.F.row(nf + 1) << int(n), int(n + 3), int(n + 2);
-    return out;
+// Two meshes as one, b's vertices after a's.
+Mesh joined(const Mesh& a, const Mesh& b) {
+    Mesh m;
+    m.V.resize(a.V.rows() + b.V.rows(), 3);
+    m.V << a.V, b.V;
+    m.F.resize(a.F.rows() + b.F.rows(), 3);
+    m.F << a.F, (b.F.array() + int(a.V.rows())).matrix();
+    return m;
 }
 
 } // namespace
 
 TEST_CASE("prepare_mesh sets a floor aside and frames a Z-up character as rig does") {
     const Mesh body = box(Vec3(-0.2, 0, -0.1), Vec3(0.2, 1.6, 0.1));
-    Mesh authored = on_floor(body);
+    Mesh authored = joined(body, box(Vec3(-0.5, -0.021, -0.4), Vec3(0.5, -0.001, 0.4))); // a slab it stands on
     authored.V = authored.V * orientation_rotation(Axis::PosZ, Axis::NegY); // row-wise: Y-up -> Z-up, facing -Y
     authored.source = "floored.obj";
 
@@ -56,7 +48,7 @@ TEST_CASE("prepare_mesh sets a floor aside and frames a Z-up character as rig do
     po.forward = Axis::NegY;
     const PreparedMesh p = prepare_mesh(authored, po);
 
-    // The floor's two faces and four vertices are set aside, the body's kept.
+    // The slab's faces and vertices are set aside, the body's kept.
     CHECK(p.orientation.ground_pieces == 1);
     CHECK(p.repaired.F.rows() == body.F.rows());
     REQUIRE(p.repaired.grounded.size() == std::size_t(authored.V.rows()));

@@ -35,7 +35,7 @@ struct GroundPiece {
 
 /// Candidate ground pieces: pieces that are flat, have the rest of the mesh on one side,
 /// touching or nearly, and lie under every part of it that comes that close. Orientation-
-/// free; the caller confirms a candidate against the up axis (orient_mesh, pipeline.h).
+/// free; the caller confirms a candidate against the up axis (orient_mesh, orient_mesh.h).
 /// Needs at least two components; a piece sharing a vertex with the body is not separate.
 std::vector<GroundPiece> find_ground(const RepairedMesh& mesh, const GroundOptions& options = {});
 
