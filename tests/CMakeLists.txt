@@ -44,10 +44,15 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/js/CMakeLists.txt)
 endif()
 
 # The include graph runs one way between the library's layers (tests/layers/check_layers.cmake);
-# the second entry proves the check rejects a tree with an include that runs back up.
+# the other entries prove the check rejects a tree with an include that runs back up and a
+# CLI source that reaches into a stage.
 add_test(NAME layers:one_way COMMAND ${CMAKE_COMMAND} -DROOT=${PROJECT_SOURCE_DIR}
          -P ${CMAKE_CURRENT_SOURCE_DIR}/layers/check_layers.cmake)
 add_test(NAME layers:rejects_upward_include COMMAND ${CMAKE_COMMAND} -DROOT=${CMAKE_CURRENT_SOURCE_DIR}/layers/upward
          -P ${CMAKE_CURRENT_SOURCE_DIR}/layers/check_layers.cmake)
 set_tests_properties(layers:rejects_upward_include PROPERTIES
   PASS_REGULAR_EXPRESSION "layer violation: include/autorig/core/upward.h \\(core\\) includes embed/")
+add_test(NAME layers:cli_reaches_no_stage COMMAND ${CMAKE_COMMAND} -DROOT=${CMAKE_CURRENT_SOURCE_DIR}/layers/upward
+         -P ${CMAKE_CURRENT_SOURCE_DIR}/layers/check_layers.cmake)
+set_tests_properties(layers:cli_reaches_no_stage PROPERTIES
+  PASS_REGULAR_EXPRESSION "layer violation: src/cli/reach.cpp \\(cli\\) includes field/")

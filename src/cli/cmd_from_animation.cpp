@@ -2,11 +2,9 @@
 // weights and one clip (docs/from-animation.md).
 #include "cli_common.h"
 
-#include "autorig/io/animation_io.h"
 #include "autorig/core/errors.h"
 #include "autorig/core/file_util.h"
-#include "autorig/io/gltf_export.h"
-#include "autorig/skin/skinning_decomposition.h"
+#include "autorig/tools/from_animation.h"
 
 #include <chrono>
 #include <cstdio>
@@ -27,19 +25,24 @@ Command add_from_animation_command(CLI::App& app) {
     auto opts = std::make_shared<Opts>();
     CLI::App* sub = app.add_subcommand(
         "from-animation", "Recover bones, skin weights and bone motion from an animated mesh (skinning decomposition)");
-    auto* fr = sub->add_option("--frames", opts->frames, "Frame meshes, a quoted pattern such as 'DIR/*.obj' (natural order)");
+    auto* fr =
+        sub->add_option("--frames", opts->frames, "Frame meshes, a quoted pattern such as 'DIR/*.obj' (natural order)");
     sub->add_option("--rest", opts->rest, "Rest pose mesh (default: the first frame)")->needs(fr);
     auto* gl = sub->add_option("--gltf", opts->gltf, "glTF/GLB with morph-target or per-mesh animation")->excludes(fr);
     fr->excludes(gl);
     sub->add_option("-o,--output", opts->output, "Output .glb or .gltf")->required();
     sub->add_option("--bones", opts->bones, "Number of bones (0 = add bones until E_RMS <= 0.5)")
-        ->capture_default_str()->check(CLI::NonNegativeNumber);
+        ->capture_default_str()
+        ->check(CLI::NonNegativeNumber);
     sub->add_option("--max-influences", opts->max_influences, "Bones per vertex, 1..8")
-        ->capture_default_str()->check(CLI::Range(1, 8));
+        ->capture_default_str()
+        ->check(CLI::Range(1, 8));
     sub->add_option("--iters", opts->iters, "Maximum alternations of weight and transform solves")
-        ->capture_default_str()->check(CLI::NonNegativeNumber);
+        ->capture_default_str()
+        ->check(CLI::NonNegativeNumber);
     sub->add_option("--fps", opts->fps, "Frames per second of the output clip (frame-file input)")
-        ->capture_default_str()->check(CLI::PositiveNumber);
+        ->capture_default_str()
+        ->check(CLI::PositiveNumber);
     sub->add_option("--report", opts->report, "Write the metrics as JSON to this file");
     sub->add_flag("--no-weld", opts->no_weld, "Do not merge coincident vertices that move together (UV seams)");
     sub->add_flag("--flat", opts->flat, "No bone hierarchy: every bone is a root");
@@ -54,45 +57,31 @@ Command add_from_animation_command(CLI::App& app) {
             std::fprintf(stderr, "from-animation: give --frames or --gltf\nRun with --help for more information.\n");
             return 1;
         }
-        AnimatedMesh anim;
-        std::string input;
-        if (!opts->gltf.empty()) {
-            input = opts->gltf;
-            check_output_not_input(opts->gltf, opts->output);
-            anim = load_animated_gltf(opts->gltf);
-        } else {
-            input = opts->frames;
-            const std::vector<std::string> files = glob_files(opts->frames);
-            for (const auto& f : files) check_output_not_input(f, opts->output);
-            anim = load_frame_sequence(files, opts->rest);
-        }
-        SkinningDecompositionOptions so;
+        AnimationInput in;
+        in.gltf = opts->gltf;
+        in.frames = opts->frames;
+        in.rest = opts->rest;
+        FromAnimationOptions fo;
+        SkinningDecompositionOptions& so = fo.decomposition;
         so.bones = opts->bones;
         so.max_influences = opts->max_influences;
         so.iterations = opts->iters;
         so.threads = opts->common.threads;
         so.weld = !opts->no_weld;
         so.hierarchy = !opts->flat;
-        const SkinningDecomposition d = decompose_animation(anim.rest.V, anim.rest.F, anim.frames, so, console.progress());
-        Rig rig = decomposition_to_rig(d, anim.rest, opts->fps);
-        if (anim.times.size() == anim.frames.size() && !anim.times.empty()) {
-            bool increasing = true;
-            for (std::size_t k = 1; k < anim.times.size(); ++k) increasing = increasing && anim.times[k] > anim.times[k - 1];
-            if (increasing) rig.clips[0].times = anim.times;
-        }
-        GltfExportOptions go;
-        go.max_influences = opts->max_influences;
-        go.generator = std::string("autorig ") + AUTORIG_VERSION + " from-animation";
-        save_gltf(opts->output, rig, go);
+        fo.fps = opts->fps;
+        fo.generator = std::string("autorig ") + AUTORIG_VERSION + " from-animation";
+        const FromAnimationResult r = rig_from_animation(in, opts->output, fo, console.progress());
+        const std::string& input = r.input;
         console.finish_bar();
 
-        const SkinningMetrics& m = d.metrics;
+        const SkinningMetrics& m = r.metrics;
         nlohmann::json j;
         j["version"] = AUTORIG_VERSION;
         j["input"] = input;
         j["output"] = opts->output;
-        j["vertices"] = d.rest.rows();
-        j["frames"] = anim.frames.size();
+        j["vertices"] = r.vertices;
+        j["frames"] = r.frames;
         j["bones"] = m.bones;
         j["max_influences"] = m.max_influences;
         j["mean_influences"] = m.mean_influences;

@@ -1,6 +1,9 @@
 # Fails when a header or source includes an autorig header from a layer above its own.
 # The layers, lowest first (docs/pipeline.md); io and prep share a rank and may not
-# include each other. Run as: cmake -DROOT=<source dir> -P check_layers.cmake
+# include each other. The CLI is thin: it drives the pipeline and the tools and reads or
+# writes files, so it may include core, io, pipeline and tools only, never a stage's
+# internals. Run as: cmake -DROOT=<source dir> -P check_layers.cmake
+cmake_policy(SET CMP0057 NEW)
 set(layers core io prep field embed skin pipeline tools cli)
 set(rank_core 0)
 set(rank_io 1)
@@ -11,6 +14,7 @@ set(rank_skin 4)
 set(rank_pipeline 5)
 set(rank_tools 6)
 set(rank_cli 7)
+set(cli_may_include core io pipeline tools)
 
 file(GLOB_RECURSE files "${ROOT}/include/autorig/*.h" "${ROOT}/src/*.h" "${ROOT}/src/*.cpp")
 set(bad 0)
@@ -45,6 +49,9 @@ foreach(f ${files})
       math(EXPR bad "${bad} + 1")
     elseif(NOT other STREQUAL own AND NOT rank_${other} LESS rank_${own})
       message(STATUS "layer violation: ${rel} (${own}) includes ${other}/, which is not below it: '${line}'")
+      math(EXPR bad "${bad} + 1")
+    elseif(own STREQUAL "cli" AND NOT other IN_LIST cli_may_include)
+      message(STATUS "layer violation: ${rel} (cli) includes ${other}/; the CLI drives pipeline/ and tools/: '${line}'")
       math(EXPR bad "${bad} + 1")
     endif()
   endforeach()
