@@ -15,9 +15,9 @@
 #include <sys/resource.h>
 
 #include <chrono>
-#include <ctime>
 #include <cstdio>
 #include <cstdlib>
+#include <ctime>
 #include <map>
 #include <string>
 #include <vector>
@@ -71,20 +71,24 @@ int main(int argc, char** argv) {
     bool child = false;
     for (int i = 1; i < argc; ++i) {
         const std::string a = argv[i];
-        if (a == "-j" && i + 1 < argc) threads = std::atoi(argv[++i]);
-        else if (a == "--child") child = true;
-        else sizes.push_back(std::atol(argv[i]));
+        if (a == "-j" && i + 1 < argc)
+            threads = std::atoi(argv[++i]);
+        else if (a == "--child")
+            child = true;
+        else
+            sizes.push_back(std::atol(argv[i]));
     }
     if (sizes.empty()) sizes = {1000, 10000, 100000, 400000};
     if (child) return run_one(sizes.front(), threads);
     std::printf("# discretization (distance field + medial + packing + graph), threads=%d (0 = all cores)\n", threads);
     std::printf("# wall seconds per phase; cpu_s = CPU seconds of all threads for the whole stage\n");
-    std::printf("%-10s %9s %8s %8s %8s %8s %8s %8s %8s %8s %8s %8s %8s %6s %6s\n", "mesh", "triangles", "total_s", "cpu_s", "bvh",
-                "winding", "field", "medial", "packing", "graph", "peak_MB", "cells", "evals", "spheres", "comps");
+    std::printf("%-10s %9s %8s %8s %8s %8s %8s %8s %8s %8s %8s %8s %8s %6s %6s\n", "mesh", "triangles", "total_s",
+                "cpu_s", "bvh", "winding", "field", "medial", "packing", "graph", "peak_MB", "cells", "evals",
+                "spheres", "comps");
     std::fflush(stdout);
     for (long n : sizes) {
-        const std::string cmd = std::string("\"") + argv[0] + "\" --child -j " + std::to_string(threads) + " " +
-                                std::to_string(n);
+        const std::string cmd =
+            std::string("\"") + argv[0] + "\" --child -j " + std::to_string(threads) + " " + std::to_string(n);
         if (std::system(cmd.c_str()) != 0) return 1;
     }
     return 0;

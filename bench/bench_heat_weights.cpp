@@ -5,11 +5,11 @@
 // resident memory of the process in MB.
 // The mesh is refined by longest-edge bisection (each split adds one vertex at an edge's
 // midpoint), so the surface and therefore the weights stay those of the original mesh.
-#include "autorig/tools/eval.h"
-#include "autorig/skin/heat_weights.h"
-#include "autorig/prep/repair.h"
 #include "autorig/core/skeleton.h"
 #include "autorig/embed/templates.h"
+#include "autorig/prep/repair.h"
+#include "autorig/skin/heat_weights.h"
+#include "autorig/tools/eval.h"
 
 #include <sys/resource.h>
 
@@ -46,7 +46,8 @@ void refine(Points& V, Triangles& F, Eigen::Index target) {
     auto add_edge = [&](int a, int b, int f) {
         const std::uint64_t k = edge_key(a, b);
         auto& list = faces_of[k];
-        if (list.empty()) queue.push({(pts[static_cast<std::size_t>(a)] - pts[static_cast<std::size_t>(b)]).squaredNorm(), k});
+        if (list.empty())
+            queue.push({(pts[static_cast<std::size_t>(a)] - pts[static_cast<std::size_t>(b)]).squaredNorm(), k});
         list.push_back(f);
     };
     for (std::size_t f = 0; f < tris.size(); ++f)
@@ -112,10 +113,14 @@ int main(int argc, char** argv) {
     int runs = 3, threads = 0;
     for (int i = 1; i + 1 < argc; i += 2) {
         const std::string a = argv[i];
-        if (a == "--character") character = argv[i + 1];
-        else if (a == "--vertices") target = std::atol(argv[i + 1]);
-        else if (a == "--runs") runs = std::atoi(argv[i + 1]);
-        else if (a == "--threads") threads = std::atoi(argv[i + 1]);
+        if (a == "--character")
+            character = argv[i + 1];
+        else if (a == "--vertices")
+            target = std::atol(argv[i + 1]);
+        else if (a == "--runs")
+            runs = std::atoi(argv[i + 1]);
+        else if (a == "--threads")
+            threads = std::atoi(argv[i + 1]);
         else {
             std::fprintf(stderr, "unknown option %s\n", argv[i]);
             return 1;
@@ -159,10 +164,11 @@ int main(int argc, char** argv) {
         if (W.rows() != V.rows()) return 2;
     }
     std::printf("{\"character\": \"%s\", \"vertices\": %ld, \"faces\": %ld, \"bones\": %zu, \"threads\": %d, "
-                "\"runs\": %d, \"seconds\": %.4f, \"cpu_seconds\": %.4f, \"visibility\": %.4f, \"assembly\": %.4f, \"factorization\": %.4f, "
+                "\"runs\": %d, \"seconds\": %.4f, \"cpu_seconds\": %.4f, \"visibility\": %.4f, \"assembly\": %.4f, "
+                "\"factorization\": %.4f, "
                 "\"solves\": %.4f, \"peak_rss_mb\": %.1f, \"rss_before_mb\": %.1f}\n",
                 character.c_str(), static_cast<long>(V.rows()), static_cast<long>(F.rows()), bones, threads, runs,
-                median(total), median(cpu), median(visibility), median(assembly), median(factor), median(solve), peak_rss_mb(),
-                rss_before);
+                median(total), median(cpu), median(visibility), median(assembly), median(factor), median(solve),
+                peak_rss_mb(), rss_before);
     return 0;
 }

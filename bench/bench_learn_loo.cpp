@@ -62,7 +62,8 @@ int main(int argc, char** argv) {
         std::fflush(stdout);
     }
 
-    std::printf("\n| held out | template | defaults: refined (A* only) | learned on the other three: refined (A* only) | margin on held-out (defaults / learned) |\n");
+    std::printf("\n| held out | template | defaults: refined (A* only) | learned on the other three: refined (A* only) "
+                "| margin on held-out (defaults / learned) |\n");
     std::printf("|---|---|---|---|---|\n");
     double sum_d = 0, sum_l = 0;
     int n_ok = 0;
@@ -72,7 +73,9 @@ int main(int argc, char** argv) {
         std::vector<LearningExample> train_collected;
         std::vector<CollectReport> train_reports;
         for (std::size_t e = 0; e < names.size(); ++e)
-            if (e != h) train.push_back(ex[e].get()), train_collected.push_back(collected[e]), train_reports.push_back(reports[e]);
+            if (e != h)
+                train.push_back(ex[e].get()), train_collected.push_back(collected[e]),
+                    train_reports.push_back(reports[e]);
         const LearnRun run = learn_from_examples(train, lo, nullptr, &train_collected, &train_reports);
         learned.push_back(run.weights);
         const auto d = errors(*ex[h], EmbeddingOptions{}.weights);
@@ -82,8 +85,9 @@ int main(int argc, char** argv) {
         PenaltyVector wd = EmbeddingOptions{}.weights;
         for (double v : wd) s += v;
         for (double& v : wd) v /= s;
-        std::printf("| %s | %s | %.3f (%.3f) | %.3f (%.3f) | %.3f / %.3f |\n", names[h].c_str(), ex[h]->templ.name.c_str(),
-                    d.first, d.second, l.first, l.second, example_margin(collected[h], wd, lo.learn.worst_good),
+        std::printf("| %s | %s | %.3f (%.3f) | %.3f (%.3f) | %.3f / %.3f |\n", names[h].c_str(),
+                    ex[h]->templ.name.c_str(), d.first, d.second, l.first, l.second,
+                    example_margin(collected[h], wd, lo.learn.worst_good),
                     example_margin(collected[h], wl, lo.learn.worst_good));
         std::fflush(stdout);
         if (std::isfinite(d.first) && std::isfinite(l.first)) sum_d += d.first, sum_l += l.first, ++n_ok;

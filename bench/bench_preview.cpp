@@ -99,7 +99,10 @@ int main(int argc, char** argv) {
     rig.weights = Weights(rig.mesh.V.rows(), ncols);
     rig.weights.setFromTriplets(W.begin(), W.end());
 
-    struct Case { const char* name; PreviewOptions o; };
+    struct Case {
+        const char* name;
+        PreviewOptions o;
+    };
     std::vector<Case> cases(3);
     cases[0].name = "front_rest";
     cases[1].name = "front_test_pose_weights_all";

@@ -4,13 +4,13 @@
 // the grid point best on the other three, scored on it (docs/learning.md).
 //
 //   bench_refinement_weights
-#include "autorig/tools/eval.h"
-#include "autorig/tools/learn.h"
-#include "autorig/prep/normalize.h"
-#include "autorig/pipeline/pipeline.h"
-#include "autorig/prep/repair.h"
 #include "autorig/core/skeleton.h"
 #include "autorig/embed/templates.h"
+#include "autorig/pipeline/pipeline.h"
+#include "autorig/prep/normalize.h"
+#include "autorig/prep/repair.h"
+#include "autorig/tools/eval.h"
+#include "autorig/tools/learn.h"
 
 #include <cstdio>
 #include <string>
@@ -72,7 +72,8 @@ int main() {
         std::printf(" %8.4f\n", mean);
     }
     std::printf("\nleave-one-out: grid point best on the other three, scored on the held-out character\n");
-    std::printf("%-14s %10s %10s   %s\n", "held out", "defaults", "chosen", "chosen scales (surface length angle symmetry)");
+    std::printf("%-14s %10s %10s   %s\n", "held out", "defaults", "chosen",
+                "chosen scales (surface length angle symmetry)");
     for (std::size_t k = 0; k < names.size(); ++k) {
         std::size_t best = 0;
         double best_mean = 1e9;

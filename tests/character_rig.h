@@ -1,9 +1,9 @@
 #pragma once
 // Test helper: a complete Rig from an artist-rigged character of the shared data
 // (NAME.obj + NAME.joints.json + NAME.weights.json), without the rigging pipeline.
-#include "autorig/io/mesh_io.h"
 #include "autorig/core/rig.h"
 #include "autorig/embed/templates.h"
+#include "autorig/io/mesh_io.h"
 
 #include <nlohmann/json.hpp>
 

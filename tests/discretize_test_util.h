@@ -2,10 +2,10 @@
 // Shapes and brute-force references for the discretization tests: everything here
 // is independent of the library's BVH and winding-number code, so the tests compare
 // the library against a second, naive computation.
+#include "autorig/core/types.h"
 #include "autorig/io/mesh_io.h"
 #include "autorig/prep/normalize.h"
 #include "autorig/prep/repair.h"
-#include "autorig/core/types.h"
 #include "test_util.h"
 
 #include <algorithm>
@@ -105,9 +105,9 @@ inline Shape torus(const Vec3& center, double R, double r, int nu = 96, int nv =
     for (int i = 0; i < nu; ++i)
         for (int j = 0; j < nv; ++j) {
             const double u = 2 * M_PI * i / nu, v = 2 * M_PI * j / nv;
-            s.V.row(i * nv + j) =
-                (center + Vec3((R + r * std::cos(v)) * std::cos(u), (R + r * std::cos(v)) * std::sin(u), r * std::sin(v)))
-                    .transpose();
+            s.V.row(i * nv + j) = (center + Vec3((R + r * std::cos(v)) * std::cos(u),
+                                                 (R + r * std::cos(v)) * std::sin(u), r * std::sin(v)))
+                                      .transpose();
         }
     s.F.resize(2 * nu * nv, 3);
     int f = 0;
@@ -143,7 +143,8 @@ inline Vec3 naive_closest_on_triangle(const Vec3& p, const Vec3& a, const Vec3& 
     if (n2 > 0) {
         const Vec3 q = p - n * ((p - a).dot(n) / n2);
         // Barycentric signs via sub-triangle normals.
-        const double wa = (c - b).cross(q - b).dot(n), wb = (a - c).cross(q - c).dot(n), wc = (b - a).cross(q - a).dot(n);
+        const double wa = (c - b).cross(q - b).dot(n), wb = (a - c).cross(q - c).dot(n),
+                     wc = (b - a).cross(q - a).dot(n);
         if (wa >= 0 && wb >= 0 && wc >= 0) return q;
     }
     Vec3 best = on_segment(a, b);

@@ -13,7 +13,7 @@ struct Animation {
     Points rest;
     Triangles F;
     std::vector<Points> frames;
-    Weights weights;        // the generating weights, #V by #bones
+    Weights weights; // the generating weights, #V by #bones
     int bones = 0;
 };
 
@@ -25,7 +25,10 @@ inline void animate(const Points& rest, const Weights& W, const std::vector<Vec3
     const int B = static_cast<int>(joints.size());
     std::mt19937 rng(seed);
     std::uniform_real_distribution<double> U(0.0, 1.0);
-    struct Wave { Vec3 axis; double f1, f2, ph1, ph2; };
+    struct Wave {
+        Vec3 axis;
+        double f1, f2, ph1, ph2;
+    };
     std::vector<Wave> waves(B);
     for (auto& wv : waves) {
         wv.axis = Vec3(U(rng) - 0.5, U(rng) - 0.5, U(rng) - 0.5).normalized();
@@ -49,7 +52,8 @@ inline void animate(const Points& rest, const Weights& W, const std::vector<Vec3
             const int p = parents[b];
             if (p < 0) {
                 R[b] = Rl;
-                T[b] = Tl + (move_root ? Vec3(0.3 * std::sin(s), 0.1 * std::sin(2 * s), 0.2 * std::cos(s)) : Vec3::Zero());
+                T[b] =
+                    Tl + (move_root ? Vec3(0.3 * std::sin(s), 0.1 * std::sin(2 * s), 0.2 * std::cos(s)) : Vec3::Zero());
             } else {
                 R[b] = R[p] * Rl;
                 T[b] = R[p] * Tl + T[p];
@@ -66,8 +70,8 @@ inline void animate(const Points& rest, const Weights& W, const std::vector<Vec3
 /// Open tube along +x of length `length`, `rings` x `segments` vertices, driven by a
 /// chain of `bones` equal segments; weights blend linearly across +-blend/2 around
 /// each inner joint (two influences there, one elsewhere).
-inline Animation tube(int rings, int segments, int bones, int frames, unsigned seed = 7,
-                      double blend = 0.3, double amplitude = 0.6) {
+inline Animation tube(int rings, int segments, int bones, int frames, unsigned seed = 7, double blend = 0.3,
+                      double amplitude = 0.6) {
     Animation a;
     a.bones = bones;
     const double length = 6.0, radius = 0.4;

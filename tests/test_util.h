@@ -45,9 +45,10 @@ struct CliResult {
 /// stdout and stderr. timeout_s bounds the run (exit 124 on a time-out).
 inline CliResult run_cli(const std::string& args, int timeout_s = 120) {
     static int counter = 0;
-    const std::string err_file = out("cli_stderr_" + std::to_string(::getpid()) + "_" + std::to_string(counter++) + ".txt");
-    const std::string cmd = "timeout " + std::to_string(timeout_s) + " " + std::string(AUTORIG_CLI) + " " + args +
-                            " 2>" + err_file;
+    const std::string err_file =
+        out("cli_stderr_" + std::to_string(::getpid()) + "_" + std::to_string(counter++) + ".txt");
+    const std::string cmd =
+        "timeout " + std::to_string(timeout_s) + " " + std::string(AUTORIG_CLI) + " " + args + " 2>" + err_file;
     CliResult r;
     FILE* p = ::popen(cmd.c_str(), "r");
     if (!p) return r;

@@ -23,8 +23,9 @@ Console::Console(const CommonFlags& flags) : flags_(flags), tty_(::isatty(STDERR
         }
         const int width = 30;
         const int filled = static_cast<int>(fraction * width + 0.5);
-        std::fprintf(stderr, "\r  %-16s [%s%s] %3d%%", stage.c_str(), std::string(static_cast<std::size_t>(filled), '#').c_str(),
-                     std::string(static_cast<std::size_t>(width - filled), ' ').c_str(), static_cast<int>(fraction * 100 + 0.5));
+        std::fprintf(
+            stderr, "\r  %-16s [%s%s] %3d%%", stage.c_str(), std::string(static_cast<std::size_t>(filled), '#').c_str(),
+            std::string(static_cast<std::size_t>(width - filled), ' ').c_str(), static_cast<int>(fraction * 100 + 0.5));
         std::fflush(stderr);
         bar_open_ = true;
     };

@@ -2,10 +2,10 @@
 #include "cli_common.h"
 #include "rig_flags.h"
 
-#include "autorig/tools/batch.h"
-#include "autorig/tools/batch_report_html.h"
 #include "autorig/core/errors.h"
 #include "autorig/core/file_util.h"
+#include "autorig/tools/batch.h"
+#include "autorig/tools/batch_report_html.h"
 
 #include <chrono>
 #include <csignal>
@@ -33,8 +33,10 @@ std::string format_eta(double s) {
     if (!(s >= 0) || s > 1e7) return "--:--";
     const int t = static_cast<int>(s + 0.5);
     char buf[32];
-    if (t >= 3600) std::snprintf(buf, sizeof buf, "%d:%02d:%02d", t / 3600, t / 60 % 60, t % 60);
-    else std::snprintf(buf, sizeof buf, "%02d:%02d", t / 60, t % 60);
+    if (t >= 3600)
+        std::snprintf(buf, sizeof buf, "%d:%02d:%02d", t / 3600, t / 60 % 60, t % 60);
+    else
+        std::snprintf(buf, sizeof buf, "%02d:%02d", t / 60, t % 60);
     return buf;
 }
 
@@ -49,11 +51,14 @@ Command add_batch_command(CLI::App& app) {
         CommonFlags common;
     };
     auto opts = std::make_shared<Opts>();
-    CLI::App* sub = app.add_subcommand("batch", "Rig files, folders and glob patterns into OUTDIR, mirroring the input tree");
-    sub->add_option("inputs", opts->inputs, "Mesh files, folders (recursive) or glob patterns (quote them)")->required();
+    CLI::App* sub =
+        app.add_subcommand("batch", "Rig files, folders and glob patterns into OUTDIR, mirroring the input tree");
+    sub->add_option("inputs", opts->inputs, "Mesh files, folders (recursive) or glob patterns (quote them)")
+        ->required();
     sub->add_option("-o,--output", opts->output_dir, "Output folder")->required();
     sub->add_option("--config", opts->config, "JSON file mapping glob patterns to options (docs/batch.md)");
-    sub->add_option("--report", opts->report, "Write a report: FILE.json, FILE.csv or FILE.html (page with thumbnails)");
+    sub->add_option("--report", opts->report,
+                    "Write a report: FILE.json, FILE.csv or FILE.html (page with thumbnails)");
     sub->add_flag("--force", opts->force, "Redo files whose output is up to date");
     sub->add_option("--shard", opts->shard, "K/N: take every N-th file starting at the K-th (1-based)");
     sub->add_flag("--dump-config", opts->dump_config, "Print the effective options of each file and exit");
@@ -112,18 +117,22 @@ Command add_batch_command(CLI::App& app) {
         std::size_t ok = 0, failed = 0, skipped = 0;
         const auto start = std::chrono::steady_clock::now();
         auto on_done = [&](const BatchResult& r, std::size_t done, std::size_t total) {
-            if (r.status == BatchStatus::Ok) ++ok;
-            else if (r.status == BatchStatus::Failed) ++failed;
-            else if (r.status == BatchStatus::Skipped) ++skipped;
+            if (r.status == BatchStatus::Ok)
+                ++ok;
+            else if (r.status == BatchStatus::Failed)
+                ++failed;
+            else if (r.status == BatchStatus::Skipped)
+                ++skipped;
             if (json_lines) {
-                nlohmann::json j{{"event", "file"},      {"input", r.item.input},  {"status", to_string(r.status)},
-                                 {"error", r.error},     {"seconds", r.seconds},   {"done", done},
-                                 {"total", total},       {"output", r.item.output}};
+                nlohmann::json j{{"event", "file"},  {"input", r.item.input},  {"status", to_string(r.status)},
+                                 {"error", r.error}, {"seconds", r.seconds},   {"done", done},
+                                 {"total", total},   {"output", r.item.output}};
                 std::printf("%s\n", j.dump().c_str());
                 std::fflush(stdout);
                 return;
             }
-            if (r.status == BatchStatus::Failed) std::fprintf(stderr, "%sfailed: %s\n", tty && !quiet ? "\r\033[K" : "", r.error.c_str());
+            if (r.status == BatchStatus::Failed)
+                std::fprintf(stderr, "%sfailed: %s\n", tty && !quiet ? "\r\033[K" : "", r.error.c_str());
             if (quiet) return;
             const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
             const double eta = done ? elapsed / static_cast<double>(done) * static_cast<double>(total - done) : -1;
@@ -132,12 +141,12 @@ Command add_batch_command(CLI::App& app) {
                 const int filled = total ? static_cast<int>(width * done / total) : width;
                 std::fprintf(stderr, "\r\033[K[%s%s] %zu/%zu  ok %zu  failed %zu  skipped %zu  ETA %s",
                              std::string(static_cast<std::size_t>(filled), '#').c_str(),
-                             std::string(static_cast<std::size_t>(width - filled), ' ').c_str(), done, total, ok, failed,
-                             skipped, format_eta(eta).c_str());
+                             std::string(static_cast<std::size_t>(width - filled), ' ').c_str(), done, total, ok,
+                             failed, skipped, format_eta(eta).c_str());
                 if (done == total) std::fputc('\n', stderr);
             } else if (r.status != BatchStatus::Failed) {
-                std::fprintf(stderr, "[%zu/%zu] %s %s (%.2f s)\n", done, total, to_string(r.status), r.item.input.c_str(),
-                             r.seconds);
+                std::fprintf(stderr, "[%zu/%zu] %s %s (%.2f s)\n", done, total, to_string(r.status),
+                             r.item.input.c_str(), r.seconds);
             }
             std::fflush(stderr);
         };
@@ -161,8 +170,8 @@ Command add_batch_command(CLI::App& app) {
             write_file_atomically(opts->report, text);
         }
         if (json_lines) {
-            nlohmann::json j{{"event", "summary"}, {"files", results.size()}, {"ok", ok},
-                             {"failed", failed},   {"skipped", skipped},      {"cancelled", cancelled},
+            nlohmann::json j{{"event", "summary"},  {"files", results.size()}, {"ok", ok},
+                             {"failed", failed},    {"skipped", skipped},      {"cancelled", cancelled},
                              {"wall_seconds", wall}};
             std::printf("%s\n", j.dump().c_str());
         } else if (!quiet) {
@@ -190,8 +199,10 @@ Command add_report_command(CLI::App& app) {
     cmd.app = sub;
     cmd.run = [opts]() -> int {
         const std::string merged = merge_batch_reports(opts->reports);
-        if (opts->output.empty()) std::fwrite(merged.data(), 1, merged.size(), stdout);
-        else write_file_atomically(opts->output, merged);
+        if (opts->output.empty())
+            std::fwrite(merged.data(), 1, merged.size(), stdout);
+        else
+            write_file_atomically(opts->output, merged);
         return 0;
     };
     return cmd;

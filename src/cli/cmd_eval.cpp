@@ -2,8 +2,8 @@
 #include "cli_common.h"
 
 #include "autorig/core/errors.h"
-#include "autorig/tools/eval.h"
 #include "autorig/io/gltf_export.h"
+#include "autorig/tools/eval.h"
 
 #include <cmath>
 #include <cstdio>
@@ -16,7 +16,8 @@ namespace {
 std::string reference_base(std::string s) {
     for (const char* ext : {".obj", ".map.json", ".joints.json", ".weights.json"}) {
         const std::string e(ext);
-        if (s.size() > e.size() && s.compare(s.size() - e.size(), e.size(), e) == 0) return s.substr(0, s.size() - e.size());
+        if (s.size() > e.size() && s.compare(s.size() - e.size(), e.size(), e) == 0)
+            return s.substr(0, s.size() - e.size());
     }
     return s;
 }
@@ -37,8 +38,11 @@ nlohmann::json report_json(const EvalReport& r, const Reference& ref, const std:
         joints.push_back({{"joint", e.joint}, {"artist_joint", e.artist_joint}, {"error", e.error}});
     j["joints"] = joints;
     j["missing_joints"] = r.missing;
-    j["joint_error"] = {{"mean", r.mean_error}, {"median", r.median_error}, {"max", r.max_error},
-                        {"max_joint", r.max_joint}, {"count", r.joints.size()}};
+    j["joint_error"] = {{"mean", r.mean_error},
+                        {"median", r.median_error},
+                        {"max", r.max_error},
+                        {"max_joint", r.max_joint},
+                        {"count", r.joints.size()}};
     j["embedded_ok"] = r.embedded_ok;
     j["tolerance"] = options.embedded_tolerance;
     nlohmann::json parts = nlohmann::json::array();
@@ -72,8 +76,8 @@ void print_text(const EvalReport& r, const Reference& ref, const std::string& ri
     std::printf("embedded ok      %s (every mapped joint within %.2f of height%s)\n", r.embedded_ok ? "yes" : "no",
                 options.embedded_tolerance, r.missing.empty() ? "" : ", some missing");
     std::printf("part agreement   %.3f   L1 %.3f (0..2), %d parts\n", r.parts.agreement, r.parts.l1, r.parts.parts);
-    std::printf("RigNet metrics   CD-J2J %.4f  CD-J2B %.4f  CD-B2B %.4f  of height (%d rig, %d artist joints)\n", r.cd_j2j,
-                r.cd_j2b, r.cd_b2b, r.rig_joints, r.artist_joints);
+    std::printf("RigNet metrics   CD-J2J %.4f  CD-J2B %.4f  CD-B2B %.4f  of height (%d rig, %d artist joints)\n",
+                r.cd_j2j, r.cd_j2b, r.cd_b2b, r.rig_joints, r.artist_joints);
     std::printf("weights          %lld zero-weight vertices, at most %d influences\n", r.zero_weight_vertices,
                 r.max_influences);
     std::printf("\n%-20s %-28s %8s\n", "joint", "artist joint", "error");

@@ -20,11 +20,13 @@ Command add_example_command(CLI::App& app) {
         CommonFlags common;
     };
     auto opts = std::make_shared<Opts>();
-    CLI::App* sub = app.add_subcommand("example", "Write an example humanoid (closed primitives) to rig, and its joints");
+    CLI::App* sub =
+        app.add_subcommand("example", "Write an example humanoid (closed primitives) to rig, and its joints");
     sub->add_option("-o,--output", opts->output, "OBJ file to write")->required();
     sub->add_option("--pose", opts->pose, "a (arms 30 degrees below horizontal) or t (arms horizontal)")
         ->capture_default_str();
-    sub->add_option("--arm-angle", opts->arm_angle, "Arms this many degrees below horizontal (0..60; overrides --pose)");
+    sub->add_option("--arm-angle", opts->arm_angle,
+                    "Arms this many degrees below horizontal (0..60; overrides --pose)");
     sub->add_option("--height", opts->height, "Height in metres")->capture_default_str();
     sub->add_option("--joints-out", opts->joints_out,
                     "Also write the joints it was built around (JSON skeleton, space \"mesh\", human template names)");
@@ -40,14 +42,18 @@ Command add_example_command(CLI::App& app) {
 
         ExampleCharacterOptions o;
         o.height = opts->height;
-        if (opts->pose == "a" || opts->pose == "A") o.arm_angle = 30;
-        else if (opts->pose == "t" || opts->pose == "T") o.arm_angle = 0;
-        else throw InputError("--pose: expected a or t, got '" + opts->pose + "'");
+        if (opts->pose == "a" || opts->pose == "A")
+            o.arm_angle = 30;
+        else if (opts->pose == "t" || opts->pose == "T")
+            o.arm_angle = 0;
+        else
+            throw InputError("--pose: expected a or t, got '" + opts->pose + "'");
         if (opts->arm_angle >= 0) o.arm_angle = opts->arm_angle;
         const ExampleCharacter ch = example_character(o);
 
         char comment[160];
-        std::snprintf(comment, sizeof comment, "autorig example character: %.3g m, arms %.3g degrees below horizontal, +Y up, facing +Z",
+        std::snprintf(comment, sizeof comment,
+                      "autorig example character: %.3g m, arms %.3g degrees below horizontal, +Y up, facing +Z",
                       o.height, o.arm_angle);
         write_file_atomically(opts->output, mesh_to_obj(ch.mesh, comment));
         if (!opts->joints_out.empty()) save_skeleton(opts->joints_out, ch.skeleton);
@@ -65,8 +71,7 @@ Command add_example_command(CLI::App& app) {
             print_json(j);
         } else if (!opts->common.quiet) {
             std::printf("example character (%ld vertices, %d pieces) -> %s%s%s\n", long(ch.mesh.V.rows()), ch.pieces,
-                        opts->output.c_str(), opts->joints_out.empty() ? "" : ", joints -> ",
-                        opts->joints_out.c_str());
+                        opts->output.c_str(), opts->joints_out.empty() ? "" : ", joints -> ", opts->joints_out.c_str());
         }
         return 0;
     };

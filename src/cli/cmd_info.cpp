@@ -52,8 +52,10 @@ Command add_info_command(CLI::App& app) {
                      {"max", vec_json(mesh.V.colwise().maxCoeff().transpose())}};
         j["up"] = to_string(frame.up);
         j["forward"] = to_string(frame.forward);
-        j["orientation"] = {{"detected", orient.detected}, {"confidence", orient.confidence},
-                            {"fell_back", orient.fell_back}, {"ground_pieces", orient.ground_pieces},
+        j["orientation"] = {{"detected", orient.detected},
+                            {"confidence", orient.confidence},
+                            {"fell_back", orient.fell_back},
+                            {"ground_pieces", orient.ground_pieces},
                             {"notes", orient.notes}};
         j["height"] = height;
         j["components"] = r.components;
@@ -62,12 +64,9 @@ Command add_info_command(CLI::App& app) {
         j["closed"] = r.closed;
         j["area"] = r.area;
         j["volume"] = r.volume;
-        j["repair"] = {{"welded_vertices", r.welded_vertices},
-                       {"degenerate_faces", r.degenerate_faces},
-                       {"duplicate_faces", r.duplicate_faces},
-                       {"unreferenced_vertices", r.unreferenced_vertices},
-                       {"vertices_after", r.vertices},
-                       {"faces_after", r.faces}};
+        j["repair"] = {{"welded_vertices", r.welded_vertices}, {"degenerate_faces", r.degenerate_faces},
+                       {"duplicate_faces", r.duplicate_faces}, {"unreferenced_vertices", r.unreferenced_vertices},
+                       {"vertices_after", r.vertices},         {"faces_after", r.faces}};
         if (opts->common.json) {
             print_json(j);
         } else if (!opts->common.quiet) {
@@ -80,11 +79,12 @@ Command add_info_command(CLI::App& app) {
             std::printf("bounding box   [%g %g %g] .. [%g %g %g]\n", bmin.x(), bmin.y(), bmin.z(), bmax.x(), bmax.y(),
                         bmax.z());
             std::printf("height         %g (up %s)\n", height, to_string(frame.up).c_str());
-            const std::string how = !orient.detected ? " (given)"
-                                    : orient.fell_back ? " (unsure: default used)"
-                                                       : " (detected, confidence " + std::to_string(orient.confidence).substr(0, 4) + ")";
-            std::printf("orientation    up %s, forward %s%s\n", to_string(frame.up).c_str(), to_string(frame.forward).c_str(),
-                        how.c_str());
+            const std::string how =
+                !orient.detected   ? " (given)"
+                : orient.fell_back ? " (unsure: default used)"
+                                   : " (detected, confidence " + std::to_string(orient.confidence).substr(0, 4) + ")";
+            std::printf("orientation    up %s, forward %s%s\n", to_string(frame.up).c_str(),
+                        to_string(frame.forward).c_str(), how.c_str());
             std::printf("components     %zu\n", r.components);
             if (orient.ground_pieces)
                 std::printf("ground         %zu flat piece(s) under the feet: set aside, rigid with the root\n",
@@ -93,8 +93,9 @@ Command add_info_command(CLI::App& app) {
             std::printf("non-manifold   %zu edges\n", r.nonmanifold_edges);
             std::printf("closed         %s\n", r.closed ? "yes" : "no");
             std::printf("volume         %g (approximate%s)\n", r.volume, r.closed ? "" : ", mesh is open");
-            std::printf("repairs        weld %zu vertices, drop %zu degenerate and %zu duplicate faces, %zu unused vertices\n",
-                        r.welded_vertices, r.degenerate_faces, r.duplicate_faces, r.unreferenced_vertices);
+            std::printf(
+                "repairs        weld %zu vertices, drop %zu degenerate and %zu duplicate faces, %zu unused vertices\n",
+                r.welded_vertices, r.degenerate_faces, r.duplicate_faces, r.unreferenced_vertices);
         }
         return 0;
     };

@@ -29,8 +29,8 @@ Command add_learn_command(CLI::App& app) {
                     "Examples: NAME.obj with NAME.joints.json + NAME.map.json beside it, or a rigged .glb/.gltf")
         ->required();
     sub->add_option("-o,--output", opts->output, "Penalty-weights file to write (JSON)")->required();
-    sub->add_option("--skeleton,-s", opts->skeleton,
-                    "Template for examples whose map.json names none (glTF examples)")->capture_default_str();
+    sub->add_option("--skeleton,-s", opts->skeleton, "Template for examples whose map.json names none (glTF examples)")
+        ->capture_default_str();
     sub->add_option("--restarts", opts->restarts, "Random starts of the downhill simplex")
         ->check(CLI::Range(1, 10000))
         ->capture_default_str();
@@ -99,13 +99,14 @@ Command add_learn_command(CLI::App& app) {
             j["warnings"] = console.warnings();
             print_json(j);
         } else if (!opts->common.quiet) {
-            std::printf("%-16s %6s %6s %10s %10s %10s %10s\n", "example", "good", "bad", "margin", "default",
-                        "error", "default");
+            std::printf("%-16s %6s %6s %10s %10s %10s %10s\n", "example", "good", "bad", "margin", "default", "error",
+                        "default");
             for (const ExampleDiagnostics& d : run.diagnostics)
                 std::printf("%-16s %6d %6d %10.4f %10.4f %10.4f %10.4f\n", d.name.c_str(), d.good, d.bad, d.margin,
                             d.default_margin, d.learned_error, d.default_error);
             std::printf("weights:");
-            for (int k = 0; k < kPenaltyTermCount; ++k) std::printf(" %s=%.4g", penalty_term_names()[k], run.weights[k]);
+            for (int k = 0; k < kPenaltyTermCount; ++k)
+                std::printf(" %s=%.4g", penalty_term_names()[k], run.weights[k]);
             std::printf("\nmargin %.4f (defaults %.4f), %d round(s), %.1f s -> %s\n", run.result.margin,
                         run.result.default_margin, run.rounds, times.total(), opts->output.c_str());
         }

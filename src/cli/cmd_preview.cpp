@@ -22,7 +22,8 @@ Command add_preview_command(CLI::App& app) {
         CommonFlags common;
     };
     auto opts = std::make_shared<Opts>();
-    CLI::App* sub = app.add_subcommand("preview", "Render a rigged glTF/GLB to PNG: shaded mesh, skeleton, weights, test pose");
+    CLI::App* sub =
+        app.add_subcommand("preview", "Render a rigged glTF/GLB to PNG: shaded mesh, skeleton, weights, test pose");
     sub->add_option("rig", opts->rig, "Rigged file (.glb or .gltf, e.g. written by 'autorig rig')")->required();
     sub->add_option("-o,--output", opts->output, "PNG file to write")->required();
     sub->add_option("--views", opts->views, "Comma-separated views, tiled left to right: front,side,top")
@@ -46,9 +47,12 @@ Command add_preview_command(CLI::App& app) {
         po.weights = opts->weights;
         po.skeleton = !opts->no_skeleton;
         po.threads = opts->common.threads;
-        if (opts->pose == "rest") po.pose = PreviewPose::Rest;
-        else if (opts->pose == "test") po.pose = PreviewPose::Test;
-        else throw InputError("--pose: expected rest or test, got '" + opts->pose + "'");
+        if (opts->pose == "rest")
+            po.pose = PreviewPose::Rest;
+        else if (opts->pose == "test")
+            po.pose = PreviewPose::Test;
+        else
+            throw InputError("--pose: expected rest or test, got '" + opts->pose + "'");
         check_output_not_input(opts->rig, opts->output);
         const Rig rig = load_rigged_gltf(opts->rig);
         const Image img = render_preview(rig, po);

@@ -46,21 +46,19 @@ Command add_rig_command(CLI::App& app) {
             j["version"] = AUTORIG_VERSION;
             j["input"] = opts->mesh;
             j["outputs"] = stats.outputs;
-            j["counts"] = {{"vertices", stats.vertices}, {"triangles", stats.triangles},
+            j["counts"] = {{"vertices", stats.vertices},     {"triangles", stats.triangles},
                            {"components", stats.components}, {"joints", stats.joints},
-                           {"spheres", stats.spheres}, {"frames", stats.frames}};
+                           {"spheres", stats.spheres},       {"frames", stats.frames}};
             nlohmann::json times = nlohmann::json::object();
             for (const auto& [name, s] : stats.times.entries) times[name] = s;
             j["times"] = times;
             j["total_seconds"] = stats.times.total();
             j["warnings"] = stats.warnings;
-            j["orientation"] = {{"up", to_string(stats.orientation.up)},
-                                {"forward", to_string(stats.orientation.forward)},
-                                {"detected", stats.orientation.detected},
-                                {"confidence", stats.orientation.confidence},
-                                {"fell_back", stats.orientation.fell_back},
-                                {"ground_pieces", stats.orientation.ground_pieces},
-                                {"notes", stats.orientation.notes}};
+            j["orientation"] = {
+                {"up", to_string(stats.orientation.up)},    {"forward", to_string(stats.orientation.forward)},
+                {"detected", stats.orientation.detected},   {"confidence", stats.orientation.confidence},
+                {"fell_back", stats.orientation.fell_back}, {"ground_pieces", stats.orientation.ground_pieces},
+                {"notes", stats.orientation.notes}};
             j["options"] = nlohmann::json::parse(rig_options_to_json(o));
             print_json(j);
         } else {

@@ -10,10 +10,10 @@
 #include <malloc.h>
 #endif
 #if defined(__linux__) && defined(__GLIBC__)
+#include <cstdint>
 #include <cstdlib>
 #include <cstring>
 #include <string>
-#include <cstdint>
 #include <sys/mman.h>
 #include <unistd.h>
 #endif

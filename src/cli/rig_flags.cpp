@@ -38,7 +38,8 @@ Pin parse_pin(const std::string& p) {
 std::string text_of(const std::optional<Axis>& axis) { return axis_text(axis); }
 std::string text_of(OutputFormat format) { return to_string(format); }
 
-template <class T> constexpr bool kBound = std::is_same_v<T, std::string> || std::is_same_v<T, int>;
+template <class T>
+constexpr bool kBound = std::is_same_v<T, std::string> || std::is_same_v<T, int>;
 
 void bind(CLI::App* app, RigFlags& f, const std::function<bool(const RigOptionInfo&)>& wanted) {
     for_each_rig_option(f.options, [&](const RigOptionInfo& info, auto& member) {
@@ -65,7 +66,8 @@ void bind(CLI::App* app, RigFlags& f, const std::function<bool(const RigOptionIn
 } // namespace
 
 void add_rig_flags(CLI::App* app, RigFlags& flags, bool batch) {
-    bind(app, flags, [batch](const RigOptionInfo& info) { return !(batch && (info.traits & RigOptionInfo::kRigOnly)); });
+    bind(app, flags,
+         [batch](const RigOptionInfo& info) { return !(batch && (info.traits & RigOptionInfo::kRigOnly)); });
 }
 
 void add_rig_flags(CLI::App* app, RigFlags& flags, std::initializer_list<const char*> keys) {
@@ -85,8 +87,10 @@ RigOptions rig_options_from_flags(const RigFlags& f) {
         using T = std::decay_t<decltype(member)>;
         const auto it = f.text.find(info.key);
         if (it == f.text.end()) return;
-        if constexpr (std::is_same_v<T, std::optional<Axis>>) member = axis_from_text(it->second);
-        else if constexpr (std::is_same_v<T, OutputFormat>) member = format_from_text(it->second, info.flags, "");
+        if constexpr (std::is_same_v<T, std::optional<Axis>>)
+            member = axis_from_text(it->second);
+        else if constexpr (std::is_same_v<T, OutputFormat>)
+            member = format_from_text(it->second, info.flags, "");
     });
     validate_rig_options(o, "");
     return o;

@@ -262,7 +262,8 @@ bool TriangleBVH::segment_hits(const Vec3& a, const Vec3& b, double t_min, doubl
                 const int f = order_[i];
                 if (!ignore.empty() && std::find(ignore.begin(), ignore.end(), f) != ignore.end()) continue;
                 const double* c = &packed_[9 * std::size_t(i)];
-                const double t = ray_triangle(a, d, Vec3(c[0], c[1], c[2]), Vec3(c[3], c[4], c[5]), Vec3(c[6], c[7], c[8]));
+                const double t =
+                    ray_triangle(a, d, Vec3(c[0], c[1], c[2]), Vec3(c[3], c[4], c[5]), Vec3(c[6], c[7], c[8]));
                 if (t > t_min && t < t_max) return true;
             }
         } else if (top + 2 <= 128) {

@@ -113,8 +113,10 @@ void check_json_nesting(const std::string& source, const char* text, std::size_t
     for (std::size_t i = 0; i < size; ++i) {
         const char c = text[i];
         if (in_string) {
-            if (c == '\\') ++i; // skip the escaped character
-            else if (c == '"') in_string = false;
+            if (c == '\\')
+                ++i; // skip the escaped character
+            else if (c == '"')
+                in_string = false;
         } else if (c == '"') {
             in_string = true;
         } else if (c == '[' || c == '{') {

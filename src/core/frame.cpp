@@ -16,9 +16,7 @@ Eigen::Matrix3d orientation_rotation(Axis up, Axis forward) {
     return R;
 }
 
-Points Frame::to_canonical(const Points& input) const {
-    return input * rotation.transpose();
-}
+Points Frame::to_canonical(const Points& input) const { return input * rotation.transpose(); }
 
 Points Frame::to_unit(const Points& input) const {
     Points out = to_canonical(input);

@@ -13,8 +13,7 @@ namespace autorig {
 Skeleton build_skeleton(const std::string& name, const std::vector<JointSpec>& specs, SkeletonSpace space,
                         const std::string& source) {
     const int n = static_cast<int>(specs.size());
-    if (n < 2)
-        throw InputError(source + ": a skeleton needs at least two joints (found " + std::to_string(n) + ")");
+    if (n < 2) throw InputError(source + ": a skeleton needs at least two joints (found " + std::to_string(n) + ")");
     std::map<std::string, int> by_name;
     for (int i = 0; i < n; ++i) {
         const JointSpec& s = specs[i];
@@ -58,8 +57,7 @@ Skeleton build_skeleton(const std::string& name, const std::vector<JointSpec>& s
         std::vector<bool> seen(n, false);
         for (int j : order) seen[j] = true;
         for (int i = 0; i < n; ++i)
-            if (!seen[i])
-                throw InputError(source + ": the parents of joint '" + specs[i].name + "' form a cycle");
+            if (!seen[i]) throw InputError(source + ": the parents of joint '" + specs[i].name + "' form a cycle");
     }
     std::vector<int> new_index(n);
     for (int k = 0; k < n; ++k) new_index[order[k]] = k;
@@ -108,8 +106,7 @@ void validate_skeleton(const Skeleton& sk, const std::string& source) {
         if (i > 0 && (j.parent < 0 || j.parent >= i))
             throw InputError(source + ": joint '" + j.name + "' must come after its parent (one root, no cycles)");
         if (!j.position.allFinite()) throw InputError(source + ": joint '" + j.name + "' has a non-finite position");
-        if (j.symmetric >= n || j.symmetric == i ||
-            (j.symmetric >= 0 && sk.joints[j.symmetric].symmetric != i))
+        if (j.symmetric >= n || j.symmetric == i || (j.symmetric >= 0 && sk.joints[j.symmetric].symmetric != i))
             throw InputError(source + ": joint '" + j.name + "' has an invalid symmetric partner");
     }
 }
@@ -144,8 +141,8 @@ void infer_symmetry(Skeleton& sk, double tolerance) {
         for (int k = 0; k < n; ++k) {
             if (k == i || sk.joints[k].symmetric >= 0) continue;
             const Joint& b = sk.joints[k];
-            bool parents_match = a.parent == b.parent ||
-                                 (a.parent >= 0 && b.parent >= 0 && sk.joints[a.parent].symmetric == b.parent);
+            bool parents_match =
+                a.parent == b.parent || (a.parent >= 0 && b.parent >= 0 && sk.joints[a.parent].symmetric == b.parent);
             if (!parents_match) continue;
             Vec3 m = b.position;
             m.x() = -m.x();

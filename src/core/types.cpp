@@ -9,12 +9,18 @@ namespace autorig {
 
 Vec3 axis_vector(Axis a) {
     switch (a) {
-    case Axis::PosX: return {1, 0, 0};
-    case Axis::NegX: return {-1, 0, 0};
-    case Axis::PosY: return {0, 1, 0};
-    case Axis::NegY: return {0, -1, 0};
-    case Axis::PosZ: return {0, 0, 1};
-    case Axis::NegZ: return {0, 0, -1};
+    case Axis::PosX:
+        return {1, 0, 0};
+    case Axis::NegX:
+        return {-1, 0, 0};
+    case Axis::PosY:
+        return {0, 1, 0};
+    case Axis::NegY:
+        return {0, -1, 0};
+    case Axis::PosZ:
+        return {0, 0, 1};
+    case Axis::NegZ:
+        return {0, 0, -1};
     }
     return {0, 1, 0};
 }
@@ -33,12 +39,18 @@ Axis parse_axis(const std::string& s) {
 
 std::string to_string(Axis a) {
     switch (a) {
-    case Axis::PosX: return "+x";
-    case Axis::NegX: return "-x";
-    case Axis::PosY: return "+y";
-    case Axis::NegY: return "-y";
-    case Axis::PosZ: return "+z";
-    case Axis::NegZ: return "-z";
+    case Axis::PosX:
+        return "+x";
+    case Axis::NegX:
+        return "-x";
+    case Axis::PosY:
+        return "+y";
+    case Axis::NegY:
+        return "-y";
+    case Axis::PosZ:
+        return "+z";
+    case Axis::NegZ:
+        return "-z";
     }
     return "+y";
 }

@@ -70,8 +70,8 @@ int WindingNumber::build(int begin, int end, std::vector<Vec3>& centroids) {
     const Node& l = nodes_[left];
     const Node& r = nodes_[right];
     const double area = l.area + r.area;
-    const Vec3 center = area > 0.0 ? Vec3((l.area * l.center + r.area * r.center) / area)
-                                   : Vec3(0.5 * (l.center + r.center));
+    const Vec3 center =
+        area > 0.0 ? Vec3((l.area * l.center + r.area * r.center) / area) : Vec3(0.5 * (l.center + r.center));
     const double radius = std::max((l.center - center).norm() + l.radius, (r.center - center).norm() + r.radius);
     Node& node = nodes_[id];
     node.left = left;

@@ -16,9 +16,9 @@ namespace autorig {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
-constexpr double kNoMatch = 1e10;         // an impossible bone, in penalty_vector
-constexpr double kDistPlay = 0.7;         // share of the end spheres' radii a bone may use
-constexpr double kThinSphere = 0.02;      // spheres thinner than this hold one chain only
+constexpr double kNoMatch = 1e10;    // an impossible bone, in penalty_vector
+constexpr double kDistPlay = 0.7;    // share of the end spheres' radii a bone may use
+constexpr double kThinSphere = 0.02; // spheres thinner than this hold one chain only
 
 double cube(double x) { return x * x * x; }
 double sqr(double x) { return x * x; }
@@ -40,8 +40,8 @@ Vec3 unit(const Vec3& v) {
 
 const std::array<const char*, kPenaltyTermCount>& penalty_term_names() {
     static const std::array<const char*, kPenaltyTermCount> names{
-        "short_bones", "wrong_direction", "length_asymmetry",         "vertex_sharing", "feet",
-        "zero_length", "wrong_direction_unreduced", "extremity", "short_distance"};
+        "short_bones", "wrong_direction",           "length_asymmetry", "vertex_sharing", "feet",
+        "zero_length", "wrong_direction_unreduced", "extremity",        "short_distance"};
     return names;
 }
 
@@ -87,11 +87,11 @@ struct EmbeddingProblem::Impl {
     const Skeleton& skeleton;
     EmbeddingOptions options;
     ReducedSkeleton red;
-    Points templ;                       // #J scaled template positions
-    std::vector<double> chain_length;   // #R template length of each reduced bone
+    Points templ;                     // #J scaled template positions
+    std::vector<double> chain_length; // #R template length of each reduced bone
     std::vector<std::vector<int>> cands;
-    std::vector<int> pin_of;            // #J index into options.pins or -1
-    std::vector<int> main;              // spheres of component 0
+    std::vector<int> pin_of; // #J index into options.pins or -1
+    std::vector<int> main;   // spheres of component 0
     double foot_base = 0;
     int R = 0;
 
@@ -238,8 +238,8 @@ struct EmbeddingProblem::Impl {
 
     // Terms that depend on the other placed joints: match[0..r-1] are placed.
     // cpath: the graph path from c to the parent's sphere, when already known.
-    bool context_terms(int r, int c, const std::vector<int>& match, const std::vector<char>& taken,
-                       PenaltyVector& t, const std::vector<int>* cpath = nullptr) const {
+    bool context_terms(int r, int c, const std::vector<int>& match, const std::vector<char>& taken, PenaltyVector& t,
+                       const std::vector<int>* cpath = nullptr) const {
         t.fill(0.0);
         const int pr = red.parent[r];
         const int p = match[pr];
@@ -392,10 +392,10 @@ EmbeddingProblem::EmbeddingProblem(const SphereGraph& graph, const Skeleton& ske
 
     // Candidate spheres: fat joints in the largest spheres, chain ends at extremities.
     std::vector<int> by_radius = m.main;
-    std::stable_sort(by_radius.begin(), by_radius.end(),
-                     [&](int a, int b) { return graph.radii[a] > graph.radii[b]; });
+    std::stable_sort(by_radius.begin(), by_radius.end(), [&](int a, int b) { return graph.radii[a] > graph.radii[b]; });
     std::vector<int> fat(by_radius.begin(),
-                         by_radius.begin() + std::min<std::size_t>(by_radius.size(), std::max(1, options.fat_candidates)));
+                         by_radius.begin() +
+                             std::min<std::size_t>(by_radius.size(), std::max(1, options.fat_candidates)));
     std::sort(fat.begin(), fat.end());
     std::vector<int> limbs;
     for (int s : m.main) {
@@ -475,17 +475,17 @@ PenaltyVector EmbeddingProblem::penalty_vector(const std::vector<int>& spheres) 
     return sum;
 }
 
-std::vector<int> EmbeddingProblem::search(std::size_t* expansions_out, bool* exhaustive_out,
-                                          const Progress* progress, double bound_weight, bool greedy) {
+std::vector<int> EmbeddingProblem::search(std::size_t* expansions_out, bool* exhaustive_out, const Progress* progress,
+                                          double bound_weight, bool greedy) {
     if (!(bound_weight >= 1.0)) throw InputError("embedding: the search's bound weight must be at least 1");
     Impl& m = *impl_;
     const int R = m.R;
     const int S = static_cast<int>(m.graph.centers.rows());
     struct Node {
-        int up;      // parent node, -1 for the empty embedding
-        int sphere;  // sphere of joint depth-1
-        int cand;    // its index in the joint's candidates
-        int depth;   // joints placed
+        int up;     // parent node, -1 for the empty embedding
+        int sphere; // sphere of joint depth-1
+        int cand;   // its index in the joint's candidates
+        int depth;  // joints placed
         double g, f;
     };
     std::vector<Node> nodes;

@@ -45,8 +45,7 @@ std::vector<std::pair<double, double>> slab_intervals(const Points& V, const Tri
 
 // The covered run through `from` (gaps up to `gap` bridged) as [lo, hi]; false when
 // nothing lies within `gap` of `from`.
-bool run_through(const std::vector<std::pair<double, double>>& iv, double from, double gap, double* lo,
-                 double* hi) {
+bool run_through(const std::vector<std::pair<double, double>>& iv, double from, double gap, double* lo, double* hi) {
     double a = from, b = from;
     bool any = false;
     for (bool grew = true; grew;) {
@@ -89,8 +88,10 @@ struct Bins {
     std::vector<Eigen::Index> near(double a, double b) const {
         std::vector<Eigen::Index> out;
         const auto n = static_cast<std::ptrdiff_t>(bins.size());
-        const std::ptrdiff_t k0 = std::clamp<std::ptrdiff_t>(static_cast<std::ptrdiff_t>(std::floor((a - x0) / step)), 0, n - 1);
-        const std::ptrdiff_t k1 = std::clamp<std::ptrdiff_t>(static_cast<std::ptrdiff_t>(std::floor((b - x0) / step)), 0, n - 1);
+        const std::ptrdiff_t k0 =
+            std::clamp<std::ptrdiff_t>(static_cast<std::ptrdiff_t>(std::floor((a - x0) / step)), 0, n - 1);
+        const std::ptrdiff_t k1 =
+            std::clamp<std::ptrdiff_t>(static_cast<std::ptrdiff_t>(std::floor((b - x0) / step)), 0, n - 1);
         for (std::ptrdiff_t k = k0; k <= k1; ++k) {
             const auto& bin = bins[static_cast<std::size_t>(k)];
             out.insert(out.end(), bin.begin(), bin.end());
@@ -101,8 +102,8 @@ struct Bins {
 
 } // namespace
 
-std::vector<LimbRoot> find_limb_roots(const Points& V, const Triangles& F, const Skeleton& templ,
-                                      const Points& joints, const LimbRootOptions& options) {
+std::vector<LimbRoot> find_limb_roots(const Points& V, const Triangles& F, const Skeleton& templ, const Points& joints,
+                                      const LimbRootOptions& options) {
     std::vector<LimbRoot> out;
     const int J = static_cast<int>(templ.joints.size());
     if (joints.rows() != J || F.rows() == 0) return out;
@@ -219,7 +220,8 @@ std::vector<LimbRoot> find_limb_roots(const Points& V, const Triangles& F, const
             const double c0 = at.x() - 0.5 * options.step, c1 = at.x() + 0.5 * options.step;
             double lo = 0, hi = 0;
             if (flat < vertical &&
-                run_through(slab_intervals(V, F, bins.near(c0, c1), probe, slab, c0, c1), at.y(), options.step, &lo, &hi) &&
+                run_through(slab_intervals(V, F, bins.near(c0, c1), probe, slab, c0, c1), at.y(), options.step, &lo,
+                            &hi) &&
                 hi - r * flat > at.y())
                 at.y() = hi - r * flat;
         }
@@ -324,9 +326,8 @@ bool widening_point(const Points& V, const Triangles& F, const Vec3& base, const
 
 } // namespace
 
-std::vector<ShapeJoint> find_wrists(const Points& V, const Triangles& F, const Skeleton& templ,
-                                    const Points& joints, const std::vector<LimbRoot>& roots,
-                                    const WristOptions& options) {
+std::vector<ShapeJoint> find_wrists(const Points& V, const Triangles& F, const Skeleton& templ, const Points& joints,
+                                    const std::vector<LimbRoot>& roots, const WristOptions& options) {
     std::vector<ShapeJoint> out;
     const int J = static_cast<int>(templ.joints.size());
     if (joints.rows() != J || F.rows() == 0) return out;
@@ -334,13 +335,14 @@ std::vector<ShapeJoint> find_wrists(const Points& V, const Triangles& F, const S
     for (const LimbRoot& root : roots) {
         if (root.leg || root.joint < 0 || root.joint >= J) continue;
         std::vector<int> chain{root.joint};
-        for (std::vector<int> kids = templ.children(chain.back()); kids.size() == 1; kids = templ.children(chain.back()))
+        for (std::vector<int> kids = templ.children(chain.back()); kids.size() == 1;
+             kids = templ.children(chain.back()))
             chain.push_back(kids[0]);
         if (chain.size() < 4 || !templ.joints[chain.back()].tip) continue;
         const int tip = chain.back(), wrist = chain[chain.size() - 2], elbow = chain[chain.size() - 3];
         Vec3 at;
-        const Widening wo{options.step, options.reach, options.cap, options.forearm_from, options.min_widening,
-                          options.fraction};
+        const Widening wo{options.step,         options.reach,        options.cap,
+                          options.forearm_from, options.min_widening, options.fraction};
         if (widening_point(V, F, row(elbow), row(tip), row(wrist), wo, &at)) out.push_back({wrist, at});
     }
     return out;
@@ -389,10 +391,11 @@ std::vector<ShapeJoint> find_limb_loops(const Points& V, const Triangles& F, con
             else
                 window.emplace_back(q, p);
         }
-        std::sort(window.begin(), window.end(), [](const auto& x, const auto& y) { return lex_less(x.first, y.first); });
-        window.erase(std::unique(window.begin(), window.end(),
-                                 [](const auto& x, const auto& y) { return x.first == y.first; }),
-                     window.end());
+        std::sort(window.begin(), window.end(),
+                  [](const auto& x, const auto& y) { return lex_less(x.first, y.first); });
+        window.erase(
+            std::unique(window.begin(), window.end(), [](const auto& x, const auto& y) { return x.first == y.first; }),
+            window.end());
         if (window.size() > static_cast<std::size_t>(options.max_vertices)) continue; // a dense limb
         // The limb's own vertices: those seen from the first pass's joint (inside the limb)
         // without crossing the surface. The other leg's loop at the knee's height, or a torso
@@ -440,8 +443,7 @@ std::vector<ShapeJoint> find_limb_loops(const Points& V, const Triangles& F, con
         if (!(t_hi - t_lo <= radius)) continue; // vertices along the limb, not one loop
         // Bare limb for at least the loop's radius on either side: on a short axis (a hand
         // bent back to the elbow) the window of a dense arm can hold one slice of it.
-        if (std::any_of(beside.begin(), beside.end(),
-                        [&](double t) { return t > t_lo - radius && t < t_hi + radius; }))
+        if (std::any_of(beside.begin(), beside.end(), [&](double t) { return t > t_lo - radius && t < t_hi + radius; }))
             continue;
         std::sort(angle.begin(), angle.end());
         double gap = angle.front() + 2.0 * 3.14159265358979323846 - angle.back();
@@ -452,8 +454,8 @@ std::vector<ShapeJoint> find_limb_loops(const Points& V, const Triangles& F, con
     return out;
 }
 
-std::vector<ShapeJoint> find_heads(const Points& V, const Triangles& F, const Skeleton& templ,
-                                   const Points& joints, const HeadOptions& options) {
+std::vector<ShapeJoint> find_heads(const Points& V, const Triangles& F, const Skeleton& templ, const Points& joints,
+                                   const HeadOptions& options) {
     std::vector<ShapeJoint> out;
     const int J = static_cast<int>(templ.joints.size());
     if (joints.rows() != J || F.rows() == 0) return out;
@@ -463,8 +465,8 @@ std::vector<ShapeJoint> find_heads(const Points& V, const Triangles& F, const Sk
         const int p = templ.joints[j].parent;
         if ((p >= 0 && limb[p]) || (p >= 0 && templ.joints[j].symmetric >= 0)) limb[j] = 1;
     }
-    const Widening wo{options.step, options.reach, options.cap, options.neck_from, options.min_widening,
-                      options.fraction};
+    const Widening wo{options.step,      options.reach,        options.cap,
+                      options.neck_from, options.min_widening, options.fraction};
     for (int j = 0; j < J; ++j) {
         const std::vector<int> kids = templ.children(j);
         const int parent = templ.joints[j].parent;
@@ -483,9 +485,8 @@ std::vector<ShapeJoint> find_heads(const Points& V, const Triangles& F, const Sk
     return out;
 }
 
-std::vector<ShapeJoint> find_knees(const Points& V, const Triangles& F, const Skeleton& templ,
-                                   const Points& joints, const std::vector<LimbRoot>& roots,
-                                   const KneeOptions& options) {
+std::vector<ShapeJoint> find_knees(const Points& V, const Triangles& F, const Skeleton& templ, const Points& joints,
+                                   const std::vector<LimbRoot>& roots, const KneeOptions& options) {
     std::vector<ShapeJoint> out;
     const int J = static_cast<int>(templ.joints.size());
     if (joints.rows() != J || F.rows() == 0) return out;
@@ -506,13 +507,16 @@ std::vector<ShapeJoint> find_knees(const Points& V, const Triangles& F, const Sk
         const Vec3 w = d.cross(u);
         // The slabs' triangles, by distance along the leg.
         std::vector<double> along(static_cast<std::size_t>(V.rows()));
-        for (Eigen::Index v = 0; v < V.rows(); ++v) along[static_cast<std::size_t>(v)] = (V.row(v).transpose() - a).dot(d);
+        for (Eigen::Index v = 0; v < V.rows(); ++v)
+            along[static_cast<std::size_t>(v)] = (V.row(v).transpose() - a).dot(d);
         Points P(V.rows(), 3);
         for (Eigen::Index v = 0; v < V.rows(); ++v) P.row(v) << along[static_cast<std::size_t>(v)], 0.0, 0.0;
         const Bins bins(P, F, 0, options.from * L, options.to * L, options.step);
         // The first pass's leg, hip -> knee -> ankle, at a distance along the leg.
         const double tk = std::clamp((k - a).dot(d), 1e-9, L - 1e-9);
-        auto first_pass = [&](double t) { return t < tk ? a + (k - a) * (t / tk) : k + (b - k) * ((t - tk) / (L - tk)); };
+        auto first_pass = [&](double t) {
+            return t < tk ? a + (k - a) * (t / tk) : k + (b - k) * ((t - tk) / (L - tk));
+        };
         std::vector<Vec3> centre;
         bool gap = false;
         for (double t = options.from * L; t <= options.to * L + 1e-12; t += options.step) {
@@ -527,8 +531,8 @@ std::vector<ShapeJoint> find_knees(const Points& V, const Triangles& F, const Sk
             Vec3 mid = q;
             for (int ax : {1, 2}) {
                 double lo = 0, hi = 0;
-                if (!run_through(slab_intervals(P, F, faces, ax, 0, t - 0.5 * options.step, t + 0.5 * options.step), 0.0,
-                                 options.step, &lo, &hi)) {
+                if (!run_through(slab_intervals(P, F, faces, ax, 0, t - 0.5 * options.step, t + 0.5 * options.step),
+                                 0.0, options.step, &lo, &hi)) {
                     gap = true;
                     break;
                 }

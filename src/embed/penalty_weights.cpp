@@ -49,7 +49,8 @@ PenaltyWeights parse_penalty_weights(const std::string& text, const std::string&
         if (w.size() != kPenaltyTermCount)
             throw InputError(source + ": \"weights\" must have " + std::to_string(kPenaltyTermCount) +
                              " numbers (got " + std::to_string(w.size()) + ")");
-        for (int k = 0; k < kPenaltyTermCount; ++k) out.penalty[k] = number(w[k], std::string("weight ") + names[k], source);
+        for (int k = 0; k < kPenaltyTermCount; ++k)
+            out.penalty[k] = number(w[k], std::string("weight ") + names[k], source);
     } else if (w.is_object()) {
         for (auto it = w.begin(); it != w.end(); ++it)
             if (std::find_if(names.begin(), names.end(), [&](const char* n) { return it.key() == n; }) == names.end())
@@ -71,7 +72,8 @@ PenaltyWeights parse_penalty_weights(const std::string& text, const std::string&
         if (!r.is_object()) throw InputError(source + ": \"refinement\" must be an object");
         static const char* keys[] = {"surface", "length", "angle", "symmetry"};
         for (auto it = r.begin(); it != r.end(); ++it)
-            if (std::find_if(std::begin(keys), std::end(keys), [&](const char* n) { return it.key() == n; }) == std::end(keys))
+            if (std::find_if(std::begin(keys), std::end(keys), [&](const char* n) { return it.key() == n; }) ==
+                std::end(keys))
                 throw InputError(source + ": unknown refinement weight \"" + it.key() + "\"");
         double* dst[] = {&out.surface, &out.length, &out.angle, &out.symmetry};
         for (int k = 0; k < 4; ++k) {

@@ -105,8 +105,7 @@ struct Refiner {
     int J;
 
     Refiner(const Discretization& d, const Skeleton& s, const Points& t, const RefinementOptions& o)
-        : disc(d), sk(s), templ(t), opt(o),
-          medial(d.samples.points.rows() > 0 ? d.samples.points : d.graph.centers),
+        : disc(d), sk(s), templ(t), opt(o), medial(d.samples.points.rows() > 0 ? d.samples.points : d.graph.centers),
           J(static_cast<int>(s.joints.size())) {}
 
     Vec3 tvec(int i) const { return (templ.row(i) - templ.row(sk.joints[i].parent)).transpose(); }

@@ -520,14 +520,16 @@ Skeleton skeletonize(const Discretization& disc, const SkeletonizeOptions& optio
         }
     };
     visit(0, 0, 0);
-    if (sk.joints.size() < 2) throw RigError("skeletonize: the main body gives a single joint (too small or too round)");
+    if (sk.joints.size() < 2)
+        throw RigError("skeletonize: the main body gives a single joint (too small or too round)");
 
     // Flags: thick joints, mirror pairs about the box's centre plane, feet.
     double rmax = 0.0;
     for (const Node& nd : nodes)
         if (!nd.removed) rmax = std::max(rmax, nd.r);
     for (int k = 0; k < nn; ++k)
-        if (out_index[k] >= 0 && nodes[k].kind != Node::Tip && nodes[k].r >= 0.6 * rmax) sk.joints[out_index[k]].fat = true;
+        if (out_index[k] >= 0 && nodes[k].kind != Node::Tip && nodes[k].r >= 0.6 * rmax)
+            sk.joints[out_index[k]].fat = true;
     for (Joint& j : sk.joints) j.position.x() -= 0.5;
     infer_symmetry(sk);
     for (Joint& j : sk.joints) j.position.x() += 0.5;
@@ -591,7 +593,8 @@ Skeleton reuse_skeleton(const Rig& old_rig, const Points& V, const Triangles& F,
     // Local radius: distance to the surface (a tip: at least its parent's).
     auto local_radii = [](const Skeleton& s, const TriangleBVH& b) {
         std::vector<double> r(s.joints.size());
-        for (std::size_t j = 0; j < s.joints.size(); ++j) r[j] = std::sqrt(b.closest_point(s.joints[j].position).distance_sq);
+        for (std::size_t j = 0; j < s.joints.size(); ++j)
+            r[j] = std::sqrt(b.closest_point(s.joints[j].position).distance_sq);
         for (std::size_t j = 0; j < s.joints.size(); ++j)
             if (s.joints[j].tip && s.joints[j].parent >= 0) r[j] = std::max(r[j], r[s.joints[j].parent]);
         return r;
@@ -665,7 +668,8 @@ Skeleton reuse_skeleton(const Rig& old_rig, const Points& V, const Triangles& F,
     std::vector<int> orphaned;
     for (int j = 1; j < no; ++j) {
         const int p = old.joints[j].parent;
-        if (!kept[j] && kept[p] && (orphaned.empty() || orphaned.back() != from_old[p])) orphaned.push_back(from_old[p]);
+        if (!kept[j] && kept[p] && (orphaned.empty() || orphaned.back() != from_old[p]))
+            orphaned.push_back(from_old[p]);
     }
     std::sort(orphaned.begin(), orphaned.end());
     orphaned.erase(std::unique(orphaned.begin(), orphaned.end()), orphaned.end());

@@ -75,7 +75,10 @@ Skeleton human() {
 void four_legs(TemplateBuilder& b, double x, const Vec3& hind_hip, const Vec3& hind_knee, const Vec3& hind_hock,
                const Vec3& hind_toe, const Vec3& front_shoulder, const Vec3& front_elbow, const Vec3& front_wrist,
                const Vec3& front_toe) {
-    auto at = [x](Vec3 p) { p.x() = x; return p; };
+    auto at = [x](Vec3 p) {
+        p.x() = x;
+        return p;
+    };
     b.pair("HindUpperLeg", "hips", at(hind_hip));
     b.pair("HindLowerLeg", "*HindUpperLeg", at(hind_knee));
     b.pair("HindFoot", "*HindLowerLeg", at(hind_hock));

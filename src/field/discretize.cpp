@@ -81,7 +81,8 @@ Discretization discretize(const Points& V, const Triangles& F, const DiscretizeO
         // Keep everything if the test would leave nothing (e.g. every piece inside out).
         if (!kept.empty() && kept.size() < static_cast<std::size_t>(F.rows())) {
             boundary_faces.resize(static_cast<Eigen::Index>(kept.size()), 3);
-            for (std::size_t k = 0; k < kept.size(); ++k) boundary_faces.row(static_cast<Eigen::Index>(k)) = F.row(kept[k]);
+            for (std::size_t k = 0; k < kept.size(); ++k)
+                boundary_faces.row(static_cast<Eigen::Index>(k)) = F.row(kept[k]);
             distance_faces = &boundary_faces;
             d.report.interior_faces = static_cast<std::size_t>(F.rows()) - kept.size();
         }

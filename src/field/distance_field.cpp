@@ -165,8 +165,7 @@ DistanceField build_distance_field(const TriangleBVH& bvh, const WindingNumber& 
                                    const DistanceFieldOptions& options, const Progress* progress) {
     if (options.max_depth < 1 || options.max_depth > 10)
         throw InputError("distance field: max_depth must be in 1..10, got " + std::to_string(options.max_depth));
-    if (!(options.tolerance > 0.0))
-        throw InputError("distance field: tolerance must be positive");
+    if (!(options.tolerance > 0.0)) throw InputError("distance field: tolerance must be positive");
     if (bvh.empty() || winding.empty()) throw InputError("distance field: the mesh has no triangles");
 
     const int max_depth = options.max_depth;
@@ -265,8 +264,8 @@ DistanceField build_distance_field(const TriangleBVH& bvh, const WindingNumber& 
                 for (int y = 0; y < 3; ++y)
                     for (int x = 0; x < 3; ++x) {
                         if (x != 1 && y != 1 && z != 1) continue;
-                        const double err = std::abs(trilinear(corner, 0.5 * x, 0.5 * y, 0.5 * z) -
-                                                    b.value[grid[c][grid_id(x, y, z)]]);
+                        const double err =
+                            std::abs(trilinear(corner, 0.5 * x, 0.5 * y, 0.5 * z) - b.value[grid[c][grid_id(x, y, z)]]);
                         if (err > options.tolerance) {
                             split[c] = 1;
                             return;

@@ -1,8 +1,8 @@
 #include "autorig/field/sphere_graph.h"
 
 #include "autorig/core/bvh.h"
-#include "autorig/field/distance_field.h"
 #include "autorig/core/parallel.h"
+#include "autorig/field/distance_field.h"
 
 #include <algorithm>
 #include <array>
@@ -218,7 +218,9 @@ SphereGraph build_sphere_graph(const MedialSamples& spheres, const DistanceField
             struct Pair {
                 double gap;
                 int i, j;
-                bool operator<(const Pair& o) const { return gap != o.gap ? gap < o.gap : (i != o.i ? i < o.i : j < o.j); }
+                bool operator<(const Pair& o) const {
+                    return gap != o.gap ? gap < o.gap : (i != o.i ? i < o.i : j < o.j);
+                }
             };
             // Per large component, its sphere pairs with the main body, nearest first.
             std::vector<std::vector<Pair>> near(static_cast<std::size_t>(components));

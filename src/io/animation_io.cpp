@@ -85,8 +85,10 @@ GltfMeshData read_mesh(const GltfDocument& doc, const tinygltf::Mesh& mesh) {
             tg.push_back(pit == t.end() ? Points(Points::Zero(P.rows(), 3)) : read_points(doc, pit->second));
             if (tg.back().rows() != P.rows()) doc.fail("morph target size differs from its primitive");
         }
-        if (ntargets == std::string::npos) ntargets = tg.size();
-        else if (ntargets != tg.size()) doc.fail("primitives of the mesh have different morph target counts");
+        if (ntargets == std::string::npos)
+            ntargets = tg.size();
+        else if (ntargets != tg.size())
+            doc.fail("primitives of the mesh have different morph target counts");
         offset += P.rows();
         parts.push_back(std::move(P));
         part_targets.push_back(std::move(tg));
@@ -171,7 +173,8 @@ AnimatedMesh load_animated_gltf(const std::string& path) {
         for (const auto& anim : model.animations) {
             for (const auto& ch : anim.channels) {
                 if (ch.target_path != "weights" || ch.target_node < 0 ||
-                    ch.target_node >= static_cast<int>(model.nodes.size()) || model.nodes[ch.target_node].mesh != morph_mesh)
+                    ch.target_node >= static_cast<int>(model.nodes.size()) ||
+                    model.nodes[ch.target_node].mesh != morph_mesh)
                     continue;
                 if (ch.sampler < 0 || std::size_t(ch.sampler) >= anim.samplers.size())
                     doc.fail("animation channel without sampler");
@@ -180,7 +183,8 @@ AnimatedMesh load_animated_gltf(const std::string& path) {
                 const std::vector<double> values = doc.read(smp.output, 1);
                 const bool cubic = smp.interpolation == "CUBICSPLINE";
                 const std::size_t per_key = nt * (cubic ? 3 : 1);
-                if (values.size() != times.size() * per_key) fail(path, "morph weight animation has the wrong output size");
+                if (values.size() != times.size() * per_key)
+                    fail(path, "morph weight animation has the wrong output size");
                 for (std::size_t k = 0; k < times.size(); ++k) {
                     Points P = md.V;
                     for (std::size_t j = 0; j < nt; ++j) {
@@ -205,7 +209,8 @@ AnimatedMesh load_animated_gltf(const std::string& path) {
             }
         }
     } else {
-        if (model.meshes.size() < 2) fail(path, "no morph targets and fewer than two meshes: no animation to decompose");
+        if (model.meshes.size() < 2)
+            fail(path, "no morph targets and fewer than two meshes: no animation to decompose");
         for (std::size_t i = 0; i < model.meshes.size(); ++i) {
             const GltfMeshData md = read_mesh(doc, model.meshes[i]);
             if (i == 0) {

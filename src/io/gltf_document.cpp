@@ -176,11 +176,12 @@ GltfDocument::GltfDocument(const std::string& path, GltfFileAccess files)
     const std::string base_dir = files == GltfFileAccess::None ? std::string() : ctx.base.string();
     try {
         if (binary)
-            ok = loader.LoadBinaryFromMemory(model_.get(), &err, &warn, reinterpret_cast<const unsigned char*>(data.data()),
+            ok = loader.LoadBinaryFromMemory(model_.get(), &err, &warn,
+                                             reinterpret_cast<const unsigned char*>(data.data()),
                                              static_cast<unsigned int>(data.size()), base_dir);
         else
-            ok = loader.LoadASCIIFromString(model_.get(), &err, &warn, data.data(), static_cast<unsigned int>(data.size()),
-                                            base_dir);
+            ok = loader.LoadASCIIFromString(model_.get(), &err, &warn, data.data(),
+                                            static_cast<unsigned int>(data.size()), base_dir);
     } catch (const std::bad_alloc&) {
         fail("out of memory while parsing glTF (corrupt sizes?)");
     } catch (const std::exception& e) {
@@ -251,15 +252,39 @@ std::vector<double> GltfDocument::read(int index, int want_components) const {
             const unsigned char* q = p + c * static_cast<std::size_t>(csize);
             double v = 0;
             switch (acc.componentType) {
-            case TINYGLTF_COMPONENT_TYPE_FLOAT: { float f; std::memcpy(&f, q, 4); v = f; break; }
-            case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT: { std::uint32_t u; std::memcpy(&u, q, 4); v = u; break; }
+            case TINYGLTF_COMPONENT_TYPE_FLOAT: {
+                float f;
+                std::memcpy(&f, q, 4);
+                v = f;
+                break;
+            }
+            case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT: {
+                std::uint32_t u;
+                std::memcpy(&u, q, 4);
+                v = u;
+                break;
+            }
             case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: {
-                std::uint16_t u; std::memcpy(&u, q, 2); v = acc.normalized ? u / 65535.0 : u; break; }
+                std::uint16_t u;
+                std::memcpy(&u, q, 2);
+                v = acc.normalized ? u / 65535.0 : u;
+                break;
+            }
             case TINYGLTF_COMPONENT_TYPE_SHORT: {
-                std::int16_t u; std::memcpy(&u, q, 2); v = acc.normalized ? std::max(u / 32767.0, -1.0) : u; break; }
-            case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE: { v = acc.normalized ? *q / 255.0 : *q; break; }
+                std::int16_t u;
+                std::memcpy(&u, q, 2);
+                v = acc.normalized ? std::max(u / 32767.0, -1.0) : u;
+                break;
+            }
+            case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE: {
+                v = acc.normalized ? *q / 255.0 : *q;
+                break;
+            }
             default: { // BYTE: the others were refused above
-                auto s = static_cast<std::int8_t>(*q); v = acc.normalized ? std::max(s / 127.0, -1.0) : s; break; }
+                auto s = static_cast<std::int8_t>(*q);
+                v = acc.normalized ? std::max(s / 127.0, -1.0) : s;
+                break;
+            }
             }
             out[i * n_comps + c] = v;
         }
@@ -287,7 +312,8 @@ std::vector<std::size_t> GltfDocument::corners(const tinygltf::Primitive& prim, 
     const auto& acc = model_->accessors[static_cast<std::size_t>(prim.indices)];
     if ((acc.componentType != TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE &&
          acc.componentType != TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT &&
-         acc.componentType != TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT) || acc.normalized)
+         acc.componentType != TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT) ||
+        acc.normalized)
         fail("accessor " + std::to_string(prim.indices) + ": indices must be unsigned integers");
     const std::vector<double> values = read(prim.indices, 1);
     idx.reserve(values.size());
@@ -301,7 +327,8 @@ std::vector<std::size_t> GltfDocument::corners(const tinygltf::Primitive& prim, 
 }
 
 Eigen::Matrix4d GltfDocument::local_matrix(int node) const {
-    if (node < 0 || node >= static_cast<int>(model_->nodes.size())) fail("node " + std::to_string(node) + " does not exist");
+    if (node < 0 || node >= static_cast<int>(model_->nodes.size()))
+        fail("node " + std::to_string(node) + " does not exist");
     const tinygltf::Node& n = model_->nodes[static_cast<std::size_t>(node)];
     Eigen::Matrix4d m = Eigen::Matrix4d::Identity();
     if (n.matrix.size() == 16) {
@@ -395,8 +422,10 @@ Material GltfDocument::material(int index) const {
             mat.base_color_mime = img.mimeType;
             if (mat.base_color_mime.empty()) {
                 const auto& b = img.image;
-                if (b.size() > 4 && b[0] == 0x89 && b[1] == 'P') mat.base_color_mime = "image/png";
-                else if (b.size() > 2 && b[0] == 0xFF && b[1] == 0xD8) mat.base_color_mime = "image/jpeg";
+                if (b.size() > 4 && b[0] == 0x89 && b[1] == 'P')
+                    mat.base_color_mime = "image/png";
+                else if (b.size() > 2 && b[0] == 0xFF && b[1] == 0xD8)
+                    mat.base_color_mime = "image/jpeg";
             }
             if (mat.base_color_mime.empty()) mat.base_color_image.clear();
         }

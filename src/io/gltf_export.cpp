@@ -47,8 +47,8 @@ public:
     }
 
     template <class T>
-    int add_accessor(const std::vector<T>& values, int component_type, int type, std::size_t count,
-                     int target, bool with_min_max = false, int components = 1) {
+    int add_accessor(const std::vector<T>& values, int component_type, int type, std::size_t count, int target,
+                     bool with_min_max = false, int components = 1) {
         tinygltf::Accessor acc;
         acc.bufferView = add_view(values.data(), values.size() * sizeof(T), target);
         acc.byteOffset = 0;
@@ -147,8 +147,7 @@ tinygltf::Value to_value(const std::vector<double>& v) {
 
 void save_gltf(const std::string& path, const Rig& rig, const GltfExportOptions& options) {
     const std::string ext = lower_extension(path);
-    if (ext != "glb" && ext != "gltf")
-        throw OutputError(path + ": glTF output needs a .glb or .gltf extension");
+    if (ext != "glb" && ext != "gltf") throw OutputError(path + ": glTF output needs a .glb or .gltf extension");
     const bool binary = ext == "glb";
 
     const Mesh& mesh = rig.mesh;
@@ -166,8 +165,7 @@ void save_gltf(const std::string& path, const Rig& rig, const GltfExportOptions&
         if (p >= j || (j > 0 && p < 0))
             throw RigError(path + ": skeleton joints must be parents first with one root at index 0");
     }
-    if (mesh.F.minCoeff() < 0 || mesh.F.maxCoeff() >= nv)
-        throw RigError(path + ": face index out of range");
+    if (mesh.F.minCoeff() < 0 || mesh.F.maxCoeff() >= nv) throw RigError(path + ": face index out of range");
     const int k = std::clamp(options.max_influences, 1, 8);
 
     const Eigen::Matrix3d R = rig.frame.rotation;
@@ -216,8 +214,8 @@ void save_gltf(const std::string& path, const Rig& rig, const GltfExportOptions&
 
     tinygltf::Primitive proto;
     proto.mode = TINYGLTF_MODE_TRIANGLES;
-    proto.attributes["POSITION"] =
-        buf.add_accessor(pos, TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC3, std::size_t(nv), kArrayBuffer, true, 3);
+    proto.attributes["POSITION"] = buf.add_accessor(pos, TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC3,
+                                                    std::size_t(nv), kArrayBuffer, true, 3);
     if (mesh.N.rows() == nv || options.write_normals) {
         const Points face_n = area_weighted_normals(P, mesh.F);
         const Points N = mesh.N.rows() == nv ? Points(mesh.N * R.transpose()) : face_n;
@@ -242,7 +240,8 @@ void save_gltf(const std::string& path, const Rig& rig, const GltfExportOptions&
     std::vector<std::vector<std::uint16_t>> j16(static_cast<std::size_t>(sets));
     std::vector<std::vector<float>> wf(static_cast<std::size_t>(sets));
     for (int s = 0; s < sets; ++s) {
-        (short_joints ? j16[std::size_t(s)].assign(std::size_t(nv) * 4, 0) : j8[std::size_t(s)].assign(std::size_t(nv) * 4, 0));
+        (short_joints ? j16[std::size_t(s)].assign(std::size_t(nv) * 4, 0)
+                      : j8[std::size_t(s)].assign(std::size_t(nv) * 4, 0));
         wf[std::size_t(s)].assign(std::size_t(nv) * 4, 0.f);
     }
     {
@@ -263,10 +262,10 @@ void save_gltf(const std::string& path, const Rig& rig, const GltfExportOptions&
     for (int s = 0; s < sets; ++s) {
         const std::string n = std::to_string(s);
         proto.attributes["JOINTS_" + n] =
-            short_joints ? buf.add_accessor(j16[std::size_t(s)], TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT, TINYGLTF_TYPE_VEC4,
-                                            std::size_t(nv), kArrayBuffer)
-                         : buf.add_accessor(j8[std::size_t(s)], TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE, TINYGLTF_TYPE_VEC4,
-                                            std::size_t(nv), kArrayBuffer);
+            short_joints ? buf.add_accessor(j16[std::size_t(s)], TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT,
+                                            TINYGLTF_TYPE_VEC4, std::size_t(nv), kArrayBuffer)
+                         : buf.add_accessor(j8[std::size_t(s)], TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE,
+                                            TINYGLTF_TYPE_VEC4, std::size_t(nv), kArrayBuffer);
         proto.attributes["WEIGHTS_" + n] = buf.add_accessor(wf[std::size_t(s)], TINYGLTF_COMPONENT_TYPE_FLOAT,
                                                             TINYGLTF_TYPE_VEC4, std::size_t(nv), kArrayBuffer);
     }
@@ -295,7 +294,7 @@ void save_gltf(const std::string& path, const Rig& rig, const GltfExportOptions&
     if (groups[0].empty())
         throw RigError(path + (groups[1].empty() ? ": every face is degenerate" : ": every face is the ground's"));
     const bool short_index = nv <= 65535; // 65535 is the primitive-restart value
-    std::map<int, int> gltf_material; // Mesh material -> glTF material, shared by both meshes
+    std::map<int, int> gltf_material;     // Mesh material -> glTF material, shared by both meshes
     auto material_index = [&](int m) {
         if (const auto it = gltf_material.find(m); it != gltf_material.end()) return it->second;
         const Material& mat = mesh.materials[std::size_t(m)];
@@ -518,7 +517,10 @@ Rig load_rigged_gltf(const std::string& path) {
 
     int mesh_node = -1;
     for (std::size_t i = 0; i < nn; ++i)
-        if (model.nodes[i].mesh >= 0 && model.nodes[i].skin >= 0) { mesh_node = int(i); break; }
+        if (model.nodes[i].mesh >= 0 && model.nodes[i].skin >= 0) {
+            mesh_node = int(i);
+            break;
+        }
     if (mesh_node < 0) doc.fail("no skinned mesh");
     const auto& mnode = model.nodes[std::size_t(mesh_node)];
     if (std::size_t(mnode.mesh) >= model.meshes.size() || std::size_t(mnode.skin) >= model.skins.size())
@@ -550,7 +552,8 @@ Rig load_rigged_gltf(const std::string& path) {
     bool parents_first = true;
     for (int j = 0; j < nj; ++j) parents_first = parents_first && jparent[std::size_t(j)] < j;
     if (!parents_first)
-        std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return depth[std::size_t(a)] < depth[std::size_t(b)]; });
+        std::stable_sort(order.begin(), order.end(),
+                         [&](int a, int b) { return depth[std::size_t(a)] < depth[std::size_t(b)]; });
     std::vector<int> new_index(static_cast<std::size_t>(nj));
     for (int i = 0; i < nj; ++i) new_index[std::size_t(order[std::size_t(i)])] = i;
 
@@ -581,8 +584,10 @@ Rig load_rigged_gltf(const std::string& path) {
             if (frame.rotation.determinant() < 0) frame.rotation = Eigen::Matrix3d::Identity();
         }
         try {
-            if (const auto* u = member(*fr, "up")) if (u->IsString()) frame.up = parse_axis(u->Get<std::string>());
-            if (const auto* f = member(*fr, "forward")) if (f->IsString()) frame.forward = parse_axis(f->Get<std::string>());
+            if (const auto* u = member(*fr, "up"))
+                if (u->IsString()) frame.up = parse_axis(u->Get<std::string>());
+            if (const auto* f = member(*fr, "forward"))
+                if (f->IsString()) frame.forward = parse_axis(f->Get<std::string>());
         } catch (const InputError&) {
             frame.up = Axis::PosY;
             frame.forward = Axis::PosZ;
@@ -592,7 +597,9 @@ Rig load_rigged_gltf(const std::string& path) {
     const tinygltf::Value* sk = ar ? member(*ar, "skeleton") : nullptr;
     const tinygltf::Value* sk_joints = sk ? member(*sk, "joints") : nullptr;
     if (sk_joints && !(sk_joints->IsArray() && int(sk_joints->ArrayLen()) == nj)) sk_joints = nullptr;
-    if (sk) if (const auto* n = member(*sk, "name")) if (n->IsString()) rig.skeleton.name = n->Get<std::string>();
+    if (sk)
+        if (const auto* n = member(*sk, "name"))
+            if (n->IsString()) rig.skeleton.name = n->Get<std::string>();
     if (rig.skeleton.name.empty()) rig.skeleton.name = skin.name;
 
     rig.skeleton.space = SkeletonSpace::Mesh;
@@ -626,8 +633,8 @@ Rig load_rigged_gltf(const std::string& path) {
     // vertex buffer (save_gltf's "ground" node); other unskinned meshes are not the rig's.
     std::vector<std::pair<int, bool>> meshes{{mnode.mesh, false}};
     for (std::size_t i = 0; i < nn; ++i)
-        if (model.nodes[i].skin < 0 && model.nodes[i].mesh >= 0 && std::size_t(model.nodes[i].mesh) < model.meshes.size() &&
-            model.nodes[i].mesh != mnode.mesh)
+        if (model.nodes[i].skin < 0 && model.nodes[i].mesh >= 0 &&
+            std::size_t(model.nodes[i].mesh) < model.meshes.size() && model.nodes[i].mesh != mnode.mesh)
             meshes.emplace_back(model.nodes[i].mesh, true);
     std::map<int, int> offset_of_position; // POSITION accessor -> first vertex
     std::vector<double> V, N, UV;
@@ -637,77 +644,87 @@ Rig load_rigged_gltf(const std::string& path) {
     std::map<int, int> material_of; // glTF material -> Mesh material
     bool any_normals = true, any_uv = true;
     for (const auto& [mesh_index, is_ground] : meshes)
-    for (const auto& prim : model.meshes[std::size_t(mesh_index)].primitives) {
-        if (prim.mode != TINYGLTF_MODE_TRIANGLES && prim.mode != -1) continue;
-        const auto pit = prim.attributes.find("POSITION");
-        if (pit == prim.attributes.end()) {
-            if (is_ground) continue;
-            doc.fail("primitive without POSITION");
-        }
-        int base;
-        const auto known = offset_of_position.find(pit->second);
-        if (is_ground && known == offset_of_position.end()) continue;
-        const std::size_t count = doc.count(pit->second);
-        if (known != offset_of_position.end()) {
-            base = known->second;
-        } else {
-            base = int(V.size() / 3);
-            offset_of_position[pit->second] = base;
-            const auto p = doc.read(pit->second, 3);
-            V.insert(V.end(), p.begin(), p.end());
-            auto attr = [&](const char* name, int nc, std::vector<double>& dst, bool& all) {
-                const auto it = prim.attributes.find(name);
-                if (it == prim.attributes.end()) { all = false; dst.resize(V.size() / 3 * std::size_t(nc), 0.0); return; }
-                const auto a = doc.read(it->second, nc);
-                if (a.size() != count * std::size_t(nc)) doc.fail(std::string(name) + " count differs from POSITION");
-                dst.insert(dst.end(), a.begin(), a.end());
-            };
-            attr("NORMAL", 3, N, any_normals);
-            attr("TEXCOORD_0", 2, UV, any_uv);
-            infl.resize(V.size() / 3);
-            for (int s = 0; s < 2; ++s) {
-                const auto jt = prim.attributes.find("JOINTS_" + std::to_string(s));
-                const auto wt = prim.attributes.find("WEIGHTS_" + std::to_string(s));
-                if (jt == prim.attributes.end() || wt == prim.attributes.end()) continue;
-                const auto js = doc.read(jt->second, 4), ws = doc.read(wt->second, 4);
-                if (js.size() != count * 4 || ws.size() != count * 4) doc.fail("JOINTS/WEIGHTS count differs from POSITION");
-                for (std::size_t v = 0; v < count; ++v)
-                    for (int c = 0; c < 4; ++c) {
-                        const double w = ws[v * 4 + std::size_t(c)];
-                        if (w == 0) continue;
-                        const double jd = js[v * 4 + std::size_t(c)];
-                        if (!(jd >= 0 && jd < double(nj)) || !std::isfinite(w) || w < 0)
-                            doc.fail("invalid joint index or weight");
-                        const int j = int(jd);
-                        infl[std::size_t(base) + v].push_back({new_index[std::size_t(j)], w});
+        for (const auto& prim : model.meshes[std::size_t(mesh_index)].primitives) {
+            if (prim.mode != TINYGLTF_MODE_TRIANGLES && prim.mode != -1) continue;
+            const auto pit = prim.attributes.find("POSITION");
+            if (pit == prim.attributes.end()) {
+                if (is_ground) continue;
+                doc.fail("primitive without POSITION");
+            }
+            int base;
+            const auto known = offset_of_position.find(pit->second);
+            if (is_ground && known == offset_of_position.end()) continue;
+            const std::size_t count = doc.count(pit->second);
+            if (known != offset_of_position.end()) {
+                base = known->second;
+            } else {
+                base = int(V.size() / 3);
+                offset_of_position[pit->second] = base;
+                const auto p = doc.read(pit->second, 3);
+                V.insert(V.end(), p.begin(), p.end());
+                auto attr = [&](const char* name, int nc, std::vector<double>& dst, bool& all) {
+                    const auto it = prim.attributes.find(name);
+                    if (it == prim.attributes.end()) {
+                        all = false;
+                        dst.resize(V.size() / 3 * std::size_t(nc), 0.0);
+                        return;
                     }
+                    const auto a = doc.read(it->second, nc);
+                    if (a.size() != count * std::size_t(nc))
+                        doc.fail(std::string(name) + " count differs from POSITION");
+                    dst.insert(dst.end(), a.begin(), a.end());
+                };
+                attr("NORMAL", 3, N, any_normals);
+                attr("TEXCOORD_0", 2, UV, any_uv);
+                infl.resize(V.size() / 3);
+                for (int s = 0; s < 2; ++s) {
+                    const auto jt = prim.attributes.find("JOINTS_" + std::to_string(s));
+                    const auto wt = prim.attributes.find("WEIGHTS_" + std::to_string(s));
+                    if (jt == prim.attributes.end() || wt == prim.attributes.end()) continue;
+                    const auto js = doc.read(jt->second, 4), ws = doc.read(wt->second, 4);
+                    if (js.size() != count * 4 || ws.size() != count * 4)
+                        doc.fail("JOINTS/WEIGHTS count differs from POSITION");
+                    for (std::size_t v = 0; v < count; ++v)
+                        for (int c = 0; c < 4; ++c) {
+                            const double w = ws[v * 4 + std::size_t(c)];
+                            if (w == 0) continue;
+                            const double jd = js[v * 4 + std::size_t(c)];
+                            if (!(jd >= 0 && jd < double(nj)) || !std::isfinite(w) || w < 0)
+                                doc.fail("invalid joint index or weight");
+                            const int j = int(jd);
+                            infl[std::size_t(base) + v].push_back({new_index[std::size_t(j)], w});
+                        }
+                }
             }
-        }
-        int mat = -1;
-        if (prim.material >= 0 && std::size_t(prim.material) < model.materials.size()) {
-            auto it = material_of.find(prim.material);
-            if (it == material_of.end()) {
-                rig.mesh.materials.push_back(doc.material(prim.material));
-                it = material_of.emplace(prim.material, int(rig.mesh.materials.size()) - 1).first;
+            int mat = -1;
+            if (prim.material >= 0 && std::size_t(prim.material) < model.materials.size()) {
+                auto it = material_of.find(prim.material);
+                if (it == material_of.end()) {
+                    rig.mesh.materials.push_back(doc.material(prim.material));
+                    it = material_of.emplace(prim.material, int(rig.mesh.materials.size()) - 1).first;
+                }
+                mat = it->second;
             }
-            mat = it->second;
+            const std::vector<std::size_t> idx = doc.corners(prim, count);
+            if (idx.size() % 3 != 0) doc.fail("triangle index count is not a multiple of 3");
+            for (std::size_t x : idx) F.push_back(base + int(x));
+            FM.insert(FM.end(), idx.size() / 3, mat);
+            face_ground.insert(face_ground.end(), idx.size() / 3, char(is_ground));
         }
-        const std::vector<std::size_t> idx = doc.corners(prim, count);
-        if (idx.size() % 3 != 0) doc.fail("triangle index count is not a multiple of 3");
-        for (std::size_t x : idx) F.push_back(base + int(x));
-        FM.insert(FM.end(), idx.size() / 3, mat);
-        face_ground.insert(face_ground.end(), idx.size() / 3, char(is_ground));
-    }
     const Eigen::Index nv = Eigen::Index(V.size() / 3);
     if (nv == 0 || F.empty()) doc.fail("skinned mesh has no triangles");
     if (!std::all_of(V.begin(), V.end(), [](double x) { return std::isfinite(x); }))
         doc.fail("non-finite vertex position");
     rig.mesh.source = path;
     rig.mesh.V.resize(nv, 3);
-    for (Eigen::Index i = 0; i < nv; ++i) rig.mesh.V.row(i) = (Rt * Vec3(V[std::size_t(i) * 3], V[std::size_t(i) * 3 + 1], V[std::size_t(i) * 3 + 2])).transpose();
+    for (Eigen::Index i = 0; i < nv; ++i)
+        rig.mesh.V.row(i) =
+            (Rt * Vec3(V[std::size_t(i) * 3], V[std::size_t(i) * 3 + 1], V[std::size_t(i) * 3 + 2])).transpose();
     if (any_normals && N.size() == V.size()) {
         rig.mesh.N.resize(nv, 3);
-        for (Eigen::Index i = 0; i < nv; ++i) rig.mesh.N.row(i) = (Rt * Vec3(N[std::size_t(i) * 3], N[std::size_t(i) * 3 + 1], N[std::size_t(i) * 3 + 2])).transpose();
+        for (Eigen::Index i = 0; i < nv; ++i)
+            rig.mesh.N.row(i) =
+                (Rt * Vec3(N[std::size_t(i) * 3], N[std::size_t(i) * 3 + 1], N[std::size_t(i) * 3 + 2])).transpose();
     }
     if (any_uv && UV.size() == std::size_t(nv) * 2) {
         rig.mesh.UV.resize(nv, 2);
@@ -756,15 +773,19 @@ Rig load_rigged_gltf(const std::string& path) {
     for (int j = 0; j < nj; ++j) {
         const Eigen::Matrix4d L = doc.local_matrix(skin.joints[std::size_t(j)]);
         rest_t[std::size_t(new_index[std::size_t(j)])] = L.block<3, 1>(0, 3);
-        rest_r[std::size_t(new_index[std::size_t(j)])] = Eigen::Quaterniond(Eigen::Matrix3d(L.block<3, 3>(0, 0))).normalized();
+        rest_r[std::size_t(new_index[std::size_t(j)])] =
+            Eigen::Quaterniond(Eigen::Matrix3d(L.block<3, 3>(0, 0))).normalized();
     }
     for (const auto& anim : model.animations) {
         AnimationClip clip;
         clip.name = anim.name;
         std::vector<double> times;
         for (const auto& ch : anim.channels) {
-            if (ch.sampler < 0 || std::size_t(ch.sampler) >= anim.samplers.size()) doc.fail("animation channel without sampler");
-            if (ch.target_node < 0 || std::size_t(ch.target_node) >= nn || skin_index_of[std::size_t(ch.target_node)] < 0) continue;
+            if (ch.sampler < 0 || std::size_t(ch.sampler) >= anim.samplers.size())
+                doc.fail("animation channel without sampler");
+            if (ch.target_node < 0 || std::size_t(ch.target_node) >= nn ||
+                skin_index_of[std::size_t(ch.target_node)] < 0)
+                continue;
             times = doc.read(anim.samplers[std::size_t(ch.sampler)].input, 1);
             break;
         }
@@ -789,7 +810,8 @@ Rig load_rigged_gltf(const std::string& path) {
             if (in.empty() || out.size() != in.size() * per * (rot ? 4 : 3)) doc.fail("animation sampler sizes differ");
             auto value = [&](std::size_t i) -> std::vector<double> {
                 const std::size_t nc = rot ? 4 : 3, k = i * per + (per == 3 ? 1 : 0);
-                return std::vector<double>(out.begin() + std::ptrdiff_t(k * nc), out.begin() + std::ptrdiff_t((k + 1) * nc));
+                return std::vector<double>(out.begin() + std::ptrdiff_t(k * nc),
+                                           out.begin() + std::ptrdiff_t((k + 1) * nc));
             };
             for (std::size_t f = 0; f < nf; ++f) {
                 // Linear resampling (step sampling for STEP); enough for reuse and previews.
@@ -799,14 +821,18 @@ Rig load_rigged_gltf(const std::string& path) {
                 if (hi >= in.size()) hi = lo = in.size() - 1;
                 double a = 0;
                 if (hi != lo && in[hi] > in[lo]) a = (t - in[lo]) / (in[hi] - in[lo]);
-                if (hi < in.size() && in[hi] == t) { lo = hi; a = 0; }
+                if (hi < in.size() && in[hi] == t) {
+                    lo = hi;
+                    a = 0;
+                }
                 if (smp.interpolation == "STEP") a = 0;
                 const auto x = value(lo), y = value(hi);
                 if (rot) {
                     Eigen::Quaterniond q0(x[3], x[0], x[1], x[2]), q1(y[3], y[0], y[1], y[2]);
                     clip.rotations[f][std::size_t(j)] = q0.normalized().slerp(a, q1.normalized()).normalized();
                 } else {
-                    clip.translations[f][std::size_t(j)] = Vec3(x[0], x[1], x[2]) * (1 - a) + Vec3(y[0], y[1], y[2]) * a;
+                    clip.translations[f][std::size_t(j)] =
+                        Vec3(x[0], x[1], x[2]) * (1 - a) + Vec3(y[0], y[1], y[2]) * a;
                 }
             }
         }

@@ -11,12 +11,12 @@
 #include <tiny_gltf.h>
 
 #include <algorithm>
+#include <array>
 #include <cctype>
 #include <cerrno>
-#include <cstdlib>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
-#include <array>
 #include <filesystem>
 #include <map>
 #include <mutex>
@@ -44,7 +44,6 @@ std::string lower_extension(const std::string& path) {
 
 // Limit for untrusted input (docs/security.md), the same as for glTF (gltf_document.cpp).
 constexpr std::size_t kMaxMeshBytes = (std::size_t(1) << 31) - 1;
-
 
 // ---------------------------------------------------------------------------------------------
 // OpenMesh readers, with an importer that records raw arrays. OpenMesh's own mesh kernel
@@ -123,7 +122,9 @@ public:
     void set_face(HalfedgeHandle, FaceHandle) override {}
     void request_face_texcoords2D() override {}
     void set_texcoord(HalfedgeHandle, const OpenMesh::Vec2f&) override {}
-    void set_texcoord(VertexHandle v, const OpenMesh::Vec3f& t) override { set_texcoord(v, OpenMesh::Vec2f(t[0], t[1])); }
+    void set_texcoord(VertexHandle v, const OpenMesh::Vec3f& t) override {
+        set_texcoord(v, OpenMesh::Vec2f(t[0], t[1]));
+    }
     void set_texcoord(HalfedgeHandle, const OpenMesh::Vec3f&) override {}
     void set_status(HalfedgeHandle, const OpenMesh::Attributes::StatusInfo&) override {}
     void set_color(OpenMesh::EdgeHandle, const OpenMesh::Vec3uc&) override {}
@@ -159,7 +160,8 @@ struct HeaderCounts {
 void check_ascii_finite(const std::string& path, const std::string& data, std::size_t from) {
     const std::size_t size = data.size();
     from = std::min(from, size);
-    std::size_t line = 1 + static_cast<std::size_t>(std::count(data.begin(), data.begin() + static_cast<std::ptrdiff_t>(from), '\n'));
+    std::size_t line =
+        1 + static_cast<std::size_t>(std::count(data.begin(), data.begin() + static_cast<std::ptrdiff_t>(from), '\n'));
     std::size_t i = from;
     while (i < size) {
         const char c = data[i];
@@ -186,7 +188,8 @@ void check_ascii_finite(const std::string& path, const std::string& data, std::s
 void check_ascii_numbers(const std::string& path, const std::string& data, std::size_t from) {
     const std::size_t size = data.size();
     from = std::min(from, size);
-    std::size_t line = 1 + static_cast<std::size_t>(std::count(data.begin(), data.begin() + static_cast<std::ptrdiff_t>(from), '\n'));
+    std::size_t line =
+        1 + static_cast<std::size_t>(std::count(data.begin(), data.begin() + static_cast<std::ptrdiff_t>(from), '\n'));
     std::size_t i = from;
     while (i < size) {
         const char c = data[i];
@@ -218,8 +221,7 @@ HeaderCounts check_counts_against_size(const std::string& path, const std::strin
     HeaderCounts counts;
     const std::size_t size = data.size();
     if (ext == "stl") {
-        const bool ascii = size >= 5 && data.compare(0, 5, "solid") == 0 &&
-                           data.find("facet", 0) != std::string::npos;
+        const bool ascii = size >= 5 && data.compare(0, 5, "solid") == 0 && data.find("facet", 0) != std::string::npos;
         if (!ascii) {
             if (size < 84) fail(path, "truncated binary STL (" + std::to_string(size) + " bytes, header needs 84)");
             std::uint32_t n;
@@ -235,8 +237,8 @@ HeaderCounts check_counts_against_size(const std::string& path, const std::strin
         if (data.compare(0, 3, "ply") != 0) fail(path, "not a PLY file (missing 'ply' magic)");
         // The header is checked line by line, strictly: OpenMesh's reader crashes on a
         // property before any element and loops on some malformed lines (found by fuzzing).
-        static const char* const types[] = {"char",  "uchar",  "short", "ushort", "int",   "uint",
-                                            "float", "double", "int8",  "uint8",  "int16", "uint16",
+        static const char* const types[] = {"char",  "uchar",  "short",   "ushort", "int",   "uint",
+                                            "float", "double", "int8",    "uint8",  "int16", "uint16",
                                             "int32", "uint32", "float32", "float64"};
         auto is_type = [&](const std::string& t) {
             return std::any_of(std::begin(types), std::end(types), [&](const char* k) { return t == k; });
@@ -276,7 +278,8 @@ HeaderCounts check_counts_against_size(const std::string& path, const std::strin
                 if (w.size() != 3 || !have_format) bad();
                 const std::string& kind = w[1];
                 const std::string& n = w[2];
-                if (n.empty() || n.size() > 18 || !std::all_of(n.begin(), n.end(), [](char c) { return c >= '0' && c <= '9'; }))
+                if (n.empty() || n.size() > 18 ||
+                    !std::all_of(n.begin(), n.end(), [](char c) { return c >= '0' && c <= '9'; }))
                     fail(path, "PLY header has a bad element count: '" + line.substr(0, 60) + "'");
                 const double count = std::stod(n);
                 // Every element takes at least one byte in binary and two characters in ASCII.
@@ -332,8 +335,9 @@ HeaderCounts check_counts_against_size(const std::string& path, const std::strin
                     const long long idx = std::strtoll(tok.c_str(), nullptr, 10);
                     const long long n = static_cast<long long>(nv);
                     if (idx == 0 || idx > n || idx < -n)
-                        fail(path, "line " + std::to_string(line_no) + ": face refers to vertex " + tok.substr(0, tok.find('/')) +
-                                       " but only " + std::to_string(nv) + " vertices are defined before it");
+                        fail(path, "line " + std::to_string(line_no) + ": face refers to vertex " +
+                                       tok.substr(0, tok.find('/')) + " but only " + std::to_string(nv) +
+                                       " vertices are defined before it");
                 }
             }
             pos = end + 1;
@@ -508,8 +512,10 @@ bool read_obj(const std::string& data, RawImporter& importer) {
                 obj::skip_spaces(p, line.end);
                 if (!obj::number(p, line.end, &v[k])) return false;
             }
-            if (key == obj::kV) importer.add_vertex(v); // further numbers (colours) are not read
-            else normals.push_back(v);
+            if (key == obj::kV)
+                importer.add_vertex(v); // further numbers (colours) are not read
+            else
+                normals.push_back(v);
         } else if (key == obj::kVt) {
             OpenMesh::Vec3f t;
             for (int k = 0; k < 2; ++k) {
@@ -621,8 +627,7 @@ Mesh load_with_openmesh(const std::string& path, const std::string& ext, const L
             fail(path, std::string("unreadable: ") + e.what());
         }
     }
-    if (importer.too_many)
-        fail(path, "more than " + std::to_string(options.max_triangles) + " triangles (limit)");
+    if (importer.too_many) fail(path, "more than " + std::to_string(options.max_triangles) + " triangles (limit)");
     if (declared.vertices >= 0 && static_cast<long long>(importer.points.size()) < declared.vertices)
         fail(path, "header declares " + std::to_string(declared.vertices) + " vertices but only " +
                        std::to_string(importer.points.size()) + " could be read (truncated or unparsable data)");
@@ -670,7 +675,8 @@ Mesh load_gltf(const std::string& path, const LoadOptions& options) {
     const tinygltf::Model& model = doc.model();
     Mesh mesh;
     mesh.source = path;
-    for (std::size_t m = 0; m < model.materials.size(); ++m) mesh.materials.push_back(doc.material(static_cast<int>(m)));
+    for (std::size_t m = 0; m < model.materials.size(); ++m)
+        mesh.materials.push_back(doc.material(static_cast<int>(m)));
 
     const GltfNodes nodes = doc.walk(doc.scene_roots());
     const std::size_t n_nodes = model.nodes.size();
@@ -767,19 +773,21 @@ Mesh load_gltf(const std::string& path, const LoadOptions& options) {
             auto add = [&](std::size_t a, std::size_t b, std::size_t c) {
                 if (options.max_triangles && tris.size() >= options.max_triangles)
                     fail(path, "more than " + std::to_string(options.max_triangles) + " triangles (limit)");
-                std::array<int, 3> t{base + static_cast<int>(a), base + static_cast<int>(b), base + static_cast<int>(c)};
+                std::array<int, 3> t{base + static_cast<int>(a), base + static_cast<int>(b),
+                                     base + static_cast<int>(c)};
                 if (flip) std::swap(t[1], t[2]);
                 tris.push_back(t);
-                tri_mat.push_back(prim.material >= 0 && prim.material < static_cast<int>(mesh.materials.size())
-                                      ? prim.material
-                                      : -1);
+                tri_mat.push_back(
+                    prim.material >= 0 && prim.material < static_cast<int>(mesh.materials.size()) ? prim.material : -1);
             };
             if (mode == TINYGLTF_MODE_TRIANGLES) {
                 for (std::size_t i = 0; i + 2 < idx.size(); i += 3) add(idx[i], idx[i + 1], idx[i + 2]);
             } else if (mode == TINYGLTF_MODE_TRIANGLE_STRIP) {
                 for (std::size_t i = 0; i + 2 < idx.size(); ++i)
-                    if (i % 2 == 0) add(idx[i], idx[i + 1], idx[i + 2]);
-                    else add(idx[i + 1], idx[i], idx[i + 2]);
+                    if (i % 2 == 0)
+                        add(idx[i], idx[i + 1], idx[i + 2]);
+                    else
+                        add(idx[i + 1], idx[i], idx[i + 2]);
             } else {
                 for (std::size_t i = 1; i + 1 < idx.size(); ++i) add(idx[0], idx[i], idx[i + 1]);
             }
@@ -837,8 +845,8 @@ void validate(const std::string& path, const Mesh& mesh) {
     for (Eigen::Index f = 0; f < mesh.F.rows(); ++f)
         for (int k = 0; k < 3; ++k)
             if (mesh.F(f, k) < 0 || mesh.F(f, k) >= nv)
-                fail(path, "face " + std::to_string(f) + " refers to vertex " + std::to_string(mesh.F(f, k)) +
-                               " of " + std::to_string(nv));
+                fail(path, "face " + std::to_string(f) + " refers to vertex " + std::to_string(mesh.F(f, k)) + " of " +
+                               std::to_string(nv));
 }
 
 } // namespace

@@ -120,7 +120,8 @@ public:
         if (root.text != "ROOT") fail(path_, root.line, "expected ROOT, found '" + std::string(root.text) + "'");
         parse_joint(clip, -1, false);
         const Token m = next();
-        if (m.text != "MOTION") fail(path_, m.line, "expected MOTION after the hierarchy, found '" + std::string(m.text) + "'");
+        if (m.text != "MOTION")
+            fail(path_, m.line, "expected MOTION after the hierarchy, found '" + std::string(m.text) + "'");
         parse_motion(clip);
         return clip;
     }
@@ -147,7 +148,8 @@ private:
     }
     void expect(std::string_view word) {
         const Token t = next();
-        if (t.text != word) fail(path_, t.line, "expected " + std::string(word) + ", found '" + std::string(t.text) + "'");
+        if (t.text != word)
+            fail(path_, t.line, "expected " + std::string(word) + ", found '" + std::string(t.text) + "'");
     }
     double number() {
         const Token t = next();
@@ -241,7 +243,8 @@ private:
         auto t = next_line();
         if (t.size() != 2 || t[0] != "Frames:") fail(path_, l, "expected 'Frames: N'");
         double nf;
-        if (!parse_number(t[1], nf) || nf != std::floor(nf) || nf < 1) fail(path_, l, "bad frame count '" + std::string(t[1]) + "'");
+        if (!parse_number(t[1], nf) || nf != std::floor(nf) || nf < 1)
+            fail(path_, l, "bad frame count '" + std::string(t[1]) + "'");
         t = next_line();
         if (t.size() != 3 || t[0] != "Frame" || t[1] != "Time:") fail(path_, l, "expected 'Frame Time: SECONDS'");
         if (!parse_number(t[2], clip.frame_time) || !(clip.frame_time > 0))
@@ -257,8 +260,9 @@ private:
             if (clip.rotations.size() == frames)
                 fail(path_, l + 1, "more frames than the " + std::to_string(frames) + " declared");
             if (toks.size() != nchannels)
-                fail(path_, l + 1, "frame has " + std::to_string(toks.size()) + " values, the hierarchy has " +
-                                       std::to_string(nchannels) + " channels");
+                fail(path_, l + 1,
+                     "frame has " + std::to_string(toks.size()) + " values, the hierarchy has " +
+                         std::to_string(nchannels) + " channels");
             for (std::size_t i = 0; i < nchannels; ++i)
                 if (!parse_number(toks[i], values[i]))
                     fail(path_, l + 1, "'" + std::string(toks[i]) + "' is not a finite number");
@@ -272,13 +276,25 @@ private:
                     const double v = values[k++];
                     const double a = v * M_PI / 180.0;
                     switch (c) {
-                    case Channel::Xpos: t3.x() = v; break;
-                    case Channel::Ypos: t3.y() = v; break;
-                    case Channel::Zpos: t3.z() = v; break;
+                    case Channel::Xpos:
+                        t3.x() = v;
+                        break;
+                    case Channel::Ypos:
+                        t3.y() = v;
+                        break;
+                    case Channel::Zpos:
+                        t3.z() = v;
+                        break;
                     // Rotations compose in the listed order: R = R_first * R_second * R_third.
-                    case Channel::Xrot: q = q * Eigen::Quaterniond(Eigen::AngleAxisd(a, Vec3::UnitX())); break;
-                    case Channel::Yrot: q = q * Eigen::Quaterniond(Eigen::AngleAxisd(a, Vec3::UnitY())); break;
-                    case Channel::Zrot: q = q * Eigen::Quaterniond(Eigen::AngleAxisd(a, Vec3::UnitZ())); break;
+                    case Channel::Xrot:
+                        q = q * Eigen::Quaterniond(Eigen::AngleAxisd(a, Vec3::UnitX()));
+                        break;
+                    case Channel::Yrot:
+                        q = q * Eigen::Quaterniond(Eigen::AngleAxisd(a, Vec3::UnitY()));
+                        break;
+                    case Channel::Zrot:
+                        q = q * Eigen::Quaterniond(Eigen::AngleAxisd(a, Vec3::UnitZ()));
+                        break;
                     }
                 }
                 rot[j] = q.normalized();
@@ -288,8 +304,8 @@ private:
             clip.translations.push_back(std::move(tr));
         }
         if (clip.rotations.size() != frames)
-            fail(path_, lines_.size(), std::to_string(frames) + " frames declared, " + std::to_string(clip.rotations.size()) +
-                                           " found");
+            fail(path_, lines_.size(),
+                 std::to_string(frames) + " frames declared, " + std::to_string(clip.rotations.size()) + " found");
     }
 };
 
@@ -299,34 +315,129 @@ constexpr int kPinParents[kPinJoints] = {-1, 0, 1, 2, 3, 0, 5, 6, 7, 0, 9, 9, 11
 // Chains 1-4 and 11-14 lie on the capture's +y, which becomes +x after the axis
 // permutation: the character's left when it faces +z (toes point along +z).
 const char* const kPinNames[kPinJoints] = {
-    "Hips",     "LeftUpLeg",   "LeftLeg",   "LeftFoot",      "LeftToe_End", "RightUpLeg",   "RightLeg",
-    "RightFoot", "RightToe_End", "Spine",   "Head",          "LeftShoulder", "LeftArm",     "LeftForeArm",
-    "LeftHand", "RightShoulder", "RightArm", "RightForeArm", "RightHand"};
-const bool kPinEnd[kPinJoints] = {false, false, false, false, true,  false, false, false, true, false,
-                                  true,  false, false, false, true,  false, false, false, true};
+    "Hips",      "LeftUpLeg",     "LeftLeg",  "LeftFoot",     "LeftToe_End",  "RightUpLeg", "RightLeg",
+    "RightFoot", "RightToe_End",  "Spine",    "Head",         "LeftShoulder", "LeftArm",    "LeftForeArm",
+    "LeftHand",  "RightShoulder", "RightArm", "RightForeArm", "RightHand"};
+const bool kPinEnd[kPinJoints] = {false, false, false, false, true, false, false, false, true, false,
+                                  true,  false, false, false, true, false, false, false, true};
 
 // The reference pose of Pinocchio's motions/reference-pose.txt (the root's
 // rotation zeroed, as the demo does): 19 x (axis-angle, translation).
 const double kPinReference[kPinJoints * 6] = {
-    0.0, 0.0, 0.0, -239.747966657787, 528.8079085296968, 824.003250634485,
-    0.0, 0.07421882822297582, -0.0, 0.0, 101.7259979248047, 0.0,
-    0.0, 0.2250166493605267, 0.0, 0.0, 0.0, -390.8139953613281,
-    -0.0, 0.2742693567580709, -0.0, 0.0, 0.0, -380.1099853515625,
-    0.0, -0.0, 0.0, 167.8670043945313, 0.0, 0.0,
-    0.0, 0.07421882822297582, -0.0, 0.0, -101.7259979248047, 0.0,
-    0.0, 0.2250166493605267, 0.0, 0.0, 0.0, -390.8139953613281,
-    -0.0, 0.2742693567580709, -0.0, 0.0, 0.0, -380.1099853515625,
-    0.0, -0.0, 0.0, 167.8670043945313, 0.0, 0.0,
-    -0.0, 0.2114189413041665, 0.0, -50.0, 0.0, 96.2499008178711,
-    0.04333145867808721, 0.001625053310422895, -0.1178766858603095, 0.0, 0.0, 479.9630126953125,
-    -0.2432491860025614, -0.01646272902648508, -0.1357890434708229, 0.0, 0.0, 426.9849853515625,
-    0.4110673301167482, -0.07179547997442083, 0.223251015556675, 0.0, 176.7760009765625, 2.123519897460938,
-    0.05564195976910109, -0.1970120842592028, -0.5503636706436617, 0.0, 0.0, -263.0299987792969,
-    0.01854052737835739, -0.05639195309438585, -0.0005072173454329611, 0.0, 0.0, -224.7669982910156,
-    0.2432491860025614, 0.01646272902648508, 0.1357890434708229, 0.0, 0.0, 426.9849853515625,
-    -0.4110673301167482, 0.07179547997442083, 0.223251015556675, 0.0, -176.7760009765625, 2.123519897460938,
-    0.05564195976910109, -0.1970120842592028, -0.5503636706436617, 0.0, 0.0, -263.0299987792969,
-    0.01854052737835739, -0.05639195309438585, -0.0005072173454329611, 0.0, 0.0, -224.7669982910156,
+    0.0,
+    0.0,
+    0.0,
+    -239.747966657787,
+    528.8079085296968,
+    824.003250634485,
+    0.0,
+    0.07421882822297582,
+    -0.0,
+    0.0,
+    101.7259979248047,
+    0.0,
+    0.0,
+    0.2250166493605267,
+    0.0,
+    0.0,
+    0.0,
+    -390.8139953613281,
+    -0.0,
+    0.2742693567580709,
+    -0.0,
+    0.0,
+    0.0,
+    -380.1099853515625,
+    0.0,
+    -0.0,
+    0.0,
+    167.8670043945313,
+    0.0,
+    0.0,
+    0.0,
+    0.07421882822297582,
+    -0.0,
+    0.0,
+    -101.7259979248047,
+    0.0,
+    0.0,
+    0.2250166493605267,
+    0.0,
+    0.0,
+    0.0,
+    -390.8139953613281,
+    -0.0,
+    0.2742693567580709,
+    -0.0,
+    0.0,
+    0.0,
+    -380.1099853515625,
+    0.0,
+    -0.0,
+    0.0,
+    167.8670043945313,
+    0.0,
+    0.0,
+    -0.0,
+    0.2114189413041665,
+    0.0,
+    -50.0,
+    0.0,
+    96.2499008178711,
+    0.04333145867808721,
+    0.001625053310422895,
+    -0.1178766858603095,
+    0.0,
+    0.0,
+    479.9630126953125,
+    -0.2432491860025614,
+    -0.01646272902648508,
+    -0.1357890434708229,
+    0.0,
+    0.0,
+    426.9849853515625,
+    0.4110673301167482,
+    -0.07179547997442083,
+    0.223251015556675,
+    0.0,
+    176.7760009765625,
+    2.123519897460938,
+    0.05564195976910109,
+    -0.1970120842592028,
+    -0.5503636706436617,
+    0.0,
+    0.0,
+    -263.0299987792969,
+    0.01854052737835739,
+    -0.05639195309438585,
+    -0.0005072173454329611,
+    0.0,
+    0.0,
+    -224.7669982910156,
+    0.2432491860025614,
+    0.01646272902648508,
+    0.1357890434708229,
+    0.0,
+    0.0,
+    426.9849853515625,
+    -0.4110673301167482,
+    0.07179547997442083,
+    0.223251015556675,
+    0.0,
+    -176.7760009765625,
+    2.123519897460938,
+    0.05564195976910109,
+    -0.1970120842592028,
+    -0.5503636706436617,
+    0.0,
+    0.0,
+    -263.0299987792969,
+    0.01854052737835739,
+    -0.05639195309438585,
+    -0.0005072173454329611,
+    0.0,
+    0.0,
+    -224.7669982910156,
 };
 
 // Capture frame (Z up) -> Y up: (x, y, z) -> (y, z, x), the rotation by 4pi/3 about (1,1,1).
@@ -382,7 +493,8 @@ MotionClip pinocchio_from_text(const std::string& path, const std::string& text)
         if (toks.size() != kPinJoints * 6)
             fail(path, l + 1, "frame has " + std::to_string(toks.size()) + " numbers, Pinocchio's format needs 114");
         for (std::size_t i = 0; i < toks.size(); ++i)
-            if (!parse_number(toks[i], values[i])) fail(path, l + 1, "'" + std::string(toks[i]) + "' is not a finite number");
+            if (!parse_number(toks[i], values[i]))
+                fail(path, l + 1, "'" + std::string(toks[i]) + "' is not a finite number");
         std::vector<Eigen::Quaterniond> rot(kPinJoints);
         std::vector<Vec3> tr(kPinJoints);
         for (int k = 0; k < kPinJoints; ++k) pinocchio_joint(&values[k * 6], rot[std::size_t(k)], tr[std::size_t(k)]);
@@ -409,9 +521,8 @@ MotionClip load_motion(const std::string& path) {
     // Pinocchio's format: a .txt file, or text starting with a number or a comment.
     std::string ext = std::filesystem::path(path).extension().string();
     for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
-    if (ext == ".txt" ||
-        (i < head.size() && (std::isdigit(static_cast<unsigned char>(head[i])) || head[i] == '-' || head[i] == '+' ||
-                             head[i] == '.' || head[i] == '#')))
+    if (ext == ".txt" || (i < head.size() && (std::isdigit(static_cast<unsigned char>(head[i])) || head[i] == '-' ||
+                                              head[i] == '+' || head[i] == '.' || head[i] == '#')))
         return pinocchio_from_text(path, head);
     throw InputError(path + ": not a motion file (expected BVH or Pinocchio's motion text format)");
 }

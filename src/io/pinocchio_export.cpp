@@ -67,8 +67,12 @@ void save_pinocchio_attachment(const std::string& path, const Rig& rig) {
             } else if (ch.size() > 1) {
                 double best = std::numeric_limits<double>::infinity();
                 for (int c : ch) {
-                    const double d = segment_distance(p, joints[std::size_t(j)].position, joints[std::size_t(c)].position);
-                    if (d < best) { best = d; target = c; }
+                    const double d =
+                        segment_distance(p, joints[std::size_t(j)].position, joints[std::size_t(c)].position);
+                    if (d < best) {
+                        best = d;
+                        target = c;
+                    }
                 }
             } else if (j > 0) {
                 target = j; // a weighted chain end: the bone leading to it

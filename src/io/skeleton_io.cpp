@@ -249,9 +249,11 @@ std::string skeleton_to_json(const Skeleton& sk) {
     for (const Joint& j : sk.joints) {
         nlohmann::ordered_json o;
         o["name"] = j.name;
-        o["parent"] = j.parent >= 0 ? nlohmann::ordered_json(sk.joints[j.parent].name) : nlohmann::ordered_json(nullptr);
+        o["parent"] =
+            j.parent >= 0 ? nlohmann::ordered_json(sk.joints[j.parent].name) : nlohmann::ordered_json(nullptr);
         o["position"] = {j.position.x(), j.position.y(), j.position.z()};
-        o["symmetric"] = j.symmetric >= 0 ? nlohmann::ordered_json(sk.joints[j.symmetric].name) : nlohmann::ordered_json(nullptr);
+        o["symmetric"] =
+            j.symmetric >= 0 ? nlohmann::ordered_json(sk.joints[j.symmetric].name) : nlohmann::ordered_json(nullptr);
         o["foot"] = j.foot;
         o["fat"] = j.fat;
         o["tip"] = j.tip;
@@ -261,8 +263,6 @@ std::string skeleton_to_json(const Skeleton& sk) {
     return doc.dump(2) + "\n";
 }
 
-void save_skeleton(const std::string& path, const Skeleton& sk) {
-    write_file_atomically(path, skeleton_to_json(sk));
-}
+void save_skeleton(const std::string& path, const Skeleton& sk) { write_file_atomically(path, skeleton_to_json(sk)); }
 
 } // namespace autorig

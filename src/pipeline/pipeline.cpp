@@ -38,9 +38,8 @@ std::optional<PenaltyWeights> read_penalty_weights(const RigOptions& options) {
 void check_penalty_weights(const RigOptions& options) { (void)read_penalty_weights(options); }
 
 Points embed_and_refine(const Points& U, const Triangles& F, const Discretization& disc, const Skeleton& templ,
-                        const Eigen::AlignedBox3d& bounds, const EmbeddingOptions& eopt,
-                        const RefinementOptions& ropt, Embedding* embedding, const Progress* progress,
-                        StageTimes* times) {
+                        const Eigen::AlignedBox3d& bounds, const EmbeddingOptions& eopt, const RefinementOptions& ropt,
+                        Embedding* embedding, const Progress* progress, StageTimes* times) {
     {
         ScopedTimer t(times, "embedding");
         *embedding = embed_skeleton(disc, templ, bounds, eopt, progress);
@@ -62,7 +61,8 @@ Points embed_and_refine(const Points& U, const Triangles& F, const Discretizatio
     }
     const auto joint = [&](int j) -> const Joint& { return templ.joints[static_cast<std::size_t>(j)]; };
     const auto user_pinned = [&](int j) {
-        return std::any_of(eopt.pins.begin(), eopt.pins.end(), [&](const JointPin& p) { return p.joint == joint(j).name; });
+        return std::any_of(eopt.pins.begin(), eopt.pins.end(),
+                           [&](const JointPin& p) { return p.joint == joint(j).name; });
     };
     // Found items (roots, wrists) whose joints are mirror partners, neither pinned by the
     // user: (left-or-lower index, partner) pairs in the order found.
@@ -126,8 +126,8 @@ Points embed_and_refine(const Points& U, const Triangles& F, const Discretizatio
             continue;
         const Vec3 mid = 0.5 * (pr.at[0] + pr.at[1]);
         const Vec3 tmid = 0.5 * (joint(pr.side[0]->joint).position + joint(pr.side[1]->joint).position);
-        again.pins.push_back(
-            {joint(parent).name, step_inside(disc.field, mid + (joint(parent).position - tmid) * scale, 0.0, 1e-3, 32)});
+        again.pins.push_back({joint(parent).name,
+                              step_inside(disc.field, mid + (joint(parent).position - tmid) * scale, 0.0, 1e-3, 32)});
         leg_pin.push_back(1);
     }
     const std::size_t root_pins = again.pins.size(); // the user's, the roots', the hips'
@@ -181,11 +181,12 @@ Points embed_and_refine(const Points& U, const Triangles& F, const Discretizatio
     }
     pin_pairs(knees);
     // A straight low-poly leg shows no corner; its knee loop, if it has one. The corner
-    // fit goes first: on bent legs it beats the loop's middle (docs/quality.md "Elbows
+    // fit goes first: on bent legs it beats the loop's middle (docs/limb-roots.md "Elbows
     // and knees of low-poly limbs").
     std::vector<LimbRoot> straight;
     for (const LimbRoot& r : leg_roots)
-        if (std::none_of(knees.begin(), knees.end(), [&](const ShapeJoint& k) { return joint(k.joint).parent == r.joint; }))
+        if (std::none_of(knees.begin(), knees.end(),
+                         [&](const ShapeJoint& k) { return joint(k.joint).parent == r.joint; }))
             straight.push_back(r);
     if (!straight.empty()) {
         ScopedTimer t(times, "limb_roots");
@@ -226,7 +227,8 @@ Points embed_and_refine(const Points& U, const Triangles& F, const Discretizatio
     HeldLog log(progress);
     const std::vector<JointPin> all_pins = again.pins;
     std::vector<std::vector<JointPin>> pin_sets{all_pins};
-    if (all_pins.size() > root_pins) pin_sets.emplace_back(all_pins.begin(), all_pins.begin() + std::ptrdiff_t(root_pins));
+    if (all_pins.size() > root_pins)
+        pin_sets.emplace_back(all_pins.begin(), all_pins.begin() + std::ptrdiff_t(root_pins));
     const std::size_t whole_sets = pin_sets.size(); // every pin, every root; then one limb group each
     for (const char legs : {1, 0}) {
         std::vector<JointPin> set(eopt.pins);
@@ -255,10 +257,12 @@ Points embed_and_refine(const Points& U, const Triangles& F, const Discretizatio
         if (again.pins.size() < all_pins.size()) {
             std::string left;
             for (const JointPin& p : all_pins)
-                if (std::none_of(again.pins.begin(), again.pins.end(), [&](const JointPin& q) { return q.joint == p.joint; }))
+                if (std::none_of(again.pins.begin(), again.pins.end(),
+                                 [&](const JointPin& q) { return q.joint == p.joint; }))
                     left += (left.empty() ? "" : ", ") + p.joint;
             log_info(progress, "embedding: the search with every joint placed from the shape found no embedding within "
-                               "its budget; " + left + " were left to the template");
+                               "its budget; " +
+                                   left + " were left to the template");
         }
         ScopedTimer t(times, "refinement");
         return refine_embedding(disc, wide, *embedding, ropt, progress);
@@ -330,7 +334,8 @@ Rig rig_mesh(const Mesh& mesh, const RigOptions& options, const Progress* caller
             throw InputError("--reuse works with the automatic skeleton, not --skeleton " + options.skeleton);
         old_rig = load_rigged_gltf(options.reuse);
     }
-    if (automatic && !options.joints.empty()) throw InputError("--joints and --skeleton auto/--reuse exclude each other");
+    if (automatic && !options.joints.empty())
+        throw InputError("--joints and --skeleton auto/--reuse exclude each other");
     if (automatic && !options.pins.empty()) throw InputError("--pin needs a template skeleton (not --skeleton auto)");
     if (!options.joints.empty()) {
         given_joints = load_skeleton(options.joints);
@@ -433,7 +438,8 @@ EmbedStats embed_file(const std::string& input, const std::string& output, const
     const Skeleton templ = skeleton_from_argument(options.skeleton);
     const std::optional<PenaltyWeights> weights = read_penalty_weights(options);
     if (templ.space == SkeletonSpace::Mesh)
-        log_info(progress, "note: " + options.skeleton + " is in mesh space; only its directions and proportions are used");
+        log_info(progress,
+                 "note: " + options.skeleton + " is in mesh space; only its directions and proportions are used");
     const PreparedMesh prep = prepare_mesh(input, options.prepare, options.threads, progress, &st.times);
     st.orientation = prep.orientation;
     st.result = embed_mesh(prep, templ, options, weights ? &*weights : nullptr, progress, &st.times);

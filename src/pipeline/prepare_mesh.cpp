@@ -39,8 +39,8 @@ PreparedMesh prepare_mesh(Mesh mesh, const PrepareOptions& options, int threads,
     return p;
 }
 
-PreparedMesh prepare_mesh(const std::string& path, const PrepareOptions& options, int threads,
-                          const Progress* progress, StageTimes* times) {
+PreparedMesh prepare_mesh(const std::string& path, const PrepareOptions& options, int threads, const Progress* progress,
+                          StageTimes* times) {
     return prepare_mesh(load_input_mesh(path, options, times), options, threads, progress, times);
 }
 

@@ -35,7 +35,10 @@ json to_json_value(const std::vector<Pin>& pins) {
 }
 
 bool is_empty(const std::string& v) { return v.empty(); }
-template <class T> bool is_empty(const T&) { return false; }
+template <class T>
+bool is_empty(const T&) {
+    return false;
+}
 
 // One JSON value into its member; `base_dir` is the sidecar's or config's folder.
 struct JsonReader {
@@ -129,7 +132,8 @@ RigOptions rig_options_from_json(const std::string& text, const RigOptions& base
     if (!j.is_object()) throw InputError(source + ": options must be a JSON object");
     for (auto it = j.begin(); it != j.end(); ++it) {
         bool known = false;
-        for_each_rig_option(base, [&](const RigOptionInfo& info, const auto&) { known = known || it.key() == info.key; });
+        for_each_rig_option(base,
+                            [&](const RigOptionInfo& info, const auto&) { known = known || it.key() == info.key; });
         if (!known) throw InputError(source + ": unknown option \"" + it.key() + "\"");
     }
     RigOptions o = base;

@@ -112,7 +112,8 @@ RepairedMesh without_pieces(const RepairedMesh& mesh, const std::vector<int>& co
     RepairedMesh out = repair(kept, exact);
     out.report = mesh.report;
     for (int& v : out.to_input) v = mesh.to_input[static_cast<std::size_t>(v)];
-    for (int& f : out.face_to_input) f = mesh.face_to_input[static_cast<std::size_t>(kept_face[static_cast<std::size_t>(f)])];
+    for (int& f : out.face_to_input)
+        f = mesh.face_to_input[static_cast<std::size_t>(kept_face[static_cast<std::size_t>(f)])];
     const std::vector<int> from_kept = std::move(out.from_input);
     out.from_input.assign(mesh.from_input.size(), -1);
     out.grounded = mesh.grounded;

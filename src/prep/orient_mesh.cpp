@@ -66,7 +66,8 @@ OrientationReport orient_mesh(RepairedMesh& mesh, std::optional<Axis> up, std::o
         Eigen::Index k = 0;
         n.cwiseAbs().maxCoeff(&k);
         if (std::abs(n[k]) >= std::cos(10.0 * M_PI / 180.0)) {
-            static const Axis pos[] = {Axis::PosX, Axis::PosY, Axis::PosZ}, neg[] = {Axis::NegX, Axis::NegY, Axis::NegZ};
+            static const Axis pos[] = {Axis::PosX, Axis::PosY, Axis::PosZ},
+                              neg[] = {Axis::NegX, Axis::NegY, Axis::NegZ};
             const Axis axis = n[k] > 0 ? pos[k] : neg[k];
             log.held.clear();
             o = resolve_orientation(body.V, body.F, axis, forward, &log.quiet, threads);
@@ -82,8 +83,9 @@ OrientationReport orient_mesh(RepairedMesh& mesh, std::optional<Axis> up, std::o
     if (accepted.empty()) return resolve_orientation(mesh.V, mesh.F, up, forward, progress, threads);
     log.pass_on(progress);
     if (accepted.size() != pieces.size()) body = without_pieces(mesh, accepted);
-    log_warning(progress, (source.empty() ? "" : source + ": ") + std::to_string(accepted.size()) + " flat piece(s) under the character (" +
-                              std::to_string(faces) + " faces) taken for the ground: left out of orientation, " +
+    log_warning(progress, (source.empty() ? "" : source + ": ") + std::to_string(accepted.size()) +
+                              " flat piece(s) under the character (" + std::to_string(faces) +
+                              " faces) taken for the ground: left out of orientation, " +
                               "embedding and skinning, and written to its own unskinned node");
     if (!ground_note.empty()) o.notes.push_back(ground_note);
     o.notes.push_back("ground: " + std::to_string(accepted.size()) + " flat piece(s) under the feet set aside");

@@ -23,9 +23,14 @@ Axis make_axis(int k, bool positive) {
 
 int axis_index(Axis a) {
     switch (a) {
-    case Axis::PosX: case Axis::NegX: return 0;
-    case Axis::PosY: case Axis::NegY: return 1;
-    default: return 2;
+    case Axis::PosX:
+    case Axis::NegX:
+        return 0;
+    case Axis::PosY:
+    case Axis::NegY:
+        return 1;
+    default:
+        return 2;
     }
 }
 bool axis_positive(Axis a) { return a == Axis::PosX || a == Axis::PosY || a == Axis::PosZ; }
@@ -79,7 +84,8 @@ struct UnionFind {
     }
     int find(int a) {
         while (parent[static_cast<std::size_t>(a)] != a)
-            a = parent[static_cast<std::size_t>(a)] = parent[static_cast<std::size_t>(parent[static_cast<std::size_t>(a)])];
+            a = parent[static_cast<std::size_t>(a)] =
+                parent[static_cast<std::size_t>(parent[static_cast<std::size_t>(a)])];
         return a;
     }
     void join(int a, int b) {
@@ -137,8 +143,10 @@ Triangles standing_together(const Points& V, const Triangles& F, double gap, std
     }
     std::vector<double> cluster_area(n, 0.0);
     double total = 0;
-    for (std::size_t p = 0; p < n; ++p) cluster_area[static_cast<std::size_t>(pieces.find(static_cast<int>(p)))] += area[p], total += area[p];
-    const auto best = static_cast<int>(std::max_element(cluster_area.begin(), cluster_area.end()) - cluster_area.begin());
+    for (std::size_t p = 0; p < n; ++p)
+        cluster_area[static_cast<std::size_t>(pieces.find(static_cast<int>(p)))] += area[p], total += area[p];
+    const auto best =
+        static_cast<int>(std::max_element(cluster_area.begin(), cluster_area.end()) - cluster_area.begin());
     if (!(total > 0.0) || cluster_area[static_cast<std::size_t>(best)] < 0.5 * total ||
         cluster_area[static_cast<std::size_t>(best)] >= total)
         return F;
@@ -243,7 +251,8 @@ OrientationResult detect_orientation(const Points& V, const Triangles& F, const 
         // then the wider axis (arms) is the left-right one.
         for (int a = 0; a < 3; ++a) {
             if (a == left || a == fixed_axes[0] || a == fixed_axes[1]) continue;
-            if (err[static_cast<std::size_t>(a)] < 1.5 * err[static_cast<std::size_t>(left)] && ext[a] > 1.5 * ext[left]) {
+            if (err[static_cast<std::size_t>(a)] < 1.5 * err[static_cast<std::size_t>(left)] &&
+                ext[a] > 1.5 * ext[left]) {
                 res.notes.push_back(std::string("symmetric across ") + "xyz"[left] + " and " + "xyz"[a] +
                                     " alike; the wider one is left-right");
                 tie_broken = true;
@@ -255,12 +264,14 @@ OrientationResult detect_orientation(const Points& V, const Triangles& F, const 
     res.symmetry_error = err[static_cast<std::size_t>(left)];
     double second = 1e9;
     for (int a = 0; a < 3; ++a)
-        if (a != left && a != fixed_axes[0] && a != fixed_axes[1]) second = std::min(second, err[static_cast<std::size_t>(a)]);
+        if (a != left && a != fixed_axes[0] && a != fixed_axes[1])
+            second = std::min(second, err[static_cast<std::size_t>(a)]);
     double sym_conf = second < 1e8 ? clamp01(1.0 - err[static_cast<std::size_t>(left)] / std::max(second, 1e-12)) : 1.0;
     if (tie_broken) sym_conf = 0.5; // decided by the width, not by the mirror error
     {
         std::ostringstream n;
-        n << "symmetry plane across " << "xyz"[left] << " (mirror error " << err[0] << ", " << err[1] << ", " << err[2]
+        n << "symmetry plane across "
+          << "xyz"[left] << " (mirror error " << err[0] << ", " << err[1] << ", " << err[2]
           << " of the diagonal for x, y, z)";
         res.notes.push_back(n.str());
     }
@@ -282,7 +293,7 @@ OrientationResult detect_orientation(const Points& V, const Triangles& F, const 
     struct Cand {
         int axis;
         bool positive;
-        double midline;   // fraction of bottom-slab samples near the symmetry plane
+        double midline; // fraction of bottom-slab samples near the symmetry plane
         double score;
     };
     std::vector<Cand> cands;
@@ -338,7 +349,8 @@ OrientationResult detect_orientation(const Points& V, const Triangles& F, const 
         }
     }
     std::sort(cands.begin(), cands.end(), [](const Cand& x, const Cand& y) {
-        return x.score > y.score || (x.score == y.score && (x.axis < y.axis || (x.axis == y.axis && x.positive > y.positive)));
+        return x.score > y.score ||
+               (x.score == y.score && (x.axis < y.axis || (x.axis == y.axis && x.positive > y.positive)));
     });
     const Cand up = cands.front();
     res.up = make_axis(up.axis, up.positive);

@@ -150,7 +150,8 @@ RepairedMesh repair(const Mesh& mesh, const RepairOptions& options, const Progre
     for (int i = 0; i < nv; ++i) out.V.row(i) = mesh.V.row(out.to_input[static_cast<std::size_t>(i)]);
     out.from_input.resize(static_cast<std::size_t>(nv_in));
     for (int v = 0; v < nv_in; ++v) {
-        out.from_input[static_cast<std::size_t>(v)] = new_index[static_cast<std::size_t>(rep[static_cast<std::size_t>(v)])];
+        out.from_input[static_cast<std::size_t>(v)] =
+            new_index[static_cast<std::size_t>(rep[static_cast<std::size_t>(v)])];
         if (out.from_input[static_cast<std::size_t>(v)] < 0) ++r.unreferenced_vertices;
     }
 
@@ -161,7 +162,8 @@ RepairedMesh repair(const Mesh& mesh, const RepairOptions& options, const Progre
     int fi = 0;
     for (std::size_t f = 0; f < faces.size(); ++f) {
         if (!keep[f]) continue;
-        for (int k = 0; k < 3; ++k) out.F(fi, k) = new_index[static_cast<std::size_t>(faces[f][static_cast<std::size_t>(k)])];
+        for (int k = 0; k < 3; ++k)
+            out.F(fi, k) = new_index[static_cast<std::size_t>(faces[f][static_cast<std::size_t>(k)])];
         out.face_to_input.push_back(face_src[f]);
         ++fi;
     }
@@ -174,15 +176,18 @@ RepairedMesh repair(const Mesh& mesh, const RepairOptions& options, const Progre
     edges.reserve(static_cast<std::size_t>(nf) * 3);
     for (int f = 0; f < nf; ++f)
         for (int k = 0; k < 3; ++k) {
-            const auto a = static_cast<std::uint64_t>(out.F(f, k)), b = static_cast<std::uint64_t>(out.F(f, (k + 1) % 3));
+            const auto a = static_cast<std::uint64_t>(out.F(f, k)),
+                       b = static_cast<std::uint64_t>(out.F(f, (k + 1) % 3));
             edges.push_back(std::min(a, b) << 32 | std::max(a, b));
         }
     std::sort(edges.begin(), edges.end());
     for (std::size_t i = 0; i < edges.size();) {
         std::size_t j = i;
         while (j < edges.size() && edges[j] == edges[i]) ++j;
-        if (j - i == 1) ++r.boundary_edges;
-        else if (j - i > 2) ++r.nonmanifold_edges;
+        if (j - i == 1)
+            ++r.boundary_edges;
+        else if (j - i > 2)
+            ++r.nonmanifold_edges;
         i = j;
     }
     r.closed = r.boundary_edges == 0 && r.nonmanifold_edges == 0 && nf > 0;

@@ -18,12 +18,12 @@ namespace autorig {
 namespace {
 
 // Work happens in a box whose diagonal is 1, so that every tolerance below is relative.
-constexpr double kMinBoneDistance = 1e-4;  // floor of d in H = c / d^2 (vertex on a bone)
-constexpr double kTieTolerance = 1e-4;     // bones this much (relative) farther than the nearest share it
-constexpr double kVisibilityEps = 1e-6;    // ignore crossings this close to either end of a sight line
-constexpr double kSearchRatio = 3.0;       // look for a visible bone up to this times the nearest distance
-constexpr int kMaxHiddenTests = 8;         // ... and at most this many sight lines per vertex
-constexpr double kDegenerateRatio = 1e-8;  // 2 area / sum of squared edges below this: no stiffness
+constexpr double kMinBoneDistance = 1e-4; // floor of d in H = c / d^2 (vertex on a bone)
+constexpr double kTieTolerance = 1e-4;    // bones this much (relative) farther than the nearest share it
+constexpr double kVisibilityEps = 1e-6;   // ignore crossings this close to either end of a sight line
+constexpr double kSearchRatio = 3.0;      // look for a visible bone up to this times the nearest distance
+constexpr int kMaxHiddenTests = 8;        // ... and at most this many sight lines per vertex
+constexpr double kDegenerateRatio = 1e-8; // 2 area / sum of squared edges below this: no stiffness
 
 Vec3 closest_on_segment(const Vec3& p, const Vec3& a, const Vec3& b) {
     const Vec3 ab = b - a;
@@ -48,9 +48,7 @@ struct Column {
 };
 
 // Deterministic "largest first" order: by value, then by lower joint index.
-bool larger(const Column& x, const Column& y) {
-    return x.value > y.value || (x.value == y.value && x.joint < y.joint);
-}
+bool larger(const Column& x, const Column& y) { return x.value > y.value || (x.value == y.value && x.joint < y.joint); }
 
 // Keeps the k largest positive entries of row[0, n) (pruning those below `prune` times
 // their sum, never the largest), renormalized and sorted by joint; returns the count.
@@ -112,7 +110,8 @@ std::vector<Bone> skeleton_bones(const Skeleton& skeleton) {
     for (int j = 0; j < n; ++j) {
         const Joint& joint = skeleton.joints[j];
         const int p = joint.parent;
-        if (p >= 0 && p < n && !skeleton.joints[p].tip) bones.push_back({p, skeleton.joints[p].position, joint.position});
+        if (p >= 0 && p < n && !skeleton.joints[p].tip)
+            bones.push_back({p, skeleton.joints[p].position, joint.position});
         if (child_count[j] == 0 && !joint.tip) {
             // An unmarked chain end: continue the chain so the joint owns the skin past it.
             Vec3 dir = Vec3::Zero();
@@ -439,8 +438,7 @@ Weights heat_weights(const Points& V_in, const Triangles& F, const Skeleton& ske
     return W;
 }
 
-Weights weights_to_input(const Weights& W, const RepairedMesh& mesh, const Points& V_input,
-                         const Skeleton& skeleton) {
+Weights weights_to_input(const Weights& W, const RepairedMesh& mesh, const Points& V_input, const Skeleton& skeleton) {
     const std::vector<Bone> bones = skeleton_bones(skeleton);
     const Eigen::Index n = V_input.rows();
     std::vector<Eigen::Triplet<double>> t;

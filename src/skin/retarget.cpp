@@ -30,7 +30,8 @@ std::vector<std::string> tokens_of(const std::string& raw) {
         if (!cur.empty()) {
             std::string low;
             for (char c : cur) low += char(std::tolower(static_cast<unsigned char>(c)));
-            if (!std::all_of(low.begin(), low.end(), [](char c) { return std::isdigit(static_cast<unsigned char>(c)); }))
+            if (!std::all_of(low.begin(), low.end(),
+                             [](char c) { return std::isdigit(static_cast<unsigned char>(c)); }))
                 out.push_back(low);
             cur.clear();
         }
@@ -42,7 +43,8 @@ std::vector<std::string> tokens_of(const std::string& raw) {
             continue;
         }
         if (std::isupper(c) && !cur.empty()) {
-            const bool prev_lower = std::islower(static_cast<unsigned char>(cur.back())) || std::isdigit(static_cast<unsigned char>(cur.back()));
+            const bool prev_lower = std::islower(static_cast<unsigned char>(cur.back())) ||
+                                    std::isdigit(static_cast<unsigned char>(cur.back()));
             const bool next_lower = i + 1 < name.size() && std::islower(static_cast<unsigned char>(name[i + 1]));
             // "LeftArm" -> Left|Arm; "LHipJoint" -> L|Hip|Joint
             if (prev_lower || (std::isupper(static_cast<unsigned char>(cur.back())) && next_lower)) flush();
@@ -62,17 +64,20 @@ struct NameInfo {
 };
 
 NameInfo classify(const std::string& name) {
-    static const std::set<std::string> parts{"hand", "shldr", "shoulder", "forearm", "thigh", "shin", "foot", "collar",
-                                             "uparm", "loarm", "upleg", "loleg", "arm", "leg", "hip", "knee", "elbow",
-                                             "wrist", "toe", "toes", "buttock", "clavicle", "ankle", "upperarm",
-                                             "lowerarm", "upperleg", "lowerleg", "calf"};
+    static const std::set<std::string> parts{
+        "hand",    "shldr",    "shoulder", "forearm",  "thigh",    "shin",     "foot",     "collar", "uparm", "loarm",
+        "upleg",   "loleg",    "arm",      "leg",      "hip",      "knee",     "elbow",    "wrist",  "toe",   "toes",
+        "buttock", "clavicle", "ankle",    "upperarm", "lowerarm", "upperleg", "lowerleg", "calf"};
     NameInfo info;
     auto toks = tokens_of(name);
     std::vector<std::string> rest;
     for (const auto& t : toks) {
-        if (info.side == None && (t == "left" || t == "l")) info.side = Left;
-        else if (info.side == None && (t == "right" || t == "r")) info.side = Right;
-        else rest.push_back(t);
+        if (info.side == None && (t == "left" || t == "l"))
+            info.side = Left;
+        else if (info.side == None && (t == "right" || t == "r"))
+            info.side = Right;
+        else
+            rest.push_back(t);
     }
     if (info.side == None && !rest.empty() && rest[0].size() > 1 && (rest[0][0] == 'l' || rest[0][0] == 'r')) {
         std::string tail = rest[0].substr(1);
@@ -84,8 +89,8 @@ NameInfo classify(const std::string& name) {
         }
     }
     for (const auto& t : rest)
-        if (t != "joint" && t != "jnt" && t != "bone" && t != "b" && t != "bip" && t != "mixamorig" && t != "skeleton" &&
-            t != "def")
+        if (t != "joint" && t != "jnt" && t != "bone" && t != "b" && t != "bip" && t != "mixamorig" &&
+            t != "skeleton" && t != "def")
             info.base += t;
     return info;
 }
@@ -170,7 +175,10 @@ std::map<std::string, int> find_roles(const Tree& t) {
             }
         }
     }
-    auto role = [&](const std::string& r) { auto it = roles.find(r); return it == roles.end() ? -1 : it->second; };
+    auto role = [&](const std::string& r) {
+        auto it = roles.find(r);
+        return it == roles.end() ? -1 : it->second;
+    };
     auto named = [&](std::initializer_list<const char*> words) {
         int best = -1;
         for (int j = 0; j < n; ++j) {
@@ -181,12 +189,14 @@ std::map<std::string, int> find_roles(const Tree& t) {
         return best;
     };
     int hips = -1;
-    if (role("leftUpperLeg") >= 0 && role("rightUpperLeg") >= 0) hips = t.lca(role("leftUpperLeg"), role("rightUpperLeg"));
+    if (role("leftUpperLeg") >= 0 && role("rightUpperLeg") >= 0)
+        hips = t.lca(role("leftUpperLeg"), role("rightUpperLeg"));
     if (hips < 0) hips = named({"hips", "hip", "pelvis"});
     if (hips < 0 && n > 0) hips = 0;
     if (hips >= 0) roles["hips"] = hips;
     int chest = -1;
-    if (role("leftUpperArm") >= 0 && role("rightUpperArm") >= 0) chest = t.lca(role("leftUpperArm"), role("rightUpperArm"));
+    if (role("leftUpperArm") >= 0 && role("rightUpperArm") >= 0)
+        chest = t.lca(role("leftUpperArm"), role("rightUpperArm"));
     if (chest < 0) chest = named({"chest", "upperchest", "spine2", "spine3"});
     if (chest >= 0 && hips >= 0 && !t.is_ancestor(hips, chest)) chest = -1;
     int head = named({"head"});
@@ -280,8 +290,10 @@ std::vector<int> map_joints(const MotionClip& motion, const Skeleton& rig, const
     for (int j = 0; j < nr; ++j) by_lower[lower(rig.joints[std::size_t(j)].name)] = j;
     const auto found = find_roles(rt);
     for (const auto& r : all_roles()) {
-        if (auto it = by_lower.find(lower(r)); it != by_lower.end()) rroles[r] = it->second;
-        else if (auto f = found.find(r); f != found.end()) rroles[r] = f->second;
+        if (auto it = by_lower.find(lower(r)); it != by_lower.end())
+            rroles[r] = it->second;
+        else if (auto f = found.find(r); f != found.end())
+            rroles[r] = f->second;
     }
     // A rig with a chest but a motion with only one torso joint: that joint drives the
     // rig's spine (find_roles already put it there); the rig's chest then follows.
@@ -295,13 +307,15 @@ std::vector<int> map_joints(const MotionClip& motion, const Skeleton& rig, const
     }
     for (const auto& [rname, mname] : options.joint_map) {
         const int rj = rig.find(rname);
-        if (rj < 0) throw InputError(motion.source + ": joint map names rig joint '" + rname + "', which the rig lacks");
+        if (rj < 0)
+            throw InputError(motion.source + ": joint map names rig joint '" + rname + "', which the rig lacks");
         if (mname.empty()) {
             map[std::size_t(rj)] = -1;
             continue;
         }
         const int mj = motion.find(mname);
-        if (mj < 0) throw InputError(motion.source + ": joint map names motion joint '" + mname + "', which the motion lacks");
+        if (mj < 0)
+            throw InputError(motion.source + ": joint map names motion joint '" + mname + "', which the motion lacks");
         map[std::size_t(rj)] = mj;
     }
     if (nr > 0 && std::none_of(map.begin(), map.end(), [](int m) { return m >= 0; }))
@@ -355,13 +369,14 @@ AnimationClip retarget(const MotionClip& motion, const Skeleton& rig, const Reta
             for (const auto& [l, r] : {std::pair<const char*, const char*>{"leftUpperLeg", "rightUpperLeg"},
                                        {"leftUpperArm", "rightUpperArm"}}) {
                 const int a = mapped_role(l), b = mapped_role(r);
-                if (a >= 0 && b >= 0) left += wp[std::size_t(map[std::size_t(a)])] - wp[std::size_t(map[std::size_t(b)])];
+                if (a >= 0 && b >= 0)
+                    left += wp[std::size_t(map[std::size_t(a)])] - wp[std::size_t(map[std::size_t(b)])];
             }
             left = C * left;
             left.y() = 0;
             if (left.norm() > 1e-9) {
                 const Vec3 fwd = left.normalized().cross(Vec3::UnitY()); // left x up = forward
-                const double angle = std::atan2(fwd.x(), fwd.z());   // heading of fwd about +Y
+                const double angle = std::atan2(fwd.x(), fwd.z());       // heading of fwd about +Y
                 C = Eigen::AngleAxisd(-angle, Vec3::UnitY()).toRotationMatrix() * C;
             }
         }
@@ -422,13 +437,15 @@ AnimationClip retarget(const MotionClip& motion, const Skeleton& rig, const Reta
     // --- scale: leg length ratio (hips height above the lowest joint as fallback) ----
     auto chain_length = [&](const std::vector<Vec3>& pos, const std::vector<int>& js) {
         double len = 0;
-        for (std::size_t i = 1; i < js.size(); ++i) len += (pos[std::size_t(js[i])] - pos[std::size_t(js[i - 1])]).norm();
+        for (std::size_t i = 1; i < js.size(); ++i)
+            len += (pos[std::size_t(js[i])] - pos[std::size_t(js[i - 1])]).norm();
         return len;
     };
     double rig_leg = 0, mot_leg = 0;
     int legs = 0;
     for (const char* s : {"left", "right"}) {
-        const int a = mapped_role((std::string(s) + "UpperLeg").c_str()), b = mapped_role((std::string(s) + "LowerLeg").c_str()),
+        const int a = mapped_role((std::string(s) + "UpperLeg").c_str()),
+                  b = mapped_role((std::string(s) + "LowerLeg").c_str()),
                   c = mapped_role((std::string(s) + "Foot").c_str());
         if (a < 0 || b < 0 || c < 0) continue;
         rig_leg += chain_length(rpos, {a, b, c});
@@ -479,7 +496,8 @@ AnimationClip retarget(const MotionClip& motion, const Skeleton& rig, const Reta
             }
             clip.rotations[f][std::size_t(j)] =
                 (p >= 0 ? Quat(G[std::size_t(p)].conjugate() * G[std::size_t(j)]) : G[std::size_t(j)]).normalized();
-            clip.translations[f][std::size_t(j)] = p >= 0 ? Vec3(rpos[std::size_t(j)] - rpos[std::size_t(p)]) : rpos[std::size_t(j)];
+            clip.translations[f][std::size_t(j)] =
+                p >= 0 ? Vec3(rpos[std::size_t(j)] - rpos[std::size_t(p)]) : rpos[std::size_t(j)];
         }
         if (options.root_motion) {
             const Vec3 h = C * wp[std::size_t(m_hips)];

@@ -123,21 +123,23 @@ SmallVec simplex_qp(const SmallMat& Gin, const SmallVec& h) {
     }
     for (int k = 0; k < n; ++k) w(k) = std::max(0.0, w(k));
     const double s = w.sum();
-    if (s > 0) w /= s;
-    else w(best) = 1.0;
+    if (s > 0)
+        w /= s;
+    else
+        w(best) = 1.0;
     return w;
 }
 
 /// Everything the solver works on: welded rest positions, frames, adjacency.
 struct Work {
-    int n = 0;   // welded vertices
-    int nf = 0;  // frames
+    int n = 0;  // welded vertices
+    int nf = 0; // frames
     int threads = 0;
-    Points P;                         // n by 3
-    std::vector<Points> V;            // nf of n by 3
-    std::vector<int> adj_ptr, adj;    // CSR vertex neighbours
-    std::vector<int> frame_sample;    // evenly spaced frames for clustering and ranking
-    std::vector<int> rank_frames;     // fewer frames for candidate ranking
+    Points P;                      // n by 3
+    std::vector<Points> V;         // nf of n by 3
+    std::vector<int> adj_ptr, adj; // CSR vertex neighbours
+    std::vector<int> frame_sample; // evenly spaced frames for clustering and ranking
+    std::vector<int> rank_frames;  // fewer frames for candidate ranking
 };
 
 std::vector<int> even_sample(int count, int max_count) {
@@ -211,8 +213,8 @@ std::vector<int> neighbourhood(const Work& w, int seed, int count) {
 }
 
 /// Rigid motion of a vertex set (weights 1) in the listed frames: Rs/Ts [k] for frames[k].
-void fit_set(const Work& w, const std::vector<int>& verts, const std::vector<int>& frames,
-             std::vector<Mat3>& Rs, std::vector<Vec3>& Ts) {
+void fit_set(const Work& w, const std::vector<int>& verts, const std::vector<int>& frames, std::vector<Mat3>& Rs,
+             std::vector<Vec3>& Ts) {
     Rs.assign(frames.size(), Mat3::Identity());
     Ts.assign(frames.size(), Vec3::Zero());
     for (std::size_t k = 0; k < frames.size(); ++k) {
@@ -282,7 +284,8 @@ std::vector<int> rigid_clustering(const Work& w, int B, const Progress* progress
                 swq[c] += q;
                 swpq[c] += p * q.transpose();
             }
-            for (int c = 0; c < nc; ++c) rigid_from_sums(sww[c], swwp[c], swq[c], swpq[c], Rout[k * nc + c], Tout[k * nc + c]);
+            for (int c = 0; c < nc; ++c)
+                rigid_from_sums(sww[c], swwp[c], swq[c], swpq[c], Rout[k * nc + c], Tout[k * nc + c]);
         });
     };
 
@@ -404,9 +407,8 @@ std::vector<double> solve_weights(const Work& w, State& s) {
             for (int k = 0; k < K; ++k) add(old_idx[w.adj[e] * K + k]);
         std::vector<int> order(B);
         std::iota(order.begin(), order.end(), 0);
-        std::partial_sort(order.begin(), order.begin() + nrank, order.end(), [&](int a, int b) {
-            return single[a] < single[b] || (single[a] == single[b] && a < b);
-        });
+        std::partial_sort(order.begin(), order.begin() + nrank, order.end(),
+                          [&](int a, int b) { return single[a] < single[b] || (single[a] == single[b] && a < b); });
         for (int k = 0; k < nrank; ++k) add(order[k]);
         if (static_cast<int>(cand.size()) > cmax) {
             std::stable_sort(cand.begin(), cand.end(), [&](int a, int b) { return single[a] < single[b]; });
@@ -496,7 +498,8 @@ std::vector<double> solve_transforms(const Work& w, State& s, int passes) {
             }
     }
     // Frame-independent sums of each bone: with r = v - recon, q = r + w (R p + T) gives
-    // sum w q = sum w r + R sum w^2 p + T sum w^2 and sum w p q^T = sum w p r^T + (sum w^2 p p^T) R^T + (sum w^2 p) T^T.
+    // sum w q = sum w r + R sum w^2 p + T sum w^2 and sum w p q^T = sum w p r^T + (sum w^2 p p^T) R^T + (sum w^2 p)
+    // T^T.
     std::vector<double> cww(B, 0.0);
     std::vector<Vec3> cwwp(B, Vec3::Zero());
     std::vector<Mat3> cwwpp(B, Mat3::Zero());
@@ -544,8 +547,7 @@ std::vector<double> solve_transforms(const Work& w, State& s, int passes) {
                 if (!rigid_from_sums(cww[b], cwwp[b], swq, swpq, Rn, Tn)) continue;
                 const Mat3 dR = Rn - Rb;
                 const Vec3 dT = Tn - Tb;
-                for (int e = ptr[b]; e < ptr[b + 1]; ++e)
-                    res.row(vi[e]) -= (dR * wp[e] + vw[e] * dT).transpose();
+                for (int e = ptr[b]; e < ptr[b + 1]; ++e) res.row(vi[e]) -= (dR * wp[e] + vw[e] * dT).transpose();
                 Rb = Rn;
                 Tb = Tn;
             }
@@ -695,8 +697,8 @@ SkinningMetrics animation_error(const Points& rest, const std::vector<Points>& f
 }
 
 SkinningDecomposition decompose_animation(const Points& rest_in, const Triangles& F_in,
-                                          const std::vector<Points>& frames,
-                                          const SkinningDecompositionOptions& o, const Progress* progress) {
+                                          const std::vector<Points>& frames, const SkinningDecompositionOptions& o,
+                                          const Progress* progress) {
     const auto t0 = std::chrono::steady_clock::now();
     validate(rest_in, F_in, frames, o);
     const int nin = static_cast<int>(rest_in.rows());
@@ -721,7 +723,8 @@ SkinningDecomposition decompose_animation(const Points& rest_in, const Triangles
         const double tol = 1e-7 * diag;
         for (int s = 0; s < nin;) {
             int e = s + 1;
-            while (o.weld && e < nin && (rest_in.row(order[e]) - rest_in.row(order[s])).cwiseAbs().maxCoeff() <= 0.0) ++e;
+            while (o.weld && e < nin && (rest_in.row(order[e]) - rest_in.row(order[s])).cwiseAbs().maxCoeff() <= 0.0)
+                ++e;
             // Within a group of identical rest positions, merge those with the same motion.
             std::vector<int> heads;
             for (int k = s; k < e; ++k) {
@@ -804,8 +807,10 @@ SkinningDecomposition decompose_animation(const Points& rest_in, const Triangles
         if (hi < 0) hi = cap; // target not reached: use the most bones allowed
         while (hi - lo > 1) {
             const int mid = (lo + hi) / 2;
-            if (attempt(mid) <= o.target_erms) hi = mid;
-            else lo = mid;
+            if (attempt(mid) <= o.target_erms)
+                hi = mid;
+            else
+                lo = mid;
         }
         for (auto& [B, st] : tried)
             if (B == hi) s = std::move(st);
@@ -923,8 +928,7 @@ SkinningDecomposition decompose_animation(const Points& rest_in, const Triangles
     d.metrics.mean_influences = double(d.weights.nonZeros()) / nin;
     d.metrics.iterations = iterations;
     d.metrics.welded_vertices = nin - w.n;
-    d.metrics.compression_ratio =
-        (3.0 * nin * nf) / (3.0 * nin + 2.0 * double(d.weights.nonZeros()) + 7.0 * B * nf);
+    d.metrics.compression_ratio = (3.0 * nin * nf) / (3.0 * nin + 2.0 * double(d.weights.nonZeros()) + 7.0 * B * nf);
     d.metrics.init_seconds = s.init_seconds;
     d.metrics.seconds = seconds_since(t0);
     report_progress(progress, "from_animation: solving", 1.0);

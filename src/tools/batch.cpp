@@ -2,8 +2,8 @@
 
 #include "autorig/core/errors.h"
 #include "autorig/core/file_util.h"
-#include "autorig/io/mesh_io.h"
 #include "autorig/core/parallel.h"
+#include "autorig/io/mesh_io.h"
 
 #include <nlohmann/json.hpp>
 
@@ -25,10 +25,14 @@ namespace autorig {
 
 const char* to_string(BatchStatus s) {
     switch (s) {
-    case BatchStatus::Ok: return "ok";
-    case BatchStatus::Failed: return "failed";
-    case BatchStatus::Skipped: return "skipped";
-    case BatchStatus::Cancelled: return "cancelled";
+    case BatchStatus::Ok:
+        return "ok";
+    case BatchStatus::Failed:
+        return "failed";
+    case BatchStatus::Skipped:
+        return "skipped";
+    case BatchStatus::Cancelled:
+        return "cancelled";
     }
     return "?";
 }
@@ -104,8 +108,8 @@ struct Found {
 void walk(const fs::path& root, std::vector<Found>& out, const std::function<bool(const std::string&)>& accept) {
     std::error_code ec;
     std::vector<fs::path> files;
-    for (fs::recursive_directory_iterator it(root, fs::directory_options::skip_permission_denied, ec), end;
-         it != end; it.increment(ec)) {
+    for (fs::recursive_directory_iterator it(root, fs::directory_options::skip_permission_denied, ec), end; it != end;
+         it.increment(ec)) {
         if (ec) break;
         if (it->is_regular_file(ec)) files.push_back(it->path());
     }
@@ -186,7 +190,8 @@ std::vector<BatchItem> plan_batch(const std::vector<std::string>& inputs, const 
             fs::path rest;
             bool wild = false;
             for (const auto& part : pat) {
-                if (!wild && !has_wildcard(part.string())) root /= part;
+                if (!wild && !has_wildcard(part.string()))
+                    root /= part;
                 else {
                     wild = true;
                     rest /= part;
@@ -195,14 +200,16 @@ std::vector<BatchItem> plan_batch(const std::vector<std::string>& inputs, const 
             if (root.empty()) root = ".";
             const std::string rest_pattern = rest.generic_string();
             if (fs::is_directory(root, ec))
-                walk(root, found, [&](const std::string& rel) { return glob_match(rest_pattern.c_str(), rel.c_str()); });
+                walk(root, found,
+                     [&](const std::string& rel) { return glob_match(rest_pattern.c_str(), rel.c_str()); });
         }
         if (found.size() == before) throw InputError(in + ": matches no mesh file");
     }
     // Sorted and duplicate-free by input path, so shards and reruns see one order.
     std::sort(found.begin(), found.end(), [](const Found& a, const Found& b) { return a.input < b.input; });
-    found.erase(std::unique(found.begin(), found.end(), [](const Found& a, const Found& b) { return a.input == b.input; }),
-                found.end());
+    found.erase(
+        std::unique(found.begin(), found.end(), [](const Found& a, const Found& b) { return a.input == b.input; }),
+        found.end());
 
     // Config: {"rules": [{"match": "GLOB", "options": {...}}, ...]}, later rules win.
     std::vector<std::pair<std::string, std::string>> rules; // pattern, options json
@@ -250,7 +257,8 @@ std::vector<BatchItem> plan_batch(const std::vector<std::string>& inputs, const 
         std::error_code ec;
         if (fs::exists(sidecar, ec)) {
             try {
-                item.options = rig_options_from_json(read_file(sidecar.string(), 1u << 20), item.options, sidecar.string());
+                item.options =
+                    rig_options_from_json(read_file(sidecar.string(), 1u << 20), item.options, sidecar.string());
             } catch (const InputError& e) {
                 item.error = e.what();
             }
@@ -360,7 +368,8 @@ namespace {
 json result_json(const BatchResult& r) {
     json j;
     j["input"] = r.item.input;
-    j["output"] = r.status == BatchStatus::Failed || r.status == BatchStatus::Cancelled ? json(nullptr) : json(r.item.output);
+    j["output"] =
+        r.status == BatchStatus::Failed || r.status == BatchStatus::Cancelled ? json(nullptr) : json(r.item.output);
     j["status"] = to_string(r.status);
     j["exit_code"] = r.exit_code;
     j["error"] = r.error.empty() ? json(nullptr) : json(r.error);
@@ -454,8 +463,9 @@ std::string merge_batch_reports(const std::vector<std::string>& report_paths) {
         }
         if (j["summary"].contains("wall_seconds")) wall = std::max(wall, j["summary"]["wall_seconds"].get<double>());
     }
-    std::sort(files.begin(), files.end(),
-              [](const json& a, const json& b) { return a["input"].get<std::string>() < b["input"].get<std::string>(); });
+    std::sort(files.begin(), files.end(), [](const json& a, const json& b) {
+        return a["input"].get<std::string>() < b["input"].get<std::string>();
+    });
     json j;
     j["version"] = AUTORIG_VERSION;
     j["summary"] = summary_json(files, wall);

@@ -4,8 +4,8 @@
 
 #include "autorig/core/errors.h"
 #include "autorig/core/file_util.h"
-#include "autorig/io/gltf_export.h"
 #include "autorig/core/parallel.h"
+#include "autorig/io/gltf_export.h"
 #include "autorig/tools/preview.h"
 
 #include <algorithm>
@@ -25,12 +25,23 @@ std::string html_escape(const std::string& s) {
     out.reserve(s.size());
     for (char c : s) {
         switch (c) {
-        case '&': out += "&amp;"; break;
-        case '<': out += "&lt;"; break;
-        case '>': out += "&gt;"; break;
-        case '"': out += "&quot;"; break;
-        case '\'': out += "&#39;"; break;
-        default: out += c;
+        case '&':
+            out += "&amp;";
+            break;
+        case '<':
+            out += "&lt;";
+            break;
+        case '>':
+            out += "&gt;";
+            break;
+        case '"':
+            out += "&quot;";
+            break;
+        case '\'':
+            out += "&#39;";
+            break;
+        default:
+            out += c;
         }
     }
     return out;
@@ -62,10 +73,14 @@ std::string base64(const std::string& in) {
 
 int status_rank(BatchStatus s) {
     switch (s) {
-    case BatchStatus::Failed: return 0;
-    case BatchStatus::Cancelled: return 1;
-    case BatchStatus::Skipped: return 2;
-    case BatchStatus::Ok: return 3;
+    case BatchStatus::Failed:
+        return 0;
+    case BatchStatus::Cancelled:
+        return 1;
+    case BatchStatus::Skipped:
+        return 2;
+    case BatchStatus::Ok:
+        return 3;
     }
     return 4;
 }
@@ -77,8 +92,8 @@ std::string fmt(const char* f, double v) {
 }
 
 struct Thumb {
-    std::string png;  // encoded bytes, empty when there is none
-    std::string why;  // reason for no thumbnail
+    std::string png; // encoded bytes, empty when there is none
+    std::string why; // reason for no thumbnail
 };
 
 const char* kStyle = R"(body{font:14px/1.4 system-ui,sans-serif;margin:16px;background:#f6f6f8;color:#222}
@@ -101,7 +116,8 @@ var table=document.getElementById('files');
 var body=table.tBodies[0];
 var heads=table.tHead.rows[0].cells;
 var current=-1,desc=false;
-function key(row,c){var td=row.cells[c];var v=td.getAttribute('data-v');return td.hasAttribute('data-num')?parseFloat(v):v;}
+function key(row,c){var td=row.cells[c];var v=td.getAttribute('data-v');
+  return td.hasAttribute('data-num')?parseFloat(v):v;}
 function sortBy(c,d){
   var rows=Array.prototype.slice.call(body.rows);
   rows.sort(function(a,b){var x=key(a,c),y=key(b,c);var r=x<y?-1:(x>y?1:0);if(d)r=-r;
@@ -202,8 +218,8 @@ std::string batch_report_html(const std::vector<BatchResult>& results, double wa
                 src = href_dir + "/" + name;
             }
             o << "<img class=\"thumb\" width=\"" << options.thumbnail_size << "\" height=\"" << options.thumbnail_size
-              << "\" alt=\"" << html_escape(fs::path(r.item.input).filename().string()) << "\" src=\"" << html_escape(src)
-              << "\">";
+              << "\" alt=\"" << html_escape(fs::path(r.item.input).filename().string()) << "\" src=\""
+              << html_escape(src) << "\">";
         } else if (r.status == BatchStatus::Ok || r.status == BatchStatus::Skipped) {
             o << "<span class=\"nothumb\">" << html_escape(t.why.empty() ? "no preview" : "no preview: " + t.why)
               << "</span>";
@@ -221,7 +237,8 @@ std::string batch_report_html(const std::vector<BatchResult>& results, double wa
         if (r.status == BatchStatus::Failed) o << " (exit " << r.exit_code << ")";
         o << "</td>";
         // warnings / error
-        o << "<td data-num data-v=\"" << (r.status == BatchStatus::Failed ? 1000000 : 0) + r.stats.warnings.size() << "\">";
+        o << "<td data-num data-v=\"" << (r.status == BatchStatus::Failed ? 1000000 : 0) + r.stats.warnings.size()
+          << "\">";
         if (!r.error.empty()) o << "<div class=\"err\">" << html_escape(r.error) << "</div>";
         if (!r.stats.warnings.empty()) {
             o << "<ul>";
@@ -230,8 +247,10 @@ std::string batch_report_html(const std::vector<BatchResult>& results, double wa
         }
         o << "</td>";
         auto num = [&](std::size_t v) {
-            if (has_stats) o << "<td class=\"num\" data-num data-v=\"" << v << "\">" << v << "</td>";
-            else o << "<td class=\"num\" data-num data-v=\"-1\">&ndash;</td>";
+            if (has_stats)
+                o << "<td class=\"num\" data-num data-v=\"" << v << "\">" << v << "</td>";
+            else
+                o << "<td class=\"num\" data-num data-v=\"-1\">&ndash;</td>";
         };
         num(r.stats.vertices);
         num(r.stats.triangles);

@@ -137,7 +137,8 @@ Reference load_reference(const std::string& dir_and_name) {
         bind.col(3).head<3>() = joint.position;
         if (e.contains("bind_matrix")) {
             const json& m = e["bind_matrix"];
-            if (!m.is_array() || m.size() != 16) throw InputError(joints_path + ": " + where + " bind_matrix is not 16 numbers");
+            if (!m.is_array() || m.size() != 16)
+                throw InputError(joints_path + ": " + where + " bind_matrix is not 16 numbers");
             for (int k = 0; k < 16; ++k) bind(k % 4, k / 4) = m[static_cast<std::size_t>(k)].get<double>();
         }
         ref.bind_matrices.push_back(bind);
@@ -164,14 +165,16 @@ Reference load_reference(const std::string& dir_and_name) {
         if (!rows[v].is_array()) throw InputError(weights_path + ": vertex " + std::to_string(v) + " is not a list");
         for (const json& p : rows[v]) {
             if (!p.is_array() || p.size() != 2 || !p[0].is_number_integer() || !p[1].is_number())
-                throw InputError(weights_path + ": vertex " + std::to_string(v) + " has an entry that is not [joint, weight]");
+                throw InputError(weights_path + ": vertex " + std::to_string(v) +
+                                 " has an entry that is not [joint, weight]");
             const int k = p[0].get<int>();
             if (k < 0 || k >= static_cast<int>(column.size()))
                 throw InputError(weights_path + ": vertex " + std::to_string(v) + " names joint " + std::to_string(k) +
                                  " of " + std::to_string(column.size()));
             const double w = p[1].get<double>();
             if (!std::isfinite(w) || w < 0.0)
-                throw InputError(weights_path + ": vertex " + std::to_string(v) + " has a negative or non-finite weight");
+                throw InputError(weights_path + ": vertex " + std::to_string(v) +
+                                 " has a negative or non-finite weight");
             if (w > 0.0) t.emplace_back(static_cast<int>(v), column[static_cast<std::size_t>(k)], w);
         }
     }
@@ -214,7 +217,8 @@ Reference load_reference(const std::string& dir_and_name) {
         if (m.is_object() && m.contains("items") && m["items"].is_object() && m["items"].contains(ref.name)) {
             const json& item = m["items"][ref.name];
             if (item.is_object() && item.contains("up")) {
-                if (!item["up"].is_string()) throw InputError(manifest_path + ": " + ref.name + ": \"up\" is not a string");
+                if (!item["up"].is_string())
+                    throw InputError(manifest_path + ": " + ref.name + ": \"up\" is not a string");
                 try {
                     ref.up = parse_axis(item["up"].get<std::string>());
                 } catch (const InputError& e) {
@@ -307,7 +311,8 @@ PartMetrics part_metrics(const Skeleton& rig, const Weights& rig_weights, const 
         total += a;
         double d = 0.0;
         for (int p = 0; p < np; ++p)
-            d += std::abs((sr > 0.0 ? pr[static_cast<std::size_t>(p)] / sr : 0.0) - pa[static_cast<std::size_t>(p)] / sa);
+            d += std::abs((sr > 0.0 ? pr[static_cast<std::size_t>(p)] / sr : 0.0) -
+                          pa[static_cast<std::size_t>(p)] / sa);
         l1 += a * d;
         const auto dominant = static_cast<std::size_t>(argmax(pa));
         m.part_area[dominant] += a;
@@ -383,10 +388,12 @@ Skeleton template_on_reference(const Reference& ref, const Skeleton& tmpl) {
         Vec3 dir = g >= 0 ? Vec3(pp - s.joints[static_cast<std::size_t>(g)].position) : Vec3(0, 1, 0);
         // The artist joint of the parent, or of its nearest mapped ancestor.
         int a = -1;
-        for (int q = p; q >= 0 && a < 0; q = parent_of(static_cast<std::size_t>(q))) a = artist[static_cast<std::size_t>(q)];
+        for (int q = p; q >= 0 && a < 0; q = parent_of(static_cast<std::size_t>(q)))
+            a = artist[static_cast<std::size_t>(q)];
         if (a >= 0 && !artist_children[static_cast<std::size_t>(a)].empty()) {
             int node = a;
-            while (artist_children[static_cast<std::size_t>(node)].size() == 1) node = artist_children[static_cast<std::size_t>(node)][0];
+            while (artist_children[static_cast<std::size_t>(node)].size() == 1)
+                node = artist_children[static_cast<std::size_t>(node)][0];
             const Vec3 np = ref.skeleton.joints[static_cast<std::size_t>(node)].position;
             const auto& kids = artist_children[static_cast<std::size_t>(node)];
             if (kids.empty()) {
@@ -453,7 +460,8 @@ double joints_to_bones(const Skeleton& a, const std::vector<std::pair<Vec3, Vec3
 
 Points joint_points(const Skeleton& s) {
     Points P(static_cast<Eigen::Index>(s.joints.size()), 3);
-    for (std::size_t j = 0; j < s.joints.size(); ++j) P.row(static_cast<Eigen::Index>(j)) = s.joints[j].position.transpose();
+    for (std::size_t j = 0; j < s.joints.size(); ++j)
+        P.row(static_cast<Eigen::Index>(j)) = s.joints[j].position.transpose();
     return P;
 }
 
@@ -497,7 +505,8 @@ double chamfer_joint_to_bone(const Skeleton& a, const Skeleton& b) {
 double chamfer_bone_to_bone(const Skeleton& a, const Skeleton& b, double step) {
     require_joints(a, "first");
     require_joints(b, "second");
-    if (!(step > 0.0) || !std::isfinite(step)) throw InputError("chamfer metrics: the bone sampling step must be positive");
+    if (!(step > 0.0) || !std::isfinite(step))
+        throw InputError("chamfer metrics: the bone sampling step must be positive");
     return chamfer_joint_to_joint(bone_samples(a, step), bone_samples(b, step));
 }
 
@@ -506,7 +515,8 @@ EvalReport evaluate_rig(const Skeleton& rig, const Weights& rig_weights, const R
     EvalReport r;
     r.reference = ref.name;
     r.height = reference_height(ref);
-    if (!(r.height > 0.0)) throw InputError("eval " + ref.name + ": the reference mesh has no height along " + to_string(ref.up));
+    if (!(r.height > 0.0))
+        throw InputError("eval " + ref.name + ": the reference mesh has no height along " + to_string(ref.up));
     if (rig.joints.empty()) throw InputError("eval " + ref.name + ": the rig has no joints");
     r.parts = part_metrics(rig, rig_weights, ref);
     r.rig_joints = static_cast<int>(rig.joints.size());
@@ -562,9 +572,9 @@ std::vector<int> match_rig_vertices(const Points& rig_V, const Reference& ref, c
     const double height = reference_height(ref);
     const double tol = 1e-5 * (height > 0.0 ? height : 1.0);
     auto mismatch = [&](const std::string& why) {
-        return InputError(rig_path + ": its mesh is not " + ref.name + ".obj's (" + std::to_string(ng) + " vertices for " +
-                          std::to_string(nr) + "; " + why + "): evaluate a rig of " + ref.name + ".obj or " + ref.name +
-                          ".orig.glb");
+        return InputError(rig_path + ": its mesh is not " + ref.name + ".obj's (" + std::to_string(ng) +
+                          " vertices for " + std::to_string(nr) + "; " + why + "): evaluate a rig of " + ref.name +
+                          ".obj or " + ref.name + ".orig.glb");
     };
     std::vector<int> out(static_cast<std::size_t>(nr), -1);
     if (ng == nr) {

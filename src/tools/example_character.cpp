@@ -48,7 +48,8 @@ struct Builder {
     void mirror_last() {
         const Last l = last_;
         const int offset = int(V.size()) - l.v0;
-        for (int v = l.v0; v < l.v1; ++v) V.push_back(Vec3(-V[std::size_t(v)].x(), V[std::size_t(v)].y(), V[std::size_t(v)].z()));
+        for (int v = l.v0; v < l.v1; ++v)
+            V.push_back(Vec3(-V[std::size_t(v)].x(), V[std::size_t(v)].y(), V[std::size_t(v)].z()));
         for (std::size_t f = l.f0; f < l.f1; ++f) F.emplace_back(F[f][0] + offset, F[f][2] + offset, F[f][1] + offset);
         ++pieces;
     }
@@ -95,7 +96,8 @@ void capsule(Builder& b, const Vec3& a, double ra, const Vec3& c, double rc, int
         std::vector<Vec3> pts(static_cast<std::size_t>(n));
         for (int k = 0; k < n; ++k) {
             const double u = 2 * M_PI * k / n;
-            pts[std::size_t(k)] = centre + r * (std::cos(phi) * (std::cos(u) * p1 + std::sin(u) * p2) + std::sin(phi) * w);
+            pts[std::size_t(k)] =
+                centre + r * (std::cos(phi) * (std::cos(u) * p1 + std::sin(u) * p2) + std::sin(phi) * w);
         }
         rings.push_back(pts);
     };

@@ -1,15 +1,15 @@
 #include "autorig/tools/learn.h"
 
 #include "autorig/core/errors.h"
-#include "autorig/tools/eval.h"
 #include "autorig/core/file_util.h"
+#include "autorig/core/skeleton.h"
+#include "autorig/embed/templates.h"
 #include "autorig/io/gltf_export.h"
 #include "autorig/io/mesh_io.h"
+#include "autorig/io/skeleton_io.h"
 #include "autorig/pipeline/pipeline.h"
 #include "autorig/pipeline/prepare_mesh.h"
-#include "autorig/core/skeleton.h"
-#include "autorig/io/skeleton_io.h"
-#include "autorig/embed/templates.h"
+#include "autorig/tools/eval.h"
 
 #include <nlohmann/json.hpp>
 
@@ -34,7 +34,9 @@ constexpr double kImpossible = 1e9; // penalty_vector charges 1e10 for an imposs
 // Portable uniform double in [0, 1) from the engine (std::uniform_real_distribution is
 // not specified bit for bit across standard libraries).
 double uniform01(std::mt19937_64& rng) { return static_cast<double>(rng() >> 11) * 0x1.0p-53; }
-std::size_t pick(std::mt19937_64& rng, std::size_t n) { return static_cast<std::size_t>(uniform01(rng) * double(n)) % n; }
+std::size_t pick(std::mt19937_64& rng, std::size_t n) {
+    return static_cast<std::size_t>(uniform01(rng) * double(n)) % n;
+}
 double normal01(std::mt19937_64& rng) {
     // Box-Muller from two portable uniforms.
     const double u1 = std::max(uniform01(rng), 1e-300), u2 = uniform01(rng);
@@ -160,8 +162,10 @@ Vec9 downhill_simplex(Objective& f, Vec9 x0, int max_evaluations, double toleran
             if (fr < v[lo]) {
                 const Vec9 xe = c + 2.0 * (c - p[hi]);
                 const double fe = f(xe);
-                if (fe < fr) p[hi] = xe, v[hi] = fe;
-                else p[hi] = xr, v[hi] = fr;
+                if (fe < fr)
+                    p[hi] = xe, v[hi] = fe;
+                else
+                    p[hi] = xr, v[hi] = fr;
             } else if (fr < v[nh]) {
                 p[hi] = xr, v[hi] = fr;
             } else {
@@ -225,7 +229,8 @@ LearnResult learn_weights(const std::vector<LearningExample>& examples, const Le
     Vec9 best_x = Vec9::Constant(1.0);
     for (int s = 0; s < starts + (options.include_defaults ? 1 : 0); ++s) {
         check_cancel(progress);
-        PenaltyVector w0 = (options.include_defaults && s == 0) ? normalized(EmbeddingOptions{}.weights) : random_simplex(rng);
+        PenaltyVector w0 =
+            (options.include_defaults && s == 0) ? normalized(EmbeddingOptions{}.weights) : random_simplex(rng);
         Vec9 x0 = to_vec(w0).cwiseSqrt();
         double value = kInf;
         Vec9 x = downhill_simplex(f, x0, options.max_evaluations, options.tolerance, &value);
@@ -278,7 +283,8 @@ Skeleton read_artist_joints(const std::string& path) {
         jt.name = e["name"].get<std::string>();
         jt.parent = e.contains("parent") && e["parent"].is_number_integer() ? e["parent"].get<int>() : -1;
         for (int c = 0; c < 3; ++c) {
-            if (!e["position"][c].is_number()) throw InputError(path + ": joint \"" + jt.name + "\": non-numeric position");
+            if (!e["position"][c].is_number())
+                throw InputError(path + ": joint \"" + jt.name + "\": non-numeric position");
             jt.position[c] = e["position"][c].get<double>();
         }
         if (!jt.position.allFinite()) throw InputError(path + ": joint \"" + jt.name + "\": non-finite position");
@@ -315,9 +321,10 @@ std::unique_ptr<PreparedExample> prepare_example(const std::string& path, const 
         ref.skeleton = read_artist_joints(joints_path);
         const json m = read_json_file(map_path);
         if (!m.is_object() || !m.contains("joints") || !m["joints"].is_object())
-            throw InputError(map_path + ": expected {\"template\": ..., \"joints\": {template joint: artist joint or null}}");
-        ref.template_name = m.contains("template") && m["template"].is_string() ? m["template"].get<std::string>()
-                                                                                 : options.skeleton;
+            throw InputError(map_path +
+                             ": expected {\"template\": ..., \"joints\": {template joint: artist joint or null}}");
+        ref.template_name =
+            m.contains("template") && m["template"].is_string() ? m["template"].get<std::string>() : options.skeleton;
         for (auto it = m["joints"].begin(); it != m["joints"].end(); ++it) {
             if (!it.value().is_null() && !it.value().is_string())
                 throw InputError(map_path + ": \"" + it.key() + "\" must name an artist joint or be null");
@@ -346,7 +353,8 @@ std::unique_ptr<PreparedExample> prepare_example(const std::string& path, const 
     if (mapped == 0)
         throw InputError(path + ": no joint of template '" + ex->templ.name + "' matches the reference rig");
     if (ref.artist_joint(ex->templ.joints[0].name) < 0)
-        throw InputError(path + ": the reference rig has no joint for the template's root '" + ex->templ.joints[0].name + "'");
+        throw InputError(path + ": the reference rig has no joint for the template's root '" +
+                         ex->templ.joints[0].name + "'");
 
     Mesh mesh = ref.mesh;
     mesh.source = path;
@@ -571,9 +579,9 @@ LearnRun learn_from_examples(const std::vector<const PreparedExample*>& examples
         for (int which = 0; which < 2 && options.measure; ++which) {
             double err = kInf;
             try {
-                err = joint_error(*examples[e], embed_example(*examples[e], which == 0 ? run.weights : EmbeddingOptions{}.weights));
-            } catch (const RigError&) {
-            }
+                err = joint_error(*examples[e],
+                                  embed_example(*examples[e], which == 0 ? run.weights : EmbeddingOptions{}.weights));
+            } catch (const RigError&) {}
             (which == 0 ? d.learned_error : d.default_error) = err;
         }
     }

@@ -53,8 +53,8 @@ bool starts_with(const std::string& s, const std::string& p) { return s.compare(
 // Saturated blue -> teal -> yellow -> red ramp; never grey, so weight 0 (grey) stays
 // distinguishable from any positive weight.
 Color heat(float t) {
-    static const std::array<Color, 4> stops{Color(0.1f, 0.2f, 1.0f), Color(0.0f, 0.8f, 0.6f),
-                                            Color(1.0f, 0.85f, 0.0f), Color(1.0f, 0.1f, 0.05f)};
+    static const std::array<Color, 4> stops{Color(0.1f, 0.2f, 1.0f), Color(0.0f, 0.8f, 0.6f), Color(1.0f, 0.85f, 0.0f),
+                                            Color(1.0f, 0.1f, 0.05f)};
     t = std::min(1.0f, std::max(0.0f, t)) * 3.0f;
     const int i = std::min(2, int(t));
     const float f = t - float(i);
@@ -70,12 +70,24 @@ Color palette(int j) {
     const double p = v * (1 - s), q = v * (1 - s * f), t = v * (1 - s * (1 - f));
     double r = 0, g = 0, b = 0;
     switch (k) {
-    case 0: r = v, g = t, b = p; break;
-    case 1: r = q, g = v, b = p; break;
-    case 2: r = p, g = v, b = t; break;
-    case 3: r = p, g = q, b = v; break;
-    case 4: r = t, g = p, b = v; break;
-    default: r = v, g = p, b = q; break;
+    case 0:
+        r = v, g = t, b = p;
+        break;
+    case 1:
+        r = q, g = v, b = p;
+        break;
+    case 2:
+        r = p, g = v, b = t;
+        break;
+    case 3:
+        r = p, g = q, b = v;
+        break;
+    case 4:
+        r = t, g = p, b = v;
+        break;
+    default:
+        r = v, g = p, b = q;
+        break;
     }
     return Color(float(r), float(g), float(b));
 }
@@ -107,16 +119,26 @@ bool test_rotation(const std::string& name, const Vec3& bone, Eigen::Matrix3d& R
     const Vec3 X(1, 0, 0), Y(0, 1, 0), Z(0, 0, 1);
     Vec3 b = right ? Vec3(-bone.x(), bone.y(), bone.z()) : bone; // mirrored to the left side
     if (b.norm() < 1e-12) b = X;
-    if (n == "UpperArm") R = axis_angle(Y, -30) * axis_angle(Z, -40); // down, then forward
-    else if (n == "LowerArm") R = axis_angle(Y, -60) * axis_angle(b, 45); // twist then bend forward
-    else if (n == "UpperLeg" || n == "FrontUpperLeg") R = axis_angle(X, -30); // thigh forward
-    else if (n == "LowerLeg" || n == "FrontLowerLeg") R = axis_angle(X, 60);  // knee back
-    else if (n == "HindUpperLeg") R = axis_angle(X, 25);
-    else if (n == "HindLowerLeg") R = axis_angle(X, -45);
-    else if (n == "spine" && !sided) R = axis_angle(X, 15) * axis_angle(Y, 15); // twist, lean forward
-    else if (n == "chest" && !sided) R = axis_angle(X, 10);
-    else if (n == "head" && !sided) R = axis_angle(Y, 25);
-    else return false;
+    if (n == "UpperArm")
+        R = axis_angle(Y, -30) * axis_angle(Z, -40); // down, then forward
+    else if (n == "LowerArm")
+        R = axis_angle(Y, -60) * axis_angle(b, 45); // twist then bend forward
+    else if (n == "UpperLeg" || n == "FrontUpperLeg")
+        R = axis_angle(X, -30); // thigh forward
+    else if (n == "LowerLeg" || n == "FrontLowerLeg")
+        R = axis_angle(X, 60); // knee back
+    else if (n == "HindUpperLeg")
+        R = axis_angle(X, 25);
+    else if (n == "HindLowerLeg")
+        R = axis_angle(X, -45);
+    else if (n == "spine" && !sided)
+        R = axis_angle(X, 15) * axis_angle(Y, 15); // twist, lean forward
+    else if (n == "chest" && !sided)
+        R = axis_angle(X, 10);
+    else if (n == "head" && !sided)
+        R = axis_angle(Y, 25);
+    else
+        return false;
     if (right) {
         const Eigen::Matrix3d M = Eigen::Vector3d(-1, 1, 1).asDiagonal();
         R = M * R * M;
@@ -224,9 +246,12 @@ struct Canvas {
 Vec3 view_axis(PreviewView v, int which) {
     // which: 0 right, 1 up, 2 toward camera
     switch (v) {
-    case PreviewView::Front: return which == 0 ? Vec3(1, 0, 0) : which == 1 ? Vec3(0, 1, 0) : Vec3(0, 0, 1);
-    case PreviewView::Side: return which == 0 ? Vec3(0, 0, -1) : which == 1 ? Vec3(0, 1, 0) : Vec3(1, 0, 0);
-    case PreviewView::Top: return which == 0 ? Vec3(1, 0, 0) : which == 1 ? Vec3(0, 0, -1) : Vec3(0, 1, 0);
+    case PreviewView::Front:
+        return which == 0 ? Vec3(1, 0, 0) : which == 1 ? Vec3(0, 1, 0) : Vec3(0, 0, 1);
+    case PreviewView::Side:
+        return which == 0 ? Vec3(0, 0, -1) : which == 1 ? Vec3(0, 1, 0) : Vec3(1, 0, 0);
+    case PreviewView::Top:
+        return which == 0 ? Vec3(1, 0, 0) : which == 1 ? Vec3(0, 0, -1) : Vec3(0, 1, 0);
     }
     return Vec3(0, 0, 0);
 }
@@ -243,9 +268,12 @@ PreviewView parse_preview_view(const std::string& s) {
 
 const char* to_string(PreviewView v) {
     switch (v) {
-    case PreviewView::Front: return "front";
-    case PreviewView::Side: return "side";
-    case PreviewView::Top: return "top";
+    case PreviewView::Front:
+        return "front";
+    case PreviewView::Side:
+        return "side";
+    case PreviewView::Top:
+        return "top";
     }
     return "?";
 }
@@ -404,8 +432,8 @@ Image render_preview(const Rig& rig, const PreviewOptions& options) {
         std::vector<float> bary(tp * 2, 0.f);
         for (Eigen::Index f = 0; f < F.rows(); ++f) {
             const int a = F(f, 0), b = F(f, 1), c = F(f, 2);
-            const float ax = X[std::size_t(a)], ay = Yv[std::size_t(a)], bx = X[std::size_t(b)], by = Yv[std::size_t(b)],
-                        cx = X[std::size_t(c)], cy = Yv[std::size_t(c)];
+            const float ax = X[std::size_t(a)], ay = Yv[std::size_t(a)], bx = X[std::size_t(b)],
+                        by = Yv[std::size_t(b)], cx = X[std::size_t(c)], cy = Yv[std::size_t(c)];
             const float area = (bx - ax) * (cy - ay) - (by - ay) * (cx - ax);
             if (!(std::fabs(area) > 0)) continue;
             const int xa = std::max(0, int(std::ceil(std::min({ax, bx, cx}) - 0.5f)));
@@ -453,7 +481,8 @@ Image render_preview(const Rig& rig, const PreviewOptions& options) {
                 img.face[gi] = f;
                 const float l1 = bary[2 * i], l2 = bary[2 * i + 1], l0 = 1 - l1 - l2;
                 const int va = F(f, 0), vb = F(f, 1), vc = F(f, 2);
-                Eigen::Vector3f n = l0 * N.row(va).transpose() + l1 * N.row(vb).transpose() + l2 * N.row(vc).transpose();
+                Eigen::Vector3f n =
+                    l0 * N.row(va).transpose() + l1 * N.row(vb).transpose() + l2 * N.row(vc).transpose();
                 if (n.squaredNorm() < 1e-12f) {
                     const Vec3 A = P.row(va).transpose();
                     n = (Vec3(P.row(vb).transpose()) - A).cross(Vec3(P.row(vc).transpose()) - A).cast<float>();
@@ -475,7 +504,8 @@ Image render_preview(const Rig& rig, const PreviewOptions& options) {
         // Skeleton overlay, drawn over the surface so that buried joints show.
         if (options.skeleton && J.rows() > 0) {
             vp.joints.resize(std::size_t(J.rows()));
-            for (Eigen::Index j = 0; j < J.rows(); ++j) vp.joints[std::size_t(j)] = vp.project(J.row(j).transpose()).head<2>();
+            for (Eigen::Index j = 0; j < J.rows(); ++j)
+                vp.joints[std::size_t(j)] = vp.project(J.row(j).transpose()).head<2>();
             const double w = std::max(1.5, S / 220.0), r = std::max(2.0, S / 120.0);
             const int x1 = vp.x0 + S;
             // Side by name; joints without a left/right name but with a mirror partner
@@ -486,7 +516,8 @@ Image render_preview(const Rig& rig, const PreviewOptions& options) {
                 side[j] = side_color(jt.name);
                 if (side[j] == kCentre && jt.symmetric >= 0) {
                     const double x = rig.frame.to_canonical(jt.position).x();
-                    const double xm = rig.frame.to_canonical(rig.skeleton.joints[std::size_t(jt.symmetric)].position).x();
+                    const double xm =
+                        rig.frame.to_canonical(rig.skeleton.joints[std::size_t(jt.symmetric)].position).x();
                     if (x != xm) side[j] = x > xm ? kLeft : kRight;
                 }
             }

@@ -44,7 +44,8 @@ std::vector<Case> load_cases() {
 }
 
 std::string replace_all(std::string s, const std::string& from, const std::string& to) {
-    for (std::size_t p = s.find(from); p != std::string::npos; p = s.find(from, p + to.size())) s.replace(p, from.size(), to);
+    for (std::size_t p = s.find(from); p != std::string::npos; p = s.find(from, p + to.size()))
+        s.replace(p, from.size(), to);
     return s;
 }
 
@@ -134,7 +135,8 @@ TEST_CASE("bad inputs: exit code, one clear line, no crash, bounded time and mem
         CliResult r;
         {
             // run through sh so the ulimit applies to autorig only
-            const std::string cmd = "sh -c " + quote(limit + "exec " + std::string(AUTORIG_CLI) + " " + replace_all(args, "'", "'\\''"));
+            const std::string cmd =
+                "sh -c " + quote(limit + "exec " + std::string(AUTORIG_CLI) + " " + replace_all(args, "'", "'\\''"));
             const std::string err_file = out("bad_input_stderr.txt");
             FILE* p = ::popen(("timeout 20 " + cmd + " 2>" + err_file).c_str(), "r");
             REQUIRE(p);

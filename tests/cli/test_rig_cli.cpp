@@ -20,7 +20,8 @@ namespace {
 
 void check_rig(const std::string& mesh_path, const std::string& skeleton, std::size_t expected_joints) {
     const std::string out_path = out(std::filesystem::path(mesh_path).stem().string() + "." + skeleton + ".glb");
-    const auto r = run_cli("rig " + quote(mesh_path) + " --skeleton " + skeleton + " -o " + quote(out_path) + " -q", 300);
+    const auto r =
+        run_cli("rig " + quote(mesh_path) + " --skeleton " + skeleton + " -o " + quote(out_path) + " -q", 300);
     REQUIRE(r.exit_code == 0);
     const Rig rig = load_rigged_gltf(out_path);
     const Mesh input = load_mesh(mesh_path);
@@ -73,8 +74,9 @@ TEST_CASE("rig and batch take -s for the template as embed does") {
     if (!require_shared("pinocchio")) return;
     for (const char* sub : {"rig", "batch", "embed"}) {
         INFO(sub);
-        const auto r = run_cli(std::string(sub) + " " + quote(shared_data("pinocchio/meshes/test.obj")) + " -s no_such_template -o " +
-                               quote(out(std::string("short_flag_") + sub + (std::string(sub) == "rig" ? ".glb" : ""))));
+        const auto r = run_cli(
+            std::string(sub) + " " + quote(shared_data("pinocchio/meshes/test.obj")) + " -s no_such_template -o " +
+            quote(out(std::string("short_flag_") + sub + (std::string(sub) == "rig" ? ".glb" : ""))));
         // Read as the template (exit 2 naming it), not refused as an unknown option (exit 1).
         CHECK(r.exit_code != 1);
         CHECK(r.err.find("no_such_template") != std::string::npos);

@@ -1,21 +1,21 @@
 // Discrete embedding + refinement on the shared characters and the Pinocchio demo meshes.
-#include "autorig/field/discretize.h"
-#include "autorig/embed/embedding.h"
 #include "autorig/core/errors.h"
-#include "autorig/embed/limb_roots.h"
-#include "autorig/io/mesh_io.h"
-#include "autorig/prep/normalize.h"
-#include "autorig/pipeline/pipeline.h"
-#include "autorig/embed/refinement.h"
-#include "autorig/prep/repair.h"
 #include "autorig/core/skeleton.h"
-#include "autorig/io/skeleton_io.h"
+#include "autorig/embed/embedding.h"
+#include "autorig/embed/limb_roots.h"
+#include "autorig/embed/refinement.h"
 #include "autorig/embed/templates.h"
+#include "autorig/field/discretize.h"
+#include "autorig/io/mesh_io.h"
+#include "autorig/io/skeleton_io.h"
+#include "autorig/pipeline/pipeline.h"
+#include "autorig/prep/normalize.h"
+#include "autorig/prep/repair.h"
 #include "test_util.h"
 
 #include <catch2/catch.hpp>
-#include <random>
 #include <nlohmann/json.hpp>
+#include <random>
 
 #include <algorithm>
 #include <chrono>
@@ -65,8 +65,8 @@ std::string character(const std::string& name) { return autorig::test::shared_da
 
 struct Result {
     Embedding embedding;
-    Points unit;   // refined, unit box
-    Points input;  // refined, input frame
+    Points unit;  // refined, unit box
+    Points input; // refined, input frame
     double seconds = 0;
 };
 
@@ -77,7 +77,8 @@ Result run(const Prepared& p, const Skeleton& sk, const EmbeddingOptions& eo = {
     r.unit = embed_and_refine(p.U, p.mesh.F, p.disc, sk, p.bounds, eo, RefinementOptions{}, &r.embedding);
     r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     r.input.resize(r.unit.rows(), 3);
-    for (Eigen::Index j = 0; j < r.unit.rows(); ++j) r.input.row(j) = p.frame.to_input(r.unit.row(j).transpose()).transpose();
+    for (Eigen::Index j = 0; j < r.unit.rows(); ++j)
+        r.input.row(j) = p.frame.to_input(r.unit.row(j).transpose()).transpose();
     return r;
 }
 
@@ -341,8 +342,7 @@ TEST_CASE("wrists: where the hands widen, nearer the artist's wrists than the fi
             INFO(joint);
             REQUIRE(joint.find("Hand") != std::string::npos);
             const double found = (p.frame.to_input(w.position) - truth.at(joint)).norm() / height;
-            const double before =
-                (p.frame.to_input(first.row(w.joint).transpose()) - truth.at(joint)).norm() / height;
+            const double before = (p.frame.to_input(first.row(w.joint).transpose()) - truth.at(joint)).norm() / height;
             INFO("found " << found << ", first pass " << before);
             CHECK(found < 0.02);
             CHECK(found < before + 0.002); // none notably worse (CesiumMan's were good already)
@@ -552,7 +552,8 @@ TEST_CASE("limb loops: a low-poly arm's one vertex loop gives the elbow, a dense
     CHECK((e[0].position - elbow).norm() < 1e-9);
     // The axis ends at a found wrist when there is one: with the wrist 0.1 higher the
     // loop is off the axis and askew to it, and its middle is still the elbow.
-    const std::vector<ShapeJoint> w = find_limb_loops(low.V, low.F, sk, joints, {root}, {ShapeJoint{3, Vec3(0.55, 0.6, 0)}});
+    const std::vector<ShapeJoint> w =
+        find_limb_loops(low.V, low.F, sk, joints, {root}, {ShapeJoint{3, Vec3(0.55, 0.6, 0)}});
     REQUIRE(w.size() == 1);
     CHECK((w[0].position - elbow).norm() < 0.01);
     const std::vector<ShapeJoint> t = find_limb_loops(tilted.V, tilted.F, sk, joints, {root}, {});
@@ -567,7 +568,8 @@ TEST_CASE("limb loops: a low-poly arm's one vertex loop gives the elbow, a dense
     // two loops together would pass every other test, their middle in the air between
     // them; the torso's is hidden from the first pass's elbow, and the arm's own remains.
     BoxMesh beside = low;
-    const BoxMesh torso = tube({{-0.5, 0.5, 0.15}, {0.3, 0.5, 0.15}, {1.0, 0.5, 0.15}}, Vec3::UnitY(), Vec3::UnitZ(), 0.04);
+    const BoxMesh torso =
+        tube({{-0.5, 0.5, 0.15}, {0.3, 0.5, 0.15}, {1.0, 0.5, 0.15}}, Vec3::UnitY(), Vec3::UnitZ(), 0.04);
     const Eigen::Index nv = beside.V.rows(), nf = beside.F.rows();
     beside.V.conservativeResize(nv + torso.V.rows(), 3);
     beside.V.bottomRows(torso.V.rows()) = torso.V;
@@ -581,7 +583,8 @@ TEST_CASE("limb loops: a low-poly arm's one vertex loop gives the elbow, a dense
     CHECK(find_limb_loops(biceps.V, biceps.F, sk, joints, {root}, {}).empty());
 }
 
-TEST_CASE("limb loops: RiggedFigure's elbow and knee loops give its artist's joints, the dense characters' limbs none") {
+TEST_CASE(
+    "limb loops: RiggedFigure's elbow and knee loops give its artist's joints, the dense characters' limbs none") {
     if (!autorig::test::require_shared("characters")) return;
     const Skeleton sk = template_skeleton("human");
     for (const char* name : {"cesiumman", "brainstem", "riggedfigure"}) {
@@ -596,7 +599,8 @@ TEST_CASE("limb loops: RiggedFigure's elbow and knee loops give its artist's joi
         REQUIRE(loops.size() == 4);
         std::vector<ShapeJoint> elbows, knees;
         for (const ShapeJoint& l : loops)
-            (sk.joints[static_cast<std::size_t>(l.joint)].name.find("Arm") != std::string::npos ? elbows : knees).push_back(l);
+            (sk.joints[static_cast<std::size_t>(l.joint)].name.find("Arm") != std::string::npos ? elbows : knees)
+                .push_back(l);
         REQUIRE(elbows.size() == 2);
         check_nearer(fp, name, sk, elbows, "LowerArm", 0.006, 0.5);
         // The knee loop's middle is within 0.002 of the artist's knee (the pipeline keeps
@@ -700,7 +704,8 @@ TEST_CASE("Z-up input embeds the same character") {
     const std::string path = std::string(AUTORIG_TEST_OUT) + "/cesiumman_zup.obj";
     {
         std::ofstream f(path);
-        for (Eigen::Index i = 0; i < m.V.rows(); ++i) f << "v " << m.V(i, 0) << " " << m.V(i, 1) << " " << m.V(i, 2) << "\n";
+        for (Eigen::Index i = 0; i < m.V.rows(); ++i)
+            f << "v " << m.V(i, 0) << " " << m.V(i, 1) << " " << m.V(i, 2) << "\n";
         for (Eigen::Index i = 0; i < m.F.rows(); ++i)
             f << "f " << m.F(i, 0) + 1 << " " << m.F(i, 1) + 1 << " " << m.F(i, 2) + 1 << "\n";
     }
@@ -828,7 +833,8 @@ TEST_CASE("BrainStem rescaled: the second search holds the shape's pins") {
         const Prepared p = prepare_mesh(m);
         const Result r = run(p, sk);
         double sum = 0;
-        for (const auto& [joint, at] : gt) sum += (r.input.row(sk.find(joint)).transpose() - scale * at).norm() / height;
+        for (const auto& [joint, at] : gt)
+            sum += (r.input.row(sk.find(joint)).transpose() - scale * at).norm() / height;
         const auto held = std::count(r.embedding.pinned.begin(), r.embedding.pinned.end(), true);
         INFO("scale " << scale << ": weight " << r.embedding.bound_weight << ", " << r.embedding.expansions
                       << " expansions, " << held << " joints pinned, mean joint error " << sum / gt.size());
@@ -836,7 +842,8 @@ TEST_CASE("BrainStem rescaled: the second search holds the shape's pins") {
         CHECK(held >= 2);
         CHECK(sum / gt.size() < 0.05);
         for (Eigen::Index j = 0; j < r.unit.rows(); ++j)
-            if (!sk.joints[static_cast<std::size_t>(j)].tip) CHECK(p.disc.field.distance(r.unit.row(j).transpose()) < 0.0);
+            if (!sk.joints[static_cast<std::size_t>(j)].tip)
+                CHECK(p.disc.field.distance(r.unit.row(j).transpose()) < 0.0);
     }
 }
 
@@ -873,7 +880,8 @@ TEST_CASE("BrainStem jittered by 1e-7 of its box: every jitter rigs and the pinn
                      << " joints pinned");
         CHECK(worst < 0.2);
         for (Eigen::Index j = 0; j < r.unit.rows(); ++j)
-            if (!sk.joints[static_cast<std::size_t>(j)].tip) CHECK(p.disc.field.distance(r.unit.row(j).transpose()) < 0.0);
+            if (!sk.joints[static_cast<std::size_t>(j)].tip)
+                CHECK(p.disc.field.distance(r.unit.row(j).transpose()) < 0.0);
         if (seed == 14) {
             CHECK(held >= 4); // both leg roots and the hips, at least
             CHECK(sum / gt.size() < 0.055);
@@ -901,8 +909,8 @@ TEST_CASE("autorig embed writes a mesh-space skeleton, bad skeletons exit 2") {
     // elbow loops); a user's pin of one arm keeps that pair out of it, wrists and elbows
     // too (and stays where pinned).
     const std::string report = std::string(AUTORIG_TEST_OUT) + "/embed_cli_report.json";
-    std::string cj = cli + " embed " + character("riggedfigure.obj") + " --skeleton human -o " + out + " --json > " +
-                     report;
+    std::string cj =
+        cli + " embed " + character("riggedfigure.obj") + " --skeleton human -o " + out + " --json > " + report;
     REQUIRE(std::system(cj.c_str()) == 0);
     {
         std::ifstream in(report);
@@ -935,7 +943,8 @@ TEST_CASE("autorig embed writes a mesh-space skeleton, bad skeletons exit 2") {
                  {"name": "a", "parent": "b", "position": [0,1,0]},
                  {"name": "b", "parent": "a", "position": [0,2,0]}]})";
     }
-    std::string c2 = cli + " embed " + character("riggedfigure.obj") + " --skeleton " + bad + " -o " + out + "2 -q 2>/dev/null";
+    std::string c2 =
+        cli + " embed " + character("riggedfigure.obj") + " --skeleton " + bad + " -o " + out + "2 -q 2>/dev/null";
     int rc = std::system(c2.c_str());
     CHECK(WEXITSTATUS(rc) == 2);
 }

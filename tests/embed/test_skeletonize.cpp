@@ -4,13 +4,13 @@
 #include "test_util.h"
 
 #include "autorig/core/errors.h"
-#include "autorig/tools/eval.h"
+#include "autorig/core/skeleton.h"
+#include "autorig/embed/skeletonize.h"
 #include "autorig/io/gltf_export.h"
+#include "autorig/io/skeleton_io.h"
 #include "autorig/prep/normalize.h"
 #include "autorig/prep/repair.h"
-#include "autorig/core/skeleton.h"
-#include "autorig/io/skeleton_io.h"
-#include "autorig/embed/skeletonize.h"
+#include "autorig/tools/eval.h"
 
 #include <catch2/catch.hpp>
 #include <nlohmann/json.hpp>
@@ -156,7 +156,8 @@ double segment_distance(const Vec3& p, const Vec3& a, const Vec3& b) {
 void write_obj(const std::string& path, const Shape& s) {
     std::ofstream out(path);
     out.precision(17);
-    for (Eigen::Index i = 0; i < s.V.rows(); ++i) out << "v " << s.V(i, 0) << ' ' << s.V(i, 1) << ' ' << s.V(i, 2) << '\n';
+    for (Eigen::Index i = 0; i < s.V.rows(); ++i)
+        out << "v " << s.V(i, 0) << ' ' << s.V(i, 1) << ' ' << s.V(i, 2) << '\n';
     for (Eigen::Index f = 0; f < s.F.rows(); ++f)
         out << "f " << s.F(f, 0) + 1 << ' ' << s.F(f, 1) + 1 << ' ' << s.F(f, 2) + 1 << '\n';
 }
@@ -247,7 +248,8 @@ TEST_CASE("bent tube: a joint at the bend, none on the straight parts") {
         const Vec3 p = jt.position;
         // Every joint lies on the centre line (tips: on its extension past an end).
         double on_line = 1e9;
-        for (std::size_t i = 0; i + 1 < line.size(); ++i) on_line = std::min(on_line, segment_distance(p, line[i], line[i + 1]));
+        for (std::size_t i = 0; i + 1 < line.size(); ++i)
+            on_line = std::min(on_line, segment_distance(p, line[i], line[i + 1]));
         if (!jt.tip) CHECK(on_line < 0.5 * r);
         if (jt.tip) continue;
         const bool near_end = (p - end_a).norm() < 2 * r || (p - end_b).norm() < 2 * r;
@@ -314,8 +316,8 @@ TEST_CASE("humanoids: automatic joints near the artist's head, hands and feet") 
                     best = std::min(best, (j.position - ref.skeleton.joints[a].position).norm());
                     best_end = std::min(best_end, (j.position - ref.skeleton.joints[end].position).norm());
                 }
-                INFO(name << " " << role << ": " << best / height << " of the height from the joint, " << best_end / height
-                          << " from the chain's end (" << sk.joints.size() << " joints)");
+                INFO(name << " " << role << ": " << best / height << " of the height from the joint, "
+                          << best_end / height << " from the chain's end (" << sk.joints.size() << " joints)");
                 CHECK(best <= 0.1 * height);
                 CHECK(best_end <= 0.1 * height);
             }
@@ -408,7 +410,8 @@ TEST_CASE("cli: skeletonize writes a skeleton file, rig --skeleton auto and --re
     // Bad options: exit 2, nothing written.
     const std::string none = test::out("skel_none.json");
     std::remove(none.c_str());
-    CHECK(test::run_cli("skeletonize " + test::quote(obj) + " -o " + test::quote(none) + " --max-joints 1").exit_code == 2);
+    CHECK(test::run_cli("skeletonize " + test::quote(obj) + " -o " + test::quote(none) + " --max-joints 1").exit_code ==
+          2);
     CHECK(test::run_cli("skeletonize " + test::quote(obj) + " -o " + test::quote(none) + " --up q").exit_code == 2);
     CHECK_FALSE(std::ifstream(none).good());
 
@@ -419,7 +422,8 @@ TEST_CASE("cli: skeletonize writes a skeleton file, rig --skeleton auto and --re
     const Rig rig = load_rigged_gltf(glb);
     CHECK(rig.skeleton.joints[0].name == "root");
     CHECK(rig.weights.rows() == rig.mesh.V.rows());
-    for (Eigen::Index v = 0; v < rig.weights.rows(); v += 97) CHECK(rig.weights.row(v).sum() == Approx(1.0).margin(1e-4));
+    for (Eigen::Index v = 0; v < rig.weights.rows(); v += 97)
+        CHECK(rig.weights.row(v).sum() == Approx(1.0).margin(1e-4));
 
     // Same input, same names; --reuse on the unchanged mesh keeps every joint.
     const std::string again = test::out("skel_star_reuse.glb");

@@ -1,8 +1,8 @@
 // Discretization (stage 1): distance field, medial samples, sphere packing, graph.
 #include "autorig/core/bvh.h"
-#include "autorig/field/discretize.h"
 #include "autorig/core/errors.h"
 #include "autorig/core/winding_number.h"
+#include "autorig/field/discretize.h"
 #include "discretize_test_util.h"
 
 #include <catch2/catch.hpp>
@@ -106,8 +106,9 @@ TEST_CASE("distance field matches brute force on a sphere", "[discretize]") {
     DistanceFieldOptions o;
     const DistanceField field = build_distance_field(s.V, s.F, o);
     const auto points = test::random_points(3000, 1);
-    require_good_field(check_field(s, field, points, o.tolerance, [&](const Vec3& p) { return test::brute_inside(s, p); }),
-                       o.tolerance);
+    require_good_field(
+        check_field(s, field, points, o.tolerance, [&](const Vec3& p) { return test::brute_inside(s, p); }),
+        o.tolerance);
     // The gradient points away from the centre.
     for (const Vec3& p : test::random_points(200, 2)) {
         if (std::abs((p - c).norm() - r) < 0.05 || (p - c).norm() < 0.05) continue;
@@ -135,9 +136,9 @@ TEST_CASE("distance field matches brute force on a shared character", "[discreti
     std::uniform_int_distribution<int> vertex(0, static_cast<int>(s.V.rows()) - 1);
     for (const Vec3& offset : test::random_points(2000, 6, -0.02, 0.02))
         points.push_back(s.V.row(vertex(rng)).transpose() + offset);
-    require_good_field(check_field(s, field, points, o.tolerance,
-                                   [&](const Vec3& p) { return test::brute_inside(s, p); }),
-                       o.tolerance);
+    require_good_field(
+        check_field(s, field, points, o.tolerance, [&](const Vec3& p) { return test::brute_inside(s, p); }),
+        o.tolerance);
 }
 
 TEST_CASE("the field keeps each corner's closest surface point, at the corner's exact distance", "[discretize]") {
@@ -255,7 +256,8 @@ TEST_CASE("a torus's graph goes around the hole", "[discretize]") {
         if (g.centers(i, 0) > g.centers(b, 0)) b = i;
     }
     CHECK(g.path(a, b) > 0.85 * M_PI * 0.3);
-    for (int i = 0; i < g.centers.rows(); ++i) CHECK(std::abs((g.centers.row(i).head<2>() - Eigen::RowVector2d(0.5, 0.5)).norm() - 0.3) < 0.03);
+    for (int i = 0; i < g.centers.rows(); ++i)
+        CHECK(std::abs((g.centers.row(i).head<2>() - Eigen::RowVector2d(0.5, 0.5)).norm() - 0.3) < 0.03);
 }
 
 TEST_CASE("an open mesh gives nearly the same inside/outside as the closed one", "[discretize]") {
@@ -268,7 +270,8 @@ TEST_CASE("an open mesh gives nearly the same inside/outside as the closed one",
     const Vec3 centre = closed.V.row(top).transpose();
     std::vector<int> kept;
     for (int f = 0; f < closed.F.rows(); ++f) {
-        const Vec3 m = (closed.V.row(closed.F(f, 0)) + closed.V.row(closed.F(f, 1)) + closed.V.row(closed.F(f, 2))) / 3.0;
+        const Vec3 m =
+            (closed.V.row(closed.F(f, 0)) + closed.V.row(closed.F(f, 1)) + closed.V.row(closed.F(f, 2))) / 3.0;
         if ((m - centre).norm() > 0.03) kept.push_back(f);
     }
     REQUIRE(kept.size() < static_cast<std::size_t>(closed.F.rows()));
@@ -408,7 +411,8 @@ TEST_CASE("pieces that nearly touch are bridged into one body, far pieces are no
     // Every bridge joins the two capsules and stays short: no shortcut within a piece.
     const auto& g = dn.graph;
     for (int i = 0; i < g.centers.rows(); ++i)
-        for (int j : g.adjacency[i]) CHECK((g.centers.row(i) - g.centers.row(j)).norm() < g.radii[i] + g.radii[j] + 0.08);
+        for (int j : g.adjacency[i])
+            CHECK((g.centers.row(i) - g.centers.row(j)).norm() < g.radii[i] + g.radii[j] + 0.08);
     // Path from one far tip to the other runs along the axis: about the distance between them.
     int a = 0, b = 0;
     for (int i = 0; i < g.centers.rows(); ++i) {

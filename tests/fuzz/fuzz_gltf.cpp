@@ -17,8 +17,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
             options.max_triangles = 1'000'000;
             autorig::load_mesh(path, options);
         }
-    } catch (const autorig::InputError&) {
-    }
+    } catch (const autorig::InputError&) {}
     std::remove(path.c_str());
     return 0;
 }

@@ -14,8 +14,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
             autorig::load_bvh(path);
         else
             autorig::load_pinocchio_motion(path);
-    } catch (const autorig::InputError&) {
-    }
+    } catch (const autorig::InputError&) {}
     std::remove(path.c_str());
     return 0;
 }

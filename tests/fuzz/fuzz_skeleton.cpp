@@ -14,7 +14,6 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
             autorig::parse_skeleton_json(text, "fuzz.json");
         else
             autorig::parse_pinocchio_skeleton(text, "fuzz.txt");
-    } catch (const autorig::InputError&) {
-    }
+    } catch (const autorig::InputError&) {}
     return 0;
 }

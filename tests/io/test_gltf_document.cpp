@@ -28,8 +28,7 @@ std::string base64(const std::string& bytes) {
     for (std::size_t i = 0; i < bytes.size(); i += 3) {
         const std::size_t n = std::min<std::size_t>(3, bytes.size() - i);
         std::uint32_t v = 0;
-        for (std::size_t k2 = 0; k2 < 3; ++k2)
-            v = v << 8 | (k2 < n ? static_cast<unsigned char>(bytes[i + k2]) : 0u);
+        for (std::size_t k2 = 0; k2 < 3; ++k2) v = v << 8 | (k2 < n ? static_cast<unsigned char>(bytes[i + k2]) : 0u);
         for (std::size_t c = 0; c < 4; ++c) out += c <= n ? k[(v >> (18 - 6 * c)) & 63] : '=';
     }
     return out;
@@ -43,8 +42,8 @@ void put(std::string& buf, std::initializer_list<T> values) {
 // A glTF with `buffer` embedded as its one buffer; `doc` holds everything else.
 std::string write_gltf(const std::string& name, json doc, const std::string& buffer) {
     doc["asset"] = {{"version", "2.0"}};
-    doc["buffers"] = json::array({{{"byteLength", buffer.size()},
-                                   {"uri", "data:application/octet-stream;base64," + base64(buffer)}}});
+    doc["buffers"] = json::array(
+        {{{"byteLength", buffer.size()}, {"uri", "data:application/octet-stream;base64," + base64(buffer)}}});
     const std::string path = autorig::test::out("gltf_document_" + name + ".gltf");
     std::ofstream(path, std::ios::binary) << doc.dump();
     return path;
@@ -93,9 +92,9 @@ TEST_CASE("gltf_document: interleaved attributes are read at their byte stride")
 
 TEST_CASE("gltf_document: normalized integers map to [0, 1] and [-1, 1], plain integers stay integers") {
     std::string buf;
-    put<std::uint8_t>(buf, {0, 51, 255, 0});          // UNSIGNED_BYTE, 4 (one VEC4)
+    put<std::uint8_t>(buf, {0, 51, 255, 0});            // UNSIGNED_BYTE, 4 (one VEC4)
     put<std::int16_t>(buf, {-32768, -32767, 32767, 0}); // SHORT, 4
-    put<std::uint16_t>(buf, {0, 65535, 7, 1});         // UNSIGNED_SHORT, 4
+    put<std::uint16_t>(buf, {0, 65535, 7, 1});          // UNSIGNED_SHORT, 4
     json doc;
     doc["bufferViews"] = json::array({{{"buffer", 0}, {"byteLength", 4}},
                                       {{"buffer", 0}, {"byteOffset", 4}, {"byteLength", 8}},
@@ -126,8 +125,8 @@ TEST_CASE("gltf_document: normalized integers map to [0, 1] and [-1, 1], plain i
 TEST_CASE("gltf_document: indices must be unsigned integers inside the primitive") {
     std::string buf;
     put<float>(buf, {0, 0, 0, 1, 0, 0, 0, 1, 0}); // 3 positions
-    put<float>(buf, {0, 1, 2});                     // float "indices"
-    put<std::uint16_t>(buf, {0, 1, 3, 0});          // index 3 of 3 vertices, then padding
+    put<float>(buf, {0, 1, 2});                   // float "indices"
+    put<std::uint16_t>(buf, {0, 1, 3, 0});        // index 3 of 3 vertices, then padding
     json doc;
     doc["bufferViews"] = json::array({{{"buffer", 0}, {"byteLength", 36}},
                                       {{"buffer", 0}, {"byteOffset", 36}, {"byteLength", 12}},
@@ -143,7 +142,8 @@ TEST_CASE("gltf_document: indices must be unsigned integers inside the primitive
     prim.indices = 1;
     CHECK_THAT(error_of([&] { d.corners(prim, 3); }), Catch::Contains("indices must be unsigned integers"));
     prim.indices = 2;
-    CHECK_THAT(error_of([&] { d.corners(prim, 3); }), Catch::Contains("index 3 out of range (primitive has 3 vertices)"));
+    CHECK_THAT(error_of([&] { d.corners(prim, 3); }),
+               Catch::Contains("index 3 out of range (primitive has 3 vertices)"));
     CHECK(d.corners(prim, 4) == std::vector<std::size_t>{0, 1, 3});
 }
 
@@ -191,9 +191,12 @@ TEST_CASE("gltf_document: matrices are column-major, sparse and non-glTF compone
     doc["bufferViews"] = json::array({{{"buffer", 0}, {"byteLength", 64}}});
     doc["accessors"] = json::array({
         {{"bufferView", 0}, {"componentType", 5126}, {"count", 1}, {"type", "MAT4"}},
-        {{"bufferView", 0}, {"componentType", 5126}, {"count", 1}, {"type", "SCALAR"},
-         {"sparse", {{"count", 1}, {"indices", {{"bufferView", 0}, {"componentType", 5125}}},
-                     {"values", {{"bufferView", 0}}}}}},
+        {{"bufferView", 0},
+         {"componentType", 5126},
+         {"count", 1},
+         {"type", "SCALAR"},
+         {"sparse",
+          {{"count", 1}, {"indices", {{"bufferView", 0}, {"componentType", 5125}}}, {"values", {{"bufferView", 0}}}}}},
         {{"bufferView", 0}, {"componentType", 5124}, {"count", 4}, {"type", "SCALAR"}},
         {{"componentType", 5126}, {"count", 2}, {"type", "VEC3"}},
     });

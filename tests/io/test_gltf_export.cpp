@@ -227,8 +227,10 @@ TEST_CASE("A Z-up input is written Y-up without a node transform", "[gltf]") {
     save_gltf(out_path("yup.glb"), yup);
     const Glb gz = parse_glb(slurp(out_path("zup.glb"))), gy = parse_glb(slurp(out_path("yup.glb")));
     // The same canonical data (within float rounding of the rotation), no transform.
-    const auto pz = accessor_values<float>(gz, gz.json["meshes"][0]["primitives"][0]["attributes"]["POSITION"].get<int>());
-    const auto py = accessor_values<float>(gy, gy.json["meshes"][0]["primitives"][0]["attributes"]["POSITION"].get<int>());
+    const auto pz =
+        accessor_values<float>(gz, gz.json["meshes"][0]["primitives"][0]["attributes"]["POSITION"].get<int>());
+    const auto py =
+        accessor_values<float>(gy, gy.json["meshes"][0]["primitives"][0]["attributes"]["POSITION"].get<int>());
     REQUIRE(pz.size() == py.size());
     double worst = 0;
     for (std::size_t i = 0; i < pz.size(); ++i) worst = std::max(worst, double(std::abs(pz[i] - py[i])));
@@ -253,7 +255,8 @@ TEST_CASE("More than four influences go to JOINTS_1/WEIGHTS_1", "[gltf]") {
     std::vector<Eigen::Triplet<double>> t;
     for (Eigen::Index v = 0; v < rig.mesh.V.rows(); ++v) {
         std::vector<std::pair<double, int>> d;
-        for (int j = 0; j < nj; ++j) d.push_back({(rig.skeleton.joints[std::size_t(j)].position - Vec3(rig.mesh.V.row(v))).norm(), j});
+        for (int j = 0; j < nj; ++j)
+            d.push_back({(rig.skeleton.joints[std::size_t(j)].position - Vec3(rig.mesh.V.row(v))).norm(), j});
         std::sort(d.begin(), d.end());
         for (int k = 0; k < 6; ++k) t.emplace_back(int(v), d[std::size_t(k)].second, (6.0 - k) / 21.0);
     }
@@ -285,7 +288,8 @@ TEST_CASE("More than four influences go to JOINTS_1/WEIGHTS_1", "[gltf]") {
             for (Weights::InnerIterator it(rig.weights, v); it; ++it)
                 if (it.value() > 2.5 / 21.0) top4 += it.value();
             for (Weights::InnerIterator it(rig.weights, v); it; ++it)
-                if (it.value() > 2.5 / 21.0) CHECK(back.weights.coeff(v, it.col()) == Approx(it.value() / top4).margin(1e-6));
+                if (it.value() > 2.5 / 21.0)
+                    CHECK(back.weights.coeff(v, it.col()) == Approx(it.value() / top4).margin(1e-6));
         }
     }
 }
@@ -319,9 +323,11 @@ TEST_CASE("Materials and UVs: one primitive per material over one vertex buffer"
     // The same faces with the same materials (grouped by material, so reordered).
     std::multiset<std::array<int, 4>> before, after;
     for (Eigen::Index f = 0; f < rig.mesh.F.rows(); ++f)
-        before.insert({rig.mesh.F(f, 0), rig.mesh.F(f, 1), rig.mesh.F(f, 2), rig.mesh.materials[std::size_t(rig.mesh.face_material[f])].name == "b"});
+        before.insert({rig.mesh.F(f, 0), rig.mesh.F(f, 1), rig.mesh.F(f, 2),
+                       rig.mesh.materials[std::size_t(rig.mesh.face_material[f])].name == "b"});
     for (Eigen::Index f = 0; f < back.mesh.F.rows(); ++f)
-        after.insert({back.mesh.F(f, 0), back.mesh.F(f, 1), back.mesh.F(f, 2), back.mesh.materials[std::size_t(back.mesh.face_material[f])].name == "b"});
+        after.insert({back.mesh.F(f, 0), back.mesh.F(f, 1), back.mesh.F(f, 2),
+                      back.mesh.materials[std::size_t(back.mesh.face_material[f])].name == "b"});
     CHECK(before == after);
     // Read as a plain mesh (re-rigging a rigged file): the shared buffer comes back once,
     // in its order, not once per primitive.
@@ -387,7 +393,9 @@ TEST_CASE("Animation clips: strictly increasing times, unit quaternions, round t
         if (ch["target"]["path"] == "rotation") {
             const auto q = accessor_values<float>(g, smp["output"].get<int>());
             for (std::size_t i = 0; i < q.size(); i += 4)
-                REQUIRE(std::abs(std::sqrt(q[i] * q[i] + q[i + 1] * q[i + 1] + q[i + 2] * q[i + 2] + q[i + 3] * q[i + 3]) - 1) < 1e-6);
+                REQUIRE(
+                    std::abs(std::sqrt(q[i] * q[i] + q[i + 1] * q[i + 1] + q[i + 2] * q[i + 2] + q[i + 3] * q[i + 3]) -
+                             1) < 1e-6);
         } else if (ch["target"]["path"] == "translation") {
             // Only the root moves; other joints keep their rest offsets (no channel).
             CHECK(ch["target"]["node"] == g.json["skins"][0]["joints"][0]);
@@ -422,9 +430,7 @@ TEST_CASE("Write errors leave no file behind", "[gltf]") {
         CHECK_THROWS_AS(save_gltf(p, bad), RigError);
         CHECK(!fs::exists(p));
     }
-    SECTION("missing folder") {
-        CHECK_THROWS_AS(save_gltf(kOut + "/no/such/dir/x.glb", rig), OutputError);
-    }
+    SECTION("missing folder") { CHECK_THROWS_AS(save_gltf(kOut + "/no/such/dir/x.glb", rig), OutputError); }
     SECTION("an existing file is kept when writing fails") {
         const std::string p = out_path("kept.glb");
         save_gltf(p, rig);

@@ -44,8 +44,8 @@ TEST_CASE("every format loads the same small mesh to the same geometry") {
     REQUIRE(ref.F.rows() == 12);
     REQUIRE(ref.report.closed);
     const auto g_ref = face_geometry(ref);
-    for (const char* name : {"shape.off", "shape.ply", "shape_binary.ply", "shape.stl", "shape_ascii.stl",
-                             "shape.gltf", "shape.glb"}) {
+    for (const char* name :
+         {"shape.off", "shape.ply", "shape_binary.ply", "shape.stl", "shape_ascii.stl", "shape.gltf", "shape.glb"}) {
         INFO(name);
         const Mesh m = load_mesh(data(std::string("formats/") + name));
         const RepairedMesh r = repair(m);
@@ -166,8 +166,16 @@ TEST_CASE("OBJ: autorig's reader gives exactly OpenMesh's mesh, on real files an
     for (const char* bad : {"garbage.obj", "inf.obj", "oob.obj", "obj_negative_index.obj", "obj_truncated.obj"}) {
         const std::string path = std::string(AUTORIG_TESTS_DIR) + "/bad-inputs/" + bad;
         std::string ours, theirs;
-        try { load_mesh(path); } catch (const InputError& e) { ours = e.what(); }
-        try { load_mesh(path, openmesh_reader()); } catch (const InputError& e) { theirs = e.what(); }
+        try {
+            load_mesh(path);
+        } catch (const InputError& e) {
+            ours = e.what();
+        }
+        try {
+            load_mesh(path, openmesh_reader());
+        } catch (const InputError& e) {
+            theirs = e.what();
+        }
         CHECK_FALSE(ours.empty());
         CHECK(ours == theirs);
     }
@@ -178,7 +186,8 @@ TEST_CASE("OBJ: autorig's reader is the one that runs (the whole load at least 1
     std::ostringstream text;
     const int n = 224;
     for (int i = 0; i <= n; ++i)
-        for (int j = 0; j <= n; ++j) text << "v " << i * 0.01 << " " << j * 0.01 << " " << ((i * j) % 7) * 0.001 << "\n";
+        for (int j = 0; j <= n; ++j)
+            text << "v " << i * 0.01 << " " << j * 0.01 << " " << ((i * j) % 7) * 0.001 << "\n";
     for (int i = 0; i <= n; ++i)
         for (int j = 0; j <= n; ++j) text << "vt " << i / double(n) << " " << j / double(n) << "\n";
     text << "vn 0 0 1\n";

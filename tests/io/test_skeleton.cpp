@@ -1,8 +1,8 @@
 // Skeleton templates, validation and skeleton files.
 #include "autorig/core/errors.h"
 #include "autorig/core/skeleton.h"
-#include "autorig/io/skeleton_io.h"
 #include "autorig/embed/templates.h"
+#include "autorig/io/skeleton_io.h"
 #include "test_util.h"
 
 #include <catch2/catch.hpp>
@@ -46,7 +46,8 @@ TEST_CASE("built-in templates are valid, hips-rooted and use the documented name
         // Every chain ends in a weightless tip, and only chain ends are tips.
         std::vector<int> leaves = leaf_joints(sk);
         std::set<int> leaf_set(leaves.begin(), leaves.end());
-        for (int i = 0; i < static_cast<int>(sk.joints.size()); ++i) CHECK(sk.joints[i].tip == (leaf_set.count(i) == 1));
+        for (int i = 0; i < static_cast<int>(sk.joints.size()); ++i)
+            CHECK(sk.joints[i].tip == (leaf_set.count(i) == 1));
         // Feet are the lowest joints.
         double lo = 1e9;
         for (const Joint& j : sk.joints) lo = std::min(lo, j.position.y());
@@ -61,17 +62,18 @@ TEST_CASE("built-in templates are valid, hips-rooted and use the documented name
     }
     Skeleton human = template_skeleton("human");
     CHECK(count_non_tips(human) == 18);
-    for (const char* n : {"hips", "spine", "chest", "head", "leftUpperLeg", "leftLowerLeg", "leftFoot", "leftToes",
-                          "rightUpperLeg", "rightLowerLeg", "rightFoot", "rightToes", "leftUpperArm", "leftLowerArm",
-                          "leftHand", "rightUpperArm", "rightLowerArm", "rightHand", "headTop", "leftHandTip",
-                          "rightHandTip", "leftToesTip", "rightToesTip"})
+    for (const char* n :
+         {"hips",         "spine",        "chest",         "head",          "leftUpperLeg",  "leftLowerLeg",
+          "leftFoot",     "leftToes",     "rightUpperLeg", "rightLowerLeg", "rightFoot",     "rightToes",
+          "leftUpperArm", "leftLowerArm", "leftHand",      "rightUpperArm", "rightLowerArm", "rightHand",
+          "headTop",      "leftHandTip",  "rightHandTip",  "leftToesTip",   "rightToesTip"})
         CHECK(human.find(n) >= 0);
     Skeleton quad = template_skeleton("quadruped");
     CHECK(count_non_tips(quad) == 18);
-    for (const char* n : {"hips", "spine", "chest", "neck", "head", "tail", "leftFrontUpperLeg", "leftFrontLowerLeg",
-                          "leftFrontFoot", "rightFrontUpperLeg", "rightFrontLowerLeg", "rightFrontFoot",
-                          "leftHindUpperLeg", "leftHindLowerLeg", "leftHindFoot", "rightHindUpperLeg",
-                          "rightHindLowerLeg", "rightHindFoot"})
+    for (const char* n :
+         {"hips", "spine", "chest", "neck", "head", "tail", "leftFrontUpperLeg", "leftFrontLowerLeg", "leftFrontFoot",
+          "rightFrontUpperLeg", "rightFrontLowerLeg", "rightFrontFoot", "leftHindUpperLeg", "leftHindLowerLeg",
+          "leftHindFoot", "rightHindUpperLeg", "rightHindLowerLeg", "rightHindFoot"})
         CHECK(quad.find(n) >= 0);
     CHECK_THROWS_AS(template_skeleton("octopus"), InputError);
 }
@@ -156,7 +158,7 @@ TEST_CASE("JSON skeletons are put parents first and validated") {
     for (std::size_t i = 1; i < sk.joints.size(); ++i) CHECK(sk.joints[i].parent < static_cast<int>(i));
     CHECK(sk.joints[sk.find("hand")].parent == sk.find("elbow"));
     CHECK(sk.joints[sk.find("relbow")].symmetric == sk.find("elbow"));
-    CHECK(sk.joints[sk.find("hand")].tip);   // no children, no "tip" given
+    CHECK(sk.joints[sk.find("hand")].tip); // no children, no "tip" given
     CHECK(!sk.joints[sk.find("elbow")].tip);
     CHECK(sk.joints[0].fat);
 
@@ -175,37 +177,43 @@ TEST_CASE("JSON skeletons are put parents first and validated") {
     };
     fails(R"({"joints": [{"name": "a", "parent": "b", "position": [0,0,0]},
                          {"name": "b", "parent": "a", "position": [0,1,0]},
-                         {"name": "r", "parent": null, "position": [0,0,0]}]})", "cycle");
+                         {"name": "r", "parent": null, "position": [0,0,0]}]})",
+          "cycle");
     fails(R"({"joints": [{"name": "a", "parent": null, "position": [0,0,0]},
-                         {"name": "b", "parent": "zz", "position": [0,1,0]}]})", "missing parent");
+                         {"name": "b", "parent": "zz", "position": [0,1,0]}]})",
+          "missing parent");
     fails(R"({"joints": [{"name": "a", "parent": null, "position": [0,0,0]},
-                         {"name": "a", "parent": "a", "position": [0,1,0]}]})", "duplicate");
+                         {"name": "a", "parent": "a", "position": [0,1,0]}]})",
+          "duplicate");
     fails(R"({"joints": [{"name": "a", "parent": null, "position": [0,0,0]}]})", "at least two joints");
     fails(R"({"joints": [{"name": "a", "parent": null, "position": [0,0,0]},
-                         {"name": "b", "parent": null, "position": [0,1,0]}]})", "two roots");
+                         {"name": "b", "parent": null, "position": [0,1,0]}]})",
+          "two roots");
     fails(R"({"joints": [{"name": "a", "parent": null, "position": [0,0]},
-                         {"name": "b", "parent": "a", "position": [0,1,0]}]})", "position");
+                         {"name": "b", "parent": "a", "position": [0,1,0]}]})",
+          "position");
     fails(R"({"joints": [ )", "invalid JSON");
     // An index of 2^64 - 1 is out of range, not -1 (the root) after a wrap.
     fails(R"({"joints": [{"name": "a", "parent": null, "position": [0,0,0]},
-                         {"name": "b", "parent": 18446744073709551615, "position": [0,1,0]}]})", "out of range");
+                         {"name": "b", "parent": 18446744073709551615, "position": [0,1,0]}]})",
+          "out of range");
     fails(R"({"joints": [{"name": "a", "parent": null, "position": [0,0,0]},
-                         {"name": "b", "parent": 7, "position": [0,1,0]}]})", "out of range");
+                         {"name": "b", "parent": 7, "position": [0,1,0]}]})",
+          "out of range");
     CHECK_THROWS_AS(load_skeleton(out_path("does_not_exist.json")), InputError);
 }
 
 TEST_CASE("Pinocchio's original text format") {
     // Pinocchio's human proportions, listed in an order that is not parents first.
-    const std::string text =
-        "lknee -0.15 -0.35 0 lthigh\n"
-        "hips 0 0 0 -1\n"
-        "shoulders 0 0.5 0 hips\n"
-        "head 0 0.7 0 shoulders\n"
-        "lthigh -0.1 0 0 hips\n"
-        "rthigh 0.1 0 0 hips\n"
-        "rknee 0.15 -0.35 0 rthigh\n"
-        "lfoot -0.15 -0.8 0.1 lknee\n"
-        "rfoot 0.15 -0.8 0.1 rknee\n";
+    const std::string text = "lknee -0.15 -0.35 0 lthigh\n"
+                             "hips 0 0 0 -1\n"
+                             "shoulders 0 0.5 0 hips\n"
+                             "head 0 0.7 0 shoulders\n"
+                             "lthigh -0.1 0 0 hips\n"
+                             "rthigh 0.1 0 0 hips\n"
+                             "rknee 0.15 -0.35 0 rthigh\n"
+                             "lfoot -0.15 -0.8 0.1 lknee\n"
+                             "rfoot 0.15 -0.8 0.1 rknee\n";
     const std::string path = out_path("pinocchio_plain.txt");
     write_text(path, text);
     Skeleton sk = load_skeleton(path);

@@ -18,11 +18,10 @@ namespace {
 
 // A tiny valid PNG (2x2 RGBA), so a texture goes through the writer.
 const unsigned char kPng[] = {
-    0x89, 0x50, 0x4e, 0x47, 0x0d, 0x0a, 0x1a, 0x0a, 0x00, 0x00, 0x00, 0x0d, 0x49, 0x48, 0x44, 0x52, 0x00, 0x00,
-    0x00, 0x02, 0x00, 0x00, 0x00, 0x02, 0x08, 0x06, 0x00, 0x00, 0x00, 0x72, 0xb6, 0x0d, 0x24, 0x00, 0x00, 0x00,
-    0x16, 0x49, 0x44, 0x41, 0x54, 0x78, 0x9c, 0x63, 0xf8, 0xcf, 0xc0, 0xf0, 0x1f, 0x88, 0x19, 0xfe, 0x33, 0x30,
-    0x00, 0x00, 0x2b, 0xf4, 0x05, 0xfb, 0xe1, 0x0c, 0x9c, 0x75, 0x00, 0x00, 0x00, 0x00, 0x49, 0x45, 0x4e, 0x44,
-    0xae, 0x42, 0x60, 0x82};
+    0x89, 0x50, 0x4e, 0x47, 0x0d, 0x0a, 0x1a, 0x0a, 0x00, 0x00, 0x00, 0x0d, 0x49, 0x48, 0x44, 0x52, 0x00, 0x00, 0x00,
+    0x02, 0x00, 0x00, 0x00, 0x02, 0x08, 0x06, 0x00, 0x00, 0x00, 0x72, 0xb6, 0x0d, 0x24, 0x00, 0x00, 0x00, 0x16, 0x49,
+    0x44, 0x41, 0x54, 0x78, 0x9c, 0x63, 0xf8, 0xcf, 0xc0, 0xf0, 0x1f, 0x88, 0x19, 0xfe, 0x33, 0x30, 0x00, 0x00, 0x2b,
+    0xf4, 0x05, 0xfb, 0xe1, 0x0c, 0x9c, 0x75, 0x00, 0x00, 0x00, 0x00, 0x49, 0x45, 0x4e, 0x44, 0xae, 0x42, 0x60, 0x82};
 
 // Spreads 10% of each vertex's weight over up to `extra` further joints (nearest
 // first), so rows have more than four influences.
@@ -69,7 +68,7 @@ int main(int argc, char** argv) {
         {
             Rig rig = autorig_test::character_rig(data, "cesiumman");
             const Eigen::Matrix3d R = orientation_rotation(Axis::PosZ, Axis::NegY); // input -> canonical
-            rig.mesh.V = rig.mesh.V * R; // rows: canonical -> input is R^T
+            rig.mesh.V = rig.mesh.V * R;                                            // rows: canonical -> input is R^T
             for (auto& j : rig.skeleton.joints) j.position = R.transpose() * j.position;
             rig.frame.rotation = R;
             rig.frame.up = Axis::PosZ;
@@ -100,7 +99,8 @@ int main(int argc, char** argv) {
             }
             std::vector<Eigen::Triplet<double>> t;
             for (Eigen::Index v = 0; v < rig.weights.rows(); ++v) {
-                for (Weights::InnerIterator it(rig.weights, v); it; ++it) t.emplace_back(int(v), int(it.col()), 0.8 * it.value());
+                for (Weights::InnerIterator it(rig.weights, v); it; ++it)
+                    t.emplace_back(int(v), int(it.col()), 0.8 * it.value());
                 t.emplace_back(int(v), base + int(v % 300), 0.2);
             }
             rig.weights.resize(rig.weights.rows(), Eigen::Index(rig.skeleton.joints.size()));
@@ -138,8 +138,9 @@ int main(int argc, char** argv) {
             Rig rig = autorig_test::character_rig(data, "cesiumman", true);
             Skeleton canon = rig.skeleton;
             for (auto& j : canon.joints) j.position = rig.frame.rotation * j.position;
-            for (const char* m : {"pinocchio/motions/walk.txt", "motion/fair1_jumping.bvh", "motion/cmu1_jumping_jacks.bvh",
-                                  "motion/rokoko_jesse_dance.bvh", "motion/cmu_02_03_run_dazfriendly.bvh"}) {
+            for (const char* m :
+                 {"pinocchio/motions/walk.txt", "motion/fair1_jumping.bvh", "motion/cmu1_jumping_jacks.bvh",
+                  "motion/rokoko_jesse_dance.bvh", "motion/cmu_02_03_run_dazfriendly.bvh"}) {
                 AnimationClip clip = retarget(load_motion(data + "/" + m), canon);
                 rig.clips.push_back(std::move(clip));
             }

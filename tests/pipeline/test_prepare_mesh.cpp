@@ -18,8 +18,7 @@ namespace {
 Mesh box(const Vec3& lo, const Vec3& hi) {
     Mesh m;
     m.V.resize(8, 3);
-    for (int k = 0; k < 8; ++k)
-        m.V.row(k) << (k & 1 ? hi : lo).x(), (k & 2 ? hi : lo).y(), (k & 4 ? hi : lo).z();
+    for (int k = 0; k < 8; ++k) m.V.row(k) << (k & 1 ? hi : lo).x(), (k & 2 ? hi : lo).y(), (k & 4 ? hi : lo).z();
     m.F.resize(12, 3);
     m.F << 0, 2, 1, 1, 2, 3, 4, 5, 6, 5, 7, 6, 0, 1, 4, 1, 5, 4, 2, 6, 3, 3, 6, 7, 0, 4, 2, 2, 4, 6, 1, 3, 5, 3, 7, 5;
     return m;

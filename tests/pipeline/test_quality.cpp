@@ -4,13 +4,13 @@
 // human character re-posed through its artist's own skin embeds near the posed joints.
 #include "test_util.h"
 
-#include "autorig/field/discretize.h"
-#include "autorig/tools/eval.h"
-#include "autorig/prep/normalize.h"
-#include "autorig/pipeline/pipeline.h"
-#include "autorig/prep/repair.h"
 #include "autorig/core/skeleton.h"
 #include "autorig/embed/templates.h"
+#include "autorig/field/discretize.h"
+#include "autorig/pipeline/pipeline.h"
+#include "autorig/prep/normalize.h"
+#include "autorig/prep/repair.h"
+#include "autorig/tools/eval.h"
 
 #include <catch2/catch.hpp>
 
@@ -116,7 +116,8 @@ std::map<int, Eigen::Matrix3d> turn_pair(const Reference& ref, const std::string
 
 TEST_CASE("rotated characters are found by auto orientation and embed as well as upright") {
     if (!require_shared("characters")) return;
-    const std::pair<Axis, Axis> frames[] = {{Axis::PosZ, Axis::NegY}, {Axis::PosY, Axis::NegZ}, {Axis::PosY, Axis::PosX}};
+    const std::pair<Axis, Axis> frames[] = {
+        {Axis::PosZ, Axis::NegY}, {Axis::PosY, Axis::NegZ}, {Axis::PosY, Axis::PosX}};
     for (const char* name : {"cesiumman", "brainstem", "riggedfigure", "fox"}) {
         const Reference ref = load_reference(shared_data(std::string("characters/") + name));
         const Run upright = embed_and_score(ref, Axis::PosY, Axis::PosZ);
@@ -126,8 +127,8 @@ TEST_CASE("rotated characters are found by auto orientation and embed as well as
         for (const auto& [up, forward] : frames) {
             const Run r = embed_and_score(ref, up, forward);
             INFO("authored with up " << to_string(up) << ", facing " << to_string(forward) << ": found up "
-                                     << to_string(r.orientation.up) << ", forward " << to_string(r.orientation.forward) << ", mean error "
-                                     << r.mean_error);
+                                     << to_string(r.orientation.up) << ", forward " << to_string(r.orientation.forward)
+                                     << ", mean error " << r.mean_error);
             CHECK(r.orientation.up == up);
             CHECK(r.orientation.forward == forward);
             CHECK_FALSE(r.orientation.fell_back);
@@ -143,11 +144,10 @@ TEST_CASE("human characters re-posed through their artists' skins embed near the
     // measured 0.013-0.017). Lowered 40 degrees (67 below horizontal, nearly at the sides)
     // their armpits are far under their shoulders and the arm roots were found there
     // (upper arms 0.104 and 0.107 off) until a hanging arm's root was also held one
-    // half-thickness under the shoulder's top (0.053 and 0.076). BrainStem (T-pose, 391 plates) is the hard one: with its legs
-    // 10 degrees apart the arm roots read off its first pass leave an arm no allowed
-    // direction and every pinned search failed (0.080, first pass kept) until the legs'
-    // pins were tried alone (0.037). Its other poses swing with round-off as its own file
-    // does (docs/quality.md), so they are not scored here.
+    // half-thickness under the shoulder's top (0.053 and 0.076). BrainStem (T-pose, 391 plates) is the hard one: with
+    // its legs 10 degrees apart the arm roots read off its first pass leave an arm no allowed direction and every
+    // pinned search failed (0.080, first pass kept) until the legs' pins were tried alone (0.037). Its other poses
+    // swing with round-off as its own file does (docs/quality.md), so they are not scored here.
     const Vec3 up(0, 1, 0);
     for (const char* name : {"cesiumman", "riggedfigure", "brainstem"}) {
         const Reference ref = load_reference(shared_data(std::string("characters/") + name));
@@ -167,8 +167,9 @@ TEST_CASE("human characters re-posed through their artists' skins embed near the
         for (const auto& [pose, turn] : poses) {
             const Reference p = posed(ref, turn);
             const Run r = embed_and_score(p, Axis::PosY, Axis::PosZ);
-            INFO(name << ", " << pose << ": found up " << to_string(r.orientation.up) << ", forward " << to_string(r.orientation.forward)
-                      << ", mean joint error " << r.mean_error << ", max " << r.max_error << " (" << r.worst << ")");
+            INFO(name << ", " << pose << ": found up " << to_string(r.orientation.up) << ", forward "
+                      << to_string(r.orientation.forward) << ", mean joint error " << r.mean_error << ", max "
+                      << r.max_error << " (" << r.worst << ")");
             CHECK(r.orientation.up == Axis::PosY);
             CHECK(r.orientation.forward == Axis::PosZ);
             const bool low = pose == "arms down 40";
@@ -185,9 +186,8 @@ TEST_CASE("BrainStem with its arms raised 10 degrees keeps its right arm: the pl
     // (4% of the body's volume), was a separate component and the skeleton's right arm
     // went into the chest (forearm 0.37 of the height off).
     const Reference ref = load_reference(shared_data("characters/brainstem"));
-    const Reference p = posed(ref, turn_pair(ref, "UpperArm", "LowerArm", 10.0, [](const std::string&) {
-                                  return Vec3(0, 1, 0);
-                              }));
+    const Reference p =
+        posed(ref, turn_pair(ref, "UpperArm", "LowerArm", 10.0, [](const std::string&) { return Vec3(0, 1, 0); }));
     const RepairedMesh rm = repair(p.mesh);
     const Frame frame = normalize(rm.V);
     const Points U = frame.to_unit(rm.V);
@@ -213,12 +213,12 @@ TEST_CASE("the Fox with its front legs swung forward is still found facing forwa
     // "found" facing -Z with confidence 0.95 and rigged back to front (mean error 0.72).
     const Reference ref = load_reference(shared_data("characters/fox"));
     const Run rest = embed_and_score(ref, Axis::PosY, Axis::PosZ);
-    const Reference p =
-        posed(ref, turn_pair(ref, "FrontUpperLeg", "FrontLowerLeg", 20.0, [](const std::string&) { return Vec3(0, 0, 1); }));
+    const Reference p = posed(
+        ref, turn_pair(ref, "FrontUpperLeg", "FrontLowerLeg", 20.0, [](const std::string&) { return Vec3(0, 0, 1); }));
     const Run r = embed_and_score(p, Axis::PosY, Axis::PosZ);
     INFO("at rest " << rest.mean_error << "; swung: found up " << to_string(r.orientation.up) << ", forward "
-                    << to_string(r.orientation.forward) << ", mean joint error " << r.mean_error << ", max " << r.max_error << " ("
-                    << r.worst << ")");
+                    << to_string(r.orientation.forward) << ", mean joint error " << r.mean_error << ", max "
+                    << r.max_error << " (" << r.worst << ")");
     CHECK(r.orientation.up == Axis::PosY);
     CHECK(r.orientation.forward == Axis::PosZ);
     CHECK(r.mean_error <= rest.mean_error + 0.01);

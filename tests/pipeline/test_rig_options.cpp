@@ -74,9 +74,9 @@ TEST_CASE("rig option values keep the spellings of the sidecar format") {
 }
 
 TEST_CASE("rig option ranges are checked by one validation, from JSON and in code") {
-    for (const char* bad : {R"({"max_influences": 0})", R"({"max_influences": 9})", R"({"max_influences": 2.5})",
-                            R"({"format": "fbx"})", R"({"up": 1})", R"({"pins": {"head": [1, 2]}})",
-                            R"({"skeletn": "human"})"}) {
+    for (const char* bad :
+         {R"({"max_influences": 0})", R"({"max_influences": 9})", R"({"max_influences": 2.5})", R"({"format": "fbx"})",
+          R"({"up": 1})", R"({"pins": {"head": [1, 2]}})", R"({"skeletn": "human"})"}) {
         INFO(bad);
         try {
             (void)rig_options_from_json(bad, RigOptions{}, "cfg.json");

@@ -2,14 +2,14 @@
 // embedding and skinning when the character stands on it, and only then.
 #include "test_util.h"
 
-#include "autorig/tools/eval.h"
 #include "autorig/io/gltf_export.h"
-#include "autorig/prep/ground.h"
 #include "autorig/io/mesh_io.h"
-#include "autorig/prep/normalize.h"
 #include "autorig/pipeline/pipeline.h"
-#include "autorig/tools/preview.h"
+#include "autorig/prep/ground.h"
+#include "autorig/prep/normalize.h"
 #include "autorig/prep/repair.h"
+#include "autorig/tools/eval.h"
+#include "autorig/tools/preview.h"
 
 #include <catch2/catch.hpp>
 #include <nlohmann/json.hpp>
@@ -19,9 +19,9 @@
 #include <iterator>
 
 using namespace autorig;
+using autorig::test::out;
 using autorig::test::require_shared;
 using autorig::test::shared_data;
-using autorig::test::out;
 
 namespace {
 
@@ -45,8 +45,7 @@ Mesh with_box(const Mesh& m, const Vec3& lo, const Vec3& hi) {
     Mesh out = m;
     const Eigen::Index n = m.V.rows(), nf = m.F.rows();
     out.V.conservativeResize(n + 8, 3);
-    for (int i = 0; i < 8; ++i)
-        out.V.row(n + i) << (i & 1 ? hi : lo).x(), (i & 2 ? hi : lo).y(), (i & 4 ? hi : lo).z();
+    for (int i = 0; i < 8; ++i) out.V.row(n + i) << (i & 1 ? hi : lo).x(), (i & 2 ? hi : lo).y(), (i & 4 ? hi : lo).z();
     const int q[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4}, {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
     out.F.conservativeResize(nf + 12, 3);
     for (int k = 0; k < 6; ++k) {
@@ -130,8 +129,8 @@ TEST_CASE("a floor under the character is found and set aside in any axis conven
         RigStats st;
         const Rig rig = rig_mesh(authored, RigOptions{}, nullptr, &st);
         const double err = mean_joint_error(ref, rig.skeleton, R);
-        INFO("authored with up " << to_string(up) << ": found " << to_string(st.orientation.up) << ", mean joint error " << err
-                                 << " (upright without the floor " << upright << ")");
+        INFO("authored with up " << to_string(up) << ": found " << to_string(st.orientation.up) << ", mean joint error "
+                                 << err << " (upright without the floor " << upright << ")");
         CHECK(st.orientation.up == up);
         CHECK(st.orientation.forward == forward);
         CHECK(st.orientation.ground_pieces == 1);
@@ -157,14 +156,15 @@ TEST_CASE("flat pieces the character does not stand on stay with it") {
             hi = hi.cwiseMax(m.V.row(i).transpose());
         }
     const Vec3 sole_centre(0.5 * (lo.x() + hi.x()), lowest - 0.002, 0.5 * (lo.z() + hi.z()));
-    const Mesh sole = with_quad(m, sole_centre, Vec3(0.6 * (hi.x() - lo.x()), 0, 0), Vec3(0, 0, 0.6 * (hi.z() - lo.z())));
+    const Mesh sole =
+        with_quad(m, sole_centre, Vec3(0.6 * (hi.x() - lo.x()), 0, 0), Vec3(0, 0, 0.6 * (hi.z() - lo.z())));
     CHECK(find_ground(repair(sole)).empty());
     // A ceiling well above the head.
     CHECK(find_ground(repair(with_quad(m, Vec3(0, top + 0.3, 0), Vec3(0.75, 0, 0), Vec3(0, 0, 0.75)))).empty());
     // A flat cape touching the back: everything is on one side of it and touches it, so it
     // is a candidate; the character does not stand on it, and it stays.
-    const Mesh caped = with_quad(m, Vec3(0, 0.5 * (lowest + top), m.V.col(2).minCoeff() - 0.002),
-                                 Vec3(0.8, 0, 0), Vec3(0, 0.8, 0));
+    const Mesh caped =
+        with_quad(m, Vec3(0, 0.5 * (lowest + top), m.V.col(2).minCoeff() - 0.002), Vec3(0.8, 0, 0), Vec3(0, 0.8, 0));
     RepairedMesh rm = repair(caped);
     CHECK(find_ground(rm).size() == 1);
     const Eigen::Index faces = rm.F.rows();
@@ -182,8 +182,9 @@ TEST_CASE("a floor decides up when the character alone leaves it unsure") {
     RepairedMesh alone = repair(m);
     REQUIRE(orient_mesh(alone).fell_back);
     const Vec3 lo = m.V.colwise().minCoeff().transpose(), hi = m.V.colwise().maxCoeff().transpose();
-    Mesh floored = with_quad(m, Vec3(0.5 * (lo.x() + hi.x()), lo.y() - 1e-3 * (hi.y() - lo.y()), 0.5 * (lo.z() + hi.z())),
-                             Vec3(hi.x() - lo.x(), 0, 0), Vec3(0, 0, hi.z() - lo.z()));
+    Mesh floored =
+        with_quad(m, Vec3(0.5 * (lo.x() + hi.x()), lo.y() - 1e-3 * (hi.y() - lo.y()), 0.5 * (lo.z() + hi.z())),
+                  Vec3(hi.x() - lo.x(), 0, 0), Vec3(0, 0, hi.z() - lo.z()));
     const Eigen::Matrix3d R = orientation_rotation(Axis::PosZ, Axis::NegY); // Z-up, facing -Y
     floored.V = floored.V * R;
     RepairedMesh rm = repair(floored);
@@ -205,12 +206,14 @@ TEST_CASE("the ground is written to its own unskinned node and holds still when 
     o.motion = shared_data("pinocchio/motions/walk.txt");
     const Rig rig = rig_mesh(authored, o);
     REQUIRE(rig.ground.size() == std::size_t(floored.V.rows()));
-    for (Eigen::Index i = 0; i < floored.V.rows(); ++i) CHECK(int(rig.ground[std::size_t(i)]) == int(i >= body_vertices));
+    for (Eigen::Index i = 0; i < floored.V.rows(); ++i)
+        CHECK(int(rig.ground[std::size_t(i)]) == int(i >= body_vertices));
     // The walk moves the root: a floor skinned to it would travel with the hips.
     REQUIRE(rig.clips.size() == 1);
     const AnimationClip& walk = rig.clips[0];
     double root_travel = 0;
-    for (const auto& t : walk.translations) root_travel = std::max(root_travel, (t[0] - walk.translations[0][0]).norm());
+    for (const auto& t : walk.translations)
+        root_travel = std::max(root_travel, (t[0] - walk.translations[0][0]).norm());
     CHECK(root_travel > 0.1);
 
     const std::string path = out("ground_node.glb");
@@ -226,7 +229,8 @@ TEST_CASE("the ground is written to its own unskinned node and holds still when 
     REQUIRE(j["meshes"].size() == 2);
     auto index_count = [&](const nlohmann::json& mesh) {
         std::size_t n = 0;
-        for (const auto& prim : mesh["primitives"]) n += j["accessors"][prim["indices"].get<int>()]["count"].get<std::size_t>();
+        for (const auto& prim : mesh["primitives"])
+            n += j["accessors"][prim["indices"].get<int>()]["count"].get<std::size_t>();
         return n;
     };
     CHECK(index_count(j["meshes"][0]) == std::size_t(3 * body_faces));

@@ -21,9 +21,9 @@ Points posed_as(const Points& V, Axis up, Axis forward) {
 
 TEST_CASE("auto orientation finds up and forward of the shared characters in any axis convention") {
     if (!require_shared("characters")) return;
-    const std::pair<Axis, Axis> frames[] = {{Axis::PosY, Axis::PosZ}, {Axis::PosZ, Axis::NegY}, {Axis::PosY, Axis::NegZ},
-                                            {Axis::PosY, Axis::PosX}, {Axis::PosZ, Axis::PosX}, {Axis::PosZ, Axis::PosY},
-                                            {Axis::NegY, Axis::PosZ}};
+    const std::pair<Axis, Axis> frames[] = {
+        {Axis::PosY, Axis::PosZ}, {Axis::PosZ, Axis::NegY}, {Axis::PosY, Axis::NegZ}, {Axis::PosY, Axis::PosX},
+        {Axis::PosZ, Axis::PosX}, {Axis::PosZ, Axis::PosY}, {Axis::NegY, Axis::PosZ}};
     for (const char* name : {"cesiumman", "brainstem", "riggedfigure", "fox"}) {
         const RepairedMesh r = repair(load_mesh(shared_data(std::string("characters/") + name + ".obj")));
         for (const auto& [up, forward] : frames) {
@@ -55,7 +55,8 @@ void add_box(Points& V, Triangles& F, const Vec3& c, const Vec3& h) {
     const Eigen::Index n = V.rows();
     V.conservativeResize(n + 8, 3);
     for (int k = 0; k < 8; ++k)
-        V.row(n + k) = (c + Vec3((k & 1) ? h.x() : -h.x(), (k & 2) ? h.y() : -h.y(), (k & 4) ? h.z() : -h.z())).transpose();
+        V.row(n + k) =
+            (c + Vec3((k & 1) ? h.x() : -h.x(), (k & 2) ? h.y() : -h.y(), (k & 4) ? h.z() : -h.z())).transpose();
     const int quads[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4}, {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
     const Eigen::Index m = F.rows();
     F.conservativeResize(m + 12, 3);
@@ -79,7 +80,8 @@ TEST_CASE("a crate standing apart from the character does not decide its orienta
     const double side = V.col(0).minCoeff();
     add_box(V, F, Vec3(side - 0.06 - 0.12, 0.3, 0.0), Vec3(0.12, 0.12, 0.12));
     const OrientationResult alone = detect_orientation(r.V, r.F);
-    const std::pair<Axis, Axis> frames[] = {{Axis::PosY, Axis::PosZ}, {Axis::PosZ, Axis::NegY}, {Axis::PosY, Axis::PosX}};
+    const std::pair<Axis, Axis> frames[] = {
+        {Axis::PosY, Axis::PosZ}, {Axis::PosZ, Axis::NegY}, {Axis::PosY, Axis::PosX}};
     for (const auto& [up, forward] : frames) {
         INFO("authored with up " << to_string(up) << ", facing " << to_string(forward));
         const Points P = posed_as(V, up, forward);
@@ -123,7 +125,8 @@ TEST_CASE("a sword held forward or a shield at the side does not tip the charact
     };
     const Prop props[] = {{"sword", Vec3(h.x() + 0.02, h.y() - 0.02, h.z() + 0.45), Vec3(0.015, 0.03, 0.45)},
                           {"shield", Vec3(side - 0.03, 0.8, 0.05), Vec3(0.02, 0.25, 0.25)}};
-    const std::pair<Axis, Axis> frames[] = {{Axis::PosY, Axis::PosZ}, {Axis::PosZ, Axis::NegY}, {Axis::PosY, Axis::PosX}};
+    const std::pair<Axis, Axis> frames[] = {
+        {Axis::PosY, Axis::PosZ}, {Axis::PosZ, Axis::NegY}, {Axis::PosY, Axis::PosX}};
     for (const Prop& prop : props) {
         Points V = r.V;
         Triangles F = r.F;

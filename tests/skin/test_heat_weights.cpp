@@ -3,12 +3,12 @@
 #include <catch2/catch.hpp>
 
 #include "autorig/core/errors.h"
-#include "autorig/tools/eval.h"
-#include "autorig/skin/heat_weights.h"
-#include "autorig/io/mesh_io.h"
-#include "autorig/prep/repair.h"
 #include "autorig/core/skeleton.h"
 #include "autorig/embed/templates.h"
+#include "autorig/io/mesh_io.h"
+#include "autorig/prep/repair.h"
+#include "autorig/skin/heat_weights.h"
+#include "autorig/tools/eval.h"
 #include "test_util.h"
 
 #include <cmath>
@@ -169,9 +169,9 @@ TEST_CASE("two-bone capsule: each bone owns its middle, the blend is centred at 
 TEST_CASE("separate pieces (eyes, a prop) all get weights") {
     TestMesh m = capsule(0.0, 2.0, 0.25);
     const TestMesh ball = capsule(0.0, 0.0, 1.0, 12, 0, 6); // a sphere of radius 1
-    append(m, ball, {0.12, 1.8, 0.1}, 0.05);  // an eye inside the head end
-    append(m, ball, {-0.12, 1.8, 0.1}, 0.05); // the other eye
-    append(m, ball, {1.5, 0.3, 0.0}, 0.2);    // a prop outside
+    append(m, ball, {0.12, 1.8, 0.1}, 0.05);                // an eye inside the head end
+    append(m, ball, {-0.12, 1.8, 0.1}, 0.05);               // the other eye
+    append(m, ball, {1.5, 0.3, 0.0}, 0.2);                  // a prop outside
     // The eyes' and the prop's far sides see no bone through their own surface.
     const Skeleton s = two_bones();
     const Weights W = heat_weights(m.V, m.F, s);
@@ -200,13 +200,13 @@ TEST_CASE("degenerate triangles, duplicate and unused vertices do not poison the
     TestMesh m = capsule(0.0, 2.0, 0.25, 16, 32, 4);
     const Eigen::Index nv = m.V.rows(), nf = m.F.rows();
     m.V.conservativeResize(nv + 3, 3);
-    m.V.row(nv) = m.V.row(5);                         // duplicate of a used vertex
+    m.V.row(nv) = m.V.row(5);                          // duplicate of a used vertex
     m.V.row(nv + 1) = Eigen::RowVector3d(0.1, 1.2, 0); // unused vertex inside
     m.V.row(nv + 2) = 0.5 * (m.V.row(7) + m.V.row(8)); // on an edge: a zero-area sliver
     m.F.conservativeResize(nf + 3, 3);
-    m.F.row(nf) << 7, 8, static_cast<int>(nv + 2);           // collinear
-    m.F.row(nf + 1) << 5, static_cast<int>(nv), 6;            // two coincident corners
-    m.F.row(nf + 2) << 9, 9, 10;                              // repeated index
+    m.F.row(nf) << 7, 8, static_cast<int>(nv + 2); // collinear
+    m.F.row(nf + 1) << 5, static_cast<int>(nv), 6; // two coincident corners
+    m.F.row(nf + 2) << 9, 9, 10;                   // repeated index
     const Skeleton s = two_bones();
     const Weights W = heat_weights(m.V, m.F, s);
     check_rows(W, 4);

@@ -1,9 +1,9 @@
 // Motion readers (BVH, Pinocchio's text format) and retargeting onto rigs.
 #include "autorig/core/errors.h"
-#include "autorig/io/motion.h"
-#include "autorig/skin/retarget.h"
 #include "autorig/core/skeleton.h"
 #include "autorig/embed/templates.h"
+#include "autorig/io/motion.h"
+#include "autorig/skin/retarget.h"
 
 #include "character_rig.h"
 #include "test_util.h"
@@ -20,7 +20,8 @@ using namespace autorig;
 namespace {
 
 const std::string kData = autorig::test::shared_data_dir();
-const std::vector<std::string> kBvhs{"cmu1_jumping_jacks", "cmu_02_03_run_dazfriendly", "fair1_jumping", "rokoko_jesse_dance"};
+const std::vector<std::string> kBvhs{"cmu1_jumping_jacks", "cmu_02_03_run_dazfriendly", "fair1_jumping",
+                                     "rokoko_jesse_dance"};
 
 std::string slurp(const std::string& path) {
     std::ifstream in(path, std::ios::binary);
@@ -175,9 +176,7 @@ TEST_CASE("Bad motion files are InputErrors naming file and line", "[motion]") {
         t.replace(0, 3, "NaN");
         require_input_error(write_temp("bad_nan.txt", t), ":1:");
     }
-    SECTION("neither format") {
-        require_input_error(write_temp("bad.motion", "hello world\n"), "not a motion file");
-    }
+    SECTION("neither format") { require_input_error(write_temp("bad.motion", "hello world\n"), "not a motion file"); }
 }
 
 TEST_CASE("Joint roles are found for every naming convention", "[retarget]") {
@@ -231,7 +230,9 @@ TEST_CASE("User joint map overrides and is checked", "[retarget]") {
 }
 
 TEST_CASE("Retargeted bones follow the motion's joint angles", "[retarget]") {
-    if (!autorig::test::require_shared("characters") || !autorig::test::require_shared("motion") || !autorig::test::require_shared("pinocchio")) return;
+    if (!autorig::test::require_shared("characters") || !autorig::test::require_shared("motion") ||
+        !autorig::test::require_shared("pinocchio"))
+        return;
     const Skeleton rig = cesiumman_canonical(); // A-pose rig; the captures are T-pose
     std::vector<std::string> files;
     for (const auto& b : kBvhs) files.push_back("motion/" + b + ".bvh");
@@ -267,7 +268,8 @@ TEST_CASE("Retargeted bones follow the motion's joint angles", "[retarget]") {
                     for (std::size_t k = 0; k < m.joints.size(); ++k)
                         if (m.joints[k].parent == mb) mc = int(k);
                 REQUIRE(mc >= 0);
-                const double rig_angle = angle_between(P[std::size_t(b)] - P[std::size_t(a)], P[std::size_t(c)] - P[std::size_t(b)]);
+                const double rig_angle =
+                    angle_between(P[std::size_t(b)] - P[std::size_t(a)], P[std::size_t(c)] - P[std::size_t(b)]);
                 const double mot_angle =
                     angle_between(MP[std::size_t(mb)] - MP[std::size_t(ma)], MP[std::size_t(mc)] - MP[std::size_t(mb)]);
                 worst = std::max(worst, std::abs(rig_angle - mot_angle));
@@ -363,7 +365,9 @@ TEST_CASE("retarget_to_rig works in canonical space whatever the input frame", "
 }
 
 TEST_CASE("Captures that travel move the rig the way it faces", "[retarget]") {
-    if (!autorig::test::require_shared("characters") || !autorig::test::require_shared("motion") || !autorig::test::require_shared("pinocchio")) return;
+    if (!autorig::test::require_shared("characters") || !autorig::test::require_shared("motion") ||
+        !autorig::test::require_shared("pinocchio"))
+        return;
     // A run and the start of Pinocchio's walk go straight ahead; after facing the rig's
     // forward (+Z) in the first frame, the hips must travel along +Z. A left/right mix-up
     // would make the character face backwards and move along -Z.

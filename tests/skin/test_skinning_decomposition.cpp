@@ -1,22 +1,22 @@
-#include "autorig/io/animation_io.h"
 #include "autorig/core/errors.h"
+#include "autorig/io/animation_io.h"
 #include "autorig/io/gltf_export.h"
 #include "autorig/skin/skinning_decomposition.h"
 #include "synthetic_rig.h"
 #include "test_util.h"
 
 #include <catch2/catch.hpp>
-#include <tiny_gltf.h>
 #include <nlohmann/json.hpp>
+#include <tiny_gltf.h>
 
 #include <fstream>
 #include <limits>
 
 using namespace autorig;
-using autorig::test::require_shared;
-using autorig::test::shared_data;
 using autorig::test::out;
+using autorig::test::require_shared;
 using autorig::test::run_cli;
+using autorig::test::shared_data;
 
 namespace {
 
@@ -226,15 +226,19 @@ TEST_CASE("bad frames are input errors (exit 2)", "[from_animation][cli]") {
     {
         std::ofstream o(dir + "f3.obj");
         o << "v nan 0 0\n";
-        for (int i = 1; i < a.rest.rows(); ++i) o << "v " << a.rest(i, 0) << " " << a.rest(i, 1) << " " << a.rest(i, 2) << "\n";
-        for (int f = 0; f < a.F.rows(); ++f) o << "f " << a.F(f, 0) + 1 << " " << a.F(f, 1) + 1 << " " << a.F(f, 2) + 1 << "\n";
+        for (int i = 1; i < a.rest.rows(); ++i)
+            o << "v " << a.rest(i, 0) << " " << a.rest(i, 1) << " " << a.rest(i, 2) << "\n";
+        for (int f = 0; f < a.F.rows(); ++f)
+            o << "f " << a.F(f, 0) + 1 << " " << a.F(f, 1) + 1 << " " << a.F(f, 2) + 1 << "\n";
     }
     r = run_cli("from-animation -q --frames " + quote(dir + "f*.obj") + " --rest " + quote(dir + "rest.obj") + " -o " +
                 quote(dir + "out.glb"));
     CHECK(r.exit_code == 2);
     CHECK(!std::filesystem::exists(dir + "out.glb"));
     // Nothing matches the pattern.
-    CHECK(run_cli("from-animation -q --frames " + quote(dir + "none*.obj") + " -o " + quote(dir + "out.glb")).exit_code == 2);
+    CHECK(
+        run_cli("from-animation -q --frames " + quote(dir + "none*.obj") + " -o " + quote(dir + "out.glb")).exit_code ==
+        2);
 
     // The library rejects the same problems directly.
     std::vector<Points> frames{a.frames[0], a.frames[1].topRows(5)};
@@ -309,8 +313,8 @@ TEST_CASE("morph-target glTF input is decomposed", "[from_animation][cli]") {
     const int tacc = add_accessor(toff, times.size() * 4, TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_SCALAR, nt, 0,
                                   {0.0}, {0.5 * (nt - 1)});
     const std::size_t woff = append(weights.data(), weights.size() * 4);
-    const int wacc = add_accessor(woff, weights.size() * 4, TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_SCALAR,
-                                  weights.size(), 0);
+    const int wacc =
+        add_accessor(woff, weights.size() * 4, TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_SCALAR, weights.size(), 0);
     m.buffers.push_back(buf);
     tinygltf::Mesh mesh;
     mesh.primitives.push_back(prim);

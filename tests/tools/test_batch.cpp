@@ -2,18 +2,18 @@
 // --force; interruption; shards; determinism across -j.
 #include "test_util.h"
 
-#include "autorig/tools/batch.h"
 #include "autorig/io/gltf_export.h"
+#include "autorig/tools/batch.h"
 
 #include <catch2/catch.hpp>
 #include <nlohmann/json.hpp>
 
 #include <chrono>
-#include <cstring>
-#include <map>
 #include <csignal>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <set>
 #include <sstream>
 #include <thread>
@@ -68,7 +68,8 @@ TEST_CASE("batch: good files rigged, bad ones reported, exit 3, reruns skip, --f
     const fs::path outdir = fs::path(out("batch_out"));
     fs::remove_all(outdir);
     const std::string report = out("batch_report.json");
-    auto r = run_cli("batch " + quote(in.string()) + " -o " + quote(outdir.string()) + " -j2 -q --report " + quote(report), 300);
+    auto r = run_cli(
+        "batch " + quote(in.string()) + " -o " + quote(outdir.string()) + " -j2 -q --report " + quote(report), 300);
     CHECK(r.exit_code == 3);
     const auto j = nlohmann::json::parse(slurp(report));
     REQUIRE(j["files"].size() == 4);
@@ -97,13 +98,15 @@ TEST_CASE("batch: good files rigged, bad ones reported, exit 3, reruns skip, --f
     CHECK(j2["summary"]["skipped"] == 2);
     CHECK(j2["summary"]["ok"] == 0);
     // Changed options invalidate the stamp.
-    r = run_cli("batch " + quote(in.string()) + " -o " + quote(outdir.string()) +
-                    " -q --max-influences 3 --report " + quote(report), 300);
+    r = run_cli("batch " + quote(in.string()) + " -o " + quote(outdir.string()) + " -q --max-influences 3 --report " +
+                    quote(report),
+                300);
     j2 = nlohmann::json::parse(slurp(report));
     CHECK(j2["summary"]["ok"] == 2);
     // --force redoes them.
     r = run_cli("batch " + quote(in.string()) + " -o " + quote(outdir.string()) +
-                    " -q --max-influences 3 --force --report " + quote(report), 300);
+                    " -q --max-influences 3 --force --report " + quote(report),
+                300);
     j2 = nlohmann::json::parse(slurp(report));
     CHECK(j2["summary"]["ok"] == 2);
     CHECK(j2["summary"]["skipped"] == 0);
@@ -181,7 +184,8 @@ TEST_CASE("batch: an interrupted run leaves no partial output and a rerun comple
         fs::copy_file(shared_data("characters/cesiumman.obj"), in / ("c" + std::to_string(i) + ".obj"));
     const fs::path outdir = fs::path(out("batch_int_out"));
     fs::remove_all(outdir);
-    const std::string cmd = std::string(AUTORIG_CLI) + " batch " + quote(in.string()) + " -o " + quote(outdir.string()) +
+    const std::string cmd = std::string(AUTORIG_CLI) + " batch " + quote(in.string()) + " -o " +
+                            quote(outdir.string()) +
                             " -j2 -q >/dev/null 2>&1 & pid=$!; sleep 0.6; kill -INT $pid; wait $pid; echo $?";
     FILE* p = ::popen(cmd.c_str(), "r");
     REQUIRE(p);
@@ -225,8 +229,8 @@ TEST_CASE("batch: sidecar and config options apply per file, bad sidecar is that
     std::ofstream(in / "hero.rig.json") << R"({"max_influences": 2})";
     const std::string cfg = out("batch_cfg.json");
     std::ofstream(cfg) << R"({"rules": [{"match": "quad/*", "options": {"skeleton": "quadruped"}}]})";
-    const auto r = run_cli("batch " + quote(in.string()) + " -o " + quote(out("batch_cfg_out")) + " --config " + quote(cfg) +
-                           " --dump-config");
+    const auto r = run_cli("batch " + quote(in.string()) + " -o " + quote(out("batch_cfg_out")) + " --config " +
+                           quote(cfg) + " --dump-config");
     REQUIRE(r.exit_code == 0);
     const auto j = nlohmann::json::parse(r.out);
     REQUIRE(j.size() == 2);
@@ -240,7 +244,8 @@ TEST_CASE("batch: sidecar and config options apply per file, bad sidecar is that
         }
     }
     std::ofstream(cfg) << R"({"rules": [{"match": "quad/*", "options": {"skeletn": "quadruped"}}]})";
-    const auto bad = run_cli("batch " + quote(in.string()) + " -o " + quote(out("batch_cfg_out")) + " --config " + quote(cfg));
+    const auto bad =
+        run_cli("batch " + quote(in.string()) + " -o " + quote(out("batch_cfg_out")) + " --config " + quote(cfg));
     CHECK(bad.exit_code == 2);
     CHECK(bad.err.find("skeletn") != std::string::npos);
 }
@@ -254,8 +259,9 @@ TEST_CASE("batch: a malformed sidecar fails only its own file") {
     fs::copy_file(shared_data("characters/riggedfigure.obj"), in / "b.obj");
     std::ofstream(in / "b.rig.json") << "{ not json";
     const std::string rep = out("batch_sidecar.json");
-    const auto r = run_cli("batch " + quote(in.string()) + " -o " + quote(out("batch_sidecar_out")) + " -q --force --report " +
-                           quote(rep), 300);
+    const auto r = run_cli("batch " + quote(in.string()) + " -o " + quote(out("batch_sidecar_out")) +
+                               " -q --force --report " + quote(rep),
+                           300);
     CHECK(r.exit_code == 3);
     const auto j = nlohmann::json::parse(slurp(rep));
     REQUIRE(j["files"].size() == 2);

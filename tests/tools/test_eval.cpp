@@ -3,8 +3,8 @@
 #include <catch2/catch.hpp>
 
 #include "autorig/core/errors.h"
-#include "autorig/tools/eval.h"
 #include "autorig/io/gltf_export.h"
+#include "autorig/tools/eval.h"
 
 #include "character_rig.h"
 #include "test_util.h"
@@ -17,11 +17,11 @@
 #include <string>
 
 using namespace autorig;
-using autorig::test::require_shared;
-using autorig::test::shared_data;
 using autorig::test::out;
 using autorig::test::quote;
+using autorig::test::require_shared;
 using autorig::test::run_cli;
+using autorig::test::shared_data;
 
 namespace {
 
@@ -40,12 +40,15 @@ Skeleton chain(const std::vector<Vec3>& points) {
 
 Points points_of(const Skeleton& s) {
     Points P(static_cast<Eigen::Index>(s.joints.size()), 3);
-    for (std::size_t i = 0; i < s.joints.size(); ++i) P.row(static_cast<Eigen::Index>(i)) = s.joints[i].position.transpose();
+    for (std::size_t i = 0; i < s.joints.size(); ++i)
+        P.row(static_cast<Eigen::Index>(i)) = s.joints[i].position.transpose();
     return P;
 }
 
 // The artist's own rig with its mapped joints renamed to their template roles.
-Rig artist_rig(const std::string& name) { return autorig_test::character_rig(autorig::test::shared_data_dir(), name, true); }
+Rig artist_rig(const std::string& name) {
+    return autorig_test::character_rig(autorig::test::shared_data_dir(), name, true);
+}
 
 std::string reference(const std::string& name) { return shared_data("characters/" + name); }
 
@@ -154,8 +157,10 @@ TEST_CASE("one weightless vertex and swapped sides are counted") {
         INFO(parts[p]);
         const bool leg = parts[p].find("Leg") != std::string::npos || parts[p].find("Foot") != std::string::npos ||
                          parts[p].find("Toes") != std::string::npos;
-        if (leg) CHECK(s.parts.part_agreement[p] == 0.0);
-        else if (s.parts.part_area[p] > 0.0) CHECK(s.parts.part_agreement[p] == Approx(1.0));
+        if (leg)
+            CHECK(s.parts.part_agreement[p] == 0.0);
+        else if (s.parts.part_area[p] > 0.0)
+            CHECK(s.parts.part_agreement[p] == Approx(1.0));
     }
     CHECK(s.parts.l1 > 0.2);
     CHECK(s.max_error > 0.05); // mirrored legs: each joint sits on the other side
@@ -202,8 +207,8 @@ TEST_CASE("artist weights through a saved glb: same scores within float precisio
     const std::string glb = out("eval_artist_cesiumman.glb");
     save_gltf(glb, artist_rig("cesiumman"));
     const Rig back = load_rigged_gltf(glb);
-    const EvalReport r =
-        evaluate_rig(back.skeleton, weights_for_reference(back.weights, match_rig_vertices(back.mesh.V, ref, glb)), ref);
+    const EvalReport r = evaluate_rig(
+        back.skeleton, weights_for_reference(back.weights, match_rig_vertices(back.mesh.V, ref, glb)), ref);
     CHECK(r.max_error < 1e-6);
     CHECK(r.parts.agreement == Approx(1.0).epsilon(1e-6));
     CHECK(r.parts.l1 < 1e-5);
@@ -222,7 +227,8 @@ TEST_CASE("autorig eval on an autorig rig of CesiumMan: embedded, sensible numbe
     if (!require_shared("characters")) return;
     const std::string glb = out("eval_cesiumman.glb");
     {
-        const auto rig = run_cli("rig " + quote(shared_data("characters/cesiumman.obj")) + " -o " + quote(glb) + " --quiet");
+        const auto rig =
+            run_cli("rig " + quote(shared_data("characters/cesiumman.obj")) + " -o " + quote(glb) + " --quiet");
         INFO(rig.err);
         REQUIRE(rig.exit_code == 0);
     }
@@ -262,7 +268,8 @@ TEST_CASE("autorig eval on an autorig rig of CesiumMan: embedded, sensible numbe
     CHECK(text.out.find("leftUpperArm") != std::string::npos);
 
     SECTION("bad inputs exit 2 and name the file") {
-        const auto missing = run_cli("eval " + quote(out("no_such_rig.glb")) + " --reference " + quote(reference("cesiumman")));
+        const auto missing =
+            run_cli("eval " + quote(out("no_such_rig.glb")) + " --reference " + quote(reference("cesiumman")));
         CHECK(missing.exit_code == 2);
         CHECK(missing.err.find("no_such_rig.glb") != std::string::npos);
         const auto no_ref = run_cli("eval " + quote(glb) + " --reference " + quote(shared_data("characters/nobody")));
@@ -275,7 +282,8 @@ TEST_CASE("autorig eval on an autorig rig of CesiumMan: embedded, sensible numbe
                                       quote(reference("cesiumman")));
         CHECK(not_gltf.exit_code == 2);
         CHECK(not_gltf.err.find("cesiumman.obj") != std::string::npos);
-        const auto tol = run_cli("eval " + quote(glb) + " --reference " + quote(reference("cesiumman")) + " --tolerance 0");
+        const auto tol =
+            run_cli("eval " + quote(glb) + " --reference " + quote(reference("cesiumman")) + " --tolerance 0");
         CHECK(tol.exit_code == 2);
         const auto usage = run_cli("eval " + quote(glb));
         CHECK(usage.exit_code == 1); // --reference is required: a usage error
@@ -291,8 +299,8 @@ TEST_CASE("RiggedFigure from its raw OBJ and from its original glb: the issue's 
     for (const char* input : {"riggedfigure.obj", "riggedfigure.orig.glb"}) {
         INFO(input);
         const std::string glb = out(std::string("eval_target_") + input + ".glb");
-        const auto rig = run_cli("rig " + quote(shared_data(std::string("characters/") + input)) + " --skeleton human -o " +
-                                 quote(glb) + " --quiet");
+        const auto rig = run_cli("rig " + quote(shared_data(std::string("characters/") + input)) +
+                                 " --skeleton human -o " + quote(glb) + " --quiet");
         INFO(rig.err);
         REQUIRE(rig.exit_code == 0);
         const auto res = run_cli("eval " + quote(glb) + " --reference " + quote(reference("riggedfigure")) + " --json");
@@ -311,14 +319,13 @@ TEST_CASE("the height is the reference's extent along the manifest's up axis") {
     const std::string dir = out("eval_up_axis");
     fs::remove_all(dir);
     fs::create_directories(dir);
-    auto write = [&](const std::string& name, const std::string& text) {
-        std::ofstream(dir + "/" + name) << text;
-    };
+    auto write = [&](const std::string& name, const std::string& text) { std::ofstream(dir + "/" + name) << text; };
     std::string obj;
     for (int i = 0; i < 8; ++i)
         obj += "v " + std::to_string(i & 1 ? 0.4 : 0.0) + " " + std::to_string(i & 2 ? 0.3 : 0.0) + " " +
                std::to_string(i & 4 ? 2.0 : 0.0) + "\n";
-    obj += "f 1 3 2\nf 2 3 4\nf 5 6 7\nf 6 8 7\nf 1 2 5\nf 2 6 5\nf 3 7 4\nf 4 7 8\nf 1 5 3\nf 3 5 7\nf 2 4 6\nf 4 8 6\n";
+    obj +=
+        "f 1 3 2\nf 2 3 4\nf 5 6 7\nf 6 8 7\nf 1 2 5\nf 2 6 5\nf 3 7 4\nf 4 7 8\nf 1 5 3\nf 3 5 7\nf 2 4 6\nf 4 8 6\n";
     write("box.obj", obj);
     write("box.joints.json", R"({"joints": [{"name": "root", "parent": -1, "position": [0.2, 0.15, 0.5]},
                                            {"name": "top", "parent": 0, "position": [0.2, 0.15, 1.5]}]})");

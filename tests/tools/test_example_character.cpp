@@ -5,10 +5,10 @@
 
 #include "autorig/core/errors.h"
 #include "autorig/core/winding_number.h"
+#include "autorig/embed/templates.h"
 #include "autorig/io/gltf_export.h"
 #include "autorig/io/mesh_io.h"
 #include "autorig/io/skeleton_io.h"
-#include "autorig/embed/templates.h"
 #include "autorig/tools/example_character.h"
 
 #include <catch2/catch.hpp>
@@ -207,7 +207,8 @@ TEST_CASE("autorig example, then autorig rig: every joint near the one the chara
         const std::string joints = out(std::string("example_") + pose + ".joints.json");
         const std::string glb = out(std::string("example_") + pose + ".rigged.glb");
         for (const auto& f : {obj, joints, glb}) std::filesystem::remove(f);
-        const auto ex = run_cli("example -o " + quote(obj) + " --pose " + pose + " --joints-out " + quote(joints) + " -q");
+        const auto ex =
+            run_cli("example -o " + quote(obj) + " --pose " + pose + " --joints-out " + quote(joints) + " -q");
         REQUIRE(ex.exit_code == 0);
         CHECK(ex.out.empty());
         const Mesh mesh = load_mesh(obj);

@@ -14,11 +14,11 @@
 #include <random>
 
 using namespace autorig;
-using autorig::test::require_shared;
-using autorig::test::shared_data;
 using autorig::test::out;
 using autorig::test::quote;
+using autorig::test::require_shared;
 using autorig::test::run_cli;
+using autorig::test::shared_data;
 
 namespace {
 
@@ -126,7 +126,8 @@ TEST_CASE("penalty-weights file: read, validate") {
     CHECK_FALSE(byname.has_refinement);
     const PenaltyWeights byarray =
         parse_penalty_weights(R"({"weights": [1,2,3,4,5,6,7,8,9], "refinement": {"surface": 1, "length": 2,
-            "angle": 3, "symmetry": 4}})", "b.json");
+            "angle": 3, "symmetry": 4}})",
+                              "b.json");
     CHECK(byarray.penalty == byname.penalty);
     REQUIRE(byarray.has_refinement);
     RefinementOptions ro;
@@ -134,18 +135,20 @@ TEST_CASE("penalty-weights file: read, validate") {
     CHECK(ro.surface_weight == 1);
     CHECK(ro.symmetry_weight == 4);
 
-    for (const char* bad : {"[1,2,3,4,5,6,7,8]", "[1,2,3,4,5,6,7,8,9,10]", "[1,2,3,4,\"x\",6,7,8,9]",
-                            "[1,2,3,4,-5,6,7,8,9]", "[0,0,0,0,0,0,0,0,0]", "{\"short_bones\": 1}", "\"nine\"",
-                            "{\"short_bones\": 1, \"wrong_direction\": 2, \"length_asymmetry\": 3, \"vertex_sharing\": 4, "
-                            "\"feet\": 5, \"zero_length\": 6, \"wrong_direction_unreduced\": 7, \"extremity\": 8, "
-                            "\"short_distance\": 9, \"tenth\": 1}"}) {
+    for (const char* bad :
+         {"[1,2,3,4,5,6,7,8]", "[1,2,3,4,5,6,7,8,9,10]", "[1,2,3,4,\"x\",6,7,8,9]", "[1,2,3,4,-5,6,7,8,9]",
+          "[0,0,0,0,0,0,0,0,0]", "{\"short_bones\": 1}", "\"nine\"",
+          "{\"short_bones\": 1, \"wrong_direction\": 2, \"length_asymmetry\": 3, \"vertex_sharing\": 4, "
+          "\"feet\": 5, \"zero_length\": 6, \"wrong_direction_unreduced\": 7, \"extremity\": 8, "
+          "\"short_distance\": 9, \"tenth\": 1}"}) {
         INFO(bad);
         CHECK_THROWS_AS(parse_penalty_weights(weights_json(bad), "bad.json"), InputError);
     }
     CHECK_THROWS_AS(parse_penalty_weights("{\"weights\": [1,2,3", "bad.json"), InputError);
     CHECK_THROWS_AS(parse_penalty_weights("{\"w\": [1,2,3,4,5,6,7,8,9]}", "bad.json"), InputError);
-    CHECK_THROWS_AS(parse_penalty_weights(R"({"weights": [1,2,3,4,5,6,7,8,9], "refinement": {"surface": 1}})", "bad.json"),
-                    InputError);
+    CHECK_THROWS_AS(
+        parse_penalty_weights(R"({"weights": [1,2,3,4,5,6,7,8,9], "refinement": {"surface": 1}})", "bad.json"),
+        InputError);
     CHECK_THROWS_AS(load_penalty_weights(out("learn_no_such_file.json")), InputError);
 
     // What learn writes reads back.
@@ -165,12 +168,15 @@ TEST_CASE("bad penalty-weights files through the CLI exit 2 before any work") {
     write(word, weights_json("[0.27, 0.23, 0.07, 0.46, 0.14, 0.12, \"heavy\", 0.05, 0.33]"));
     for (const std::string& f : {eight, word, out("learn_weights_missing.json")}) {
         INFO(f);
-        auto r = run_cli("embed " + quote(mesh) + " -o " + quote(out("learn_bad.joints.json")) + " --penalty-weights " + quote(f), 60);
+        auto r = run_cli("embed " + quote(mesh) + " -o " + quote(out("learn_bad.joints.json")) + " --penalty-weights " +
+                             quote(f),
+                         60);
         CHECK(r.exit_code == 2);
         CHECK(r.err.find(f) != std::string::npos);
         r = run_cli("rig " + quote(mesh) + " -o " + quote(out("learn_bad.glb")) + " --penalty-weights " + quote(f), 60);
         CHECK(r.exit_code == 2);
-        r = run_cli("batch " + quote(mesh) + " -o " + quote(out("learn_bad_batch")) + " --penalty-weights " + quote(f), 60);
+        r = run_cli("batch " + quote(mesh) + " -o " + quote(out("learn_bad_batch")) + " --penalty-weights " + quote(f),
+                    60);
         CHECK(r.exit_code == 2);
     }
     // learn: an example without its reference rig.
@@ -224,8 +230,10 @@ TEST_CASE("learn and --penalty-weights through the CLI") {
     write(same, weights_json("[0.27, 0.23, 0.07, 0.46, 0.14, 0.12, 0.72, 0.05, 0.33]"));
     write(other, weights_json("[0.5, 0.1, 0.2, 0.9, 0.3, 0.05, 0.4, 0.6, 0.1]"));
     auto plain = run_cli("embed " + quote(mesh) + " -o " + quote(out("learn_plain.joints.json")) + " --json");
-    auto with = run_cli("embed " + quote(mesh) + " -o " + quote(out("learn_same.joints.json")) + " --json --penalty-weights " + quote(same));
-    auto changed = run_cli("embed " + quote(mesh) + " -o " + quote(out("learn_other.joints.json")) + " --json --penalty-weights " + quote(other));
+    auto with = run_cli("embed " + quote(mesh) + " -o " + quote(out("learn_same.joints.json")) +
+                        " --json --penalty-weights " + quote(same));
+    auto changed = run_cli("embed " + quote(mesh) + " -o " + quote(out("learn_other.joints.json")) +
+                           " --json --penalty-weights " + quote(other));
     REQUIRE(plain.exit_code == 0);
     REQUIRE(with.exit_code == 0);
     REQUIRE(changed.exit_code == 0);

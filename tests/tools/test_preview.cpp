@@ -5,9 +5,9 @@
 #include "test_util.h"
 
 #include "autorig/core/errors.h"
+#include "autorig/embed/templates.h"
 #include "autorig/io/gltf_export.h"
 #include "autorig/tools/preview.h"
-#include "autorig/embed/templates.h"
 
 #include <catch2/catch.hpp>
 
@@ -35,7 +35,9 @@ using autorig_test::character_rig;
 
 namespace {
 
-Rig rig_of(const std::string& name) { return character_rig(autorig::test::shared_data_dir(), name, /*template_names=*/true); }
+Rig rig_of(const std::string& name) {
+    return character_rig(autorig::test::shared_data_dir(), name, /*template_names=*/true);
+}
 
 bool grey(const Image& img, std::size_t pixel) {
     const std::uint8_t* p = &img.rgba[pixel * 4];

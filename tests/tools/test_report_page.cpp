@@ -4,9 +4,9 @@
 #include "character_rig.h"
 #include "test_util.h"
 
-#include "autorig/tools/batch_report_html.h"
 #include "autorig/core/file_util.h"
 #include "autorig/io/gltf_export.h"
+#include "autorig/tools/batch_report_html.h"
 
 #include <catch2/catch.hpp>
 
@@ -62,7 +62,8 @@ BatchResult ok_result(const std::string& name, const std::string& output, std::s
 // output exists, one "ok" whose output went missing.
 std::vector<BatchResult> sample_results() {
     std::vector<BatchResult> results;
-    const std::vector<std::pair<std::string, std::size_t>> chars{{"cesiumman", 3273}, {"fox", 1728}, {"riggedfigure", 370}};
+    const std::vector<std::pair<std::string, std::size_t>> chars{
+        {"cesiumman", 3273}, {"fox", 1728}, {"riggedfigure", 370}};
     for (const auto& [name, verts] : chars) {
         const std::string glb = autorig::test::out("report_" + name + ".glb");
         save_gltf(glb, autorig_test::character_rig(autorig::test::shared_data_dir(), name));
@@ -135,7 +136,8 @@ TEST_CASE("report page loads in headless chromium without console errors", "[rep
     const std::string base = "timeout 90 " + browser +
                              " --headless --no-sandbox --disable-gpu --disable-background-networking"
                              " --disable-component-update --disable-sync --no-first-run --disable-dev-shm-usage"
-                             " --user-data-dir=" + autorig::test::quote(profile) + " ";
+                             " --user-data-dir=" +
+                             autorig::test::quote(profile) + " ";
     const std::string url = "file://" + fs::absolute(page).string();
 
     // DOM after the scripts ran (and after load, so images have decoded).
@@ -144,16 +146,16 @@ TEST_CASE("report page loads in headless chromium without console errors", "[rep
                autorig::test::quote(url) + " >" + autorig::test::quote(dom) + " 2>" + autorig::test::quote(log)) == 0);
     const std::string d = slurp(dom), l = slurp(log);
     INFO(l);
-    CHECK(d.find("data-ready=\"1\"") != std::string::npos);          // the script ran to its end
-    CHECK(d.find("data-thumbs-loaded=\"4\"") != std::string::npos);  // every thumbnail decoded
+    CHECK(d.find("data-ready=\"1\"") != std::string::npos);         // the script ran to its end
+    CHECK(d.find("data-thumbs-loaded=\"4\"") != std::string::npos); // every thumbnail decoded
     CHECK(count(d, "<img class=\"thumb\"") == 4);
     CHECK(l.find("Uncaught") == std::string::npos);
     CHECK(l.find(":CONSOLE") == std::string::npos); // console.* output or errors from the page
 
     // #sort=-vertices: most vertices first (cesiumman 3273 > fox 1728 > riggedfigure 370).
     const std::string dom2 = autorig::test::out("report_page.sorted.html");
-    REQUIRE(sh(base + "--dump-dom " + autorig::test::quote(url + "#sort=-vertices") + " >" + autorig::test::quote(dom2) +
-               " 2>/dev/null") == 0);
+    REQUIRE(sh(base + "--dump-dom " + autorig::test::quote(url + "#sort=-vertices") + " >" +
+               autorig::test::quote(dom2) + " 2>/dev/null") == 0);
     const std::string s = slurp(dom2);
     const std::size_t c = s.find("in/cesiumman.obj"), f = s.find("in/fox.obj"), r = s.find("in/riggedfigure.obj"),
                       b = s.find("in/broken.obj");

@@ -13,8 +13,8 @@ namespace autorig {
 ///               (0.5, 0.5, 0.5) and its largest side is 1.
 struct Frame {
     Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity(); ///< input -> canonical, det +1
-    Vec3 center{0, 0, 0};  ///< canonical bounding-box centre
-    double scale = 1.0;    ///< 1 / largest canonical bounding-box side
+    Vec3 center{0, 0, 0};                                   ///< canonical bounding-box centre
+    double scale = 1.0;                                     ///< 1 / largest canonical bounding-box side
     Axis up = Axis::PosY;
     Axis forward = Axis::PosZ;
 

@@ -7,10 +7,10 @@
 namespace autorig {
 
 struct Rig {
-    Mesh mesh;          ///< the user's mesh, vertex order kept, input units and frame
-    Frame frame;        ///< input -> canonical (+Y up, +Z forward); exporters write canonical space
-    Skeleton skeleton;  ///< joints in the input's units and frame (space == SkeletonSpace::Mesh)
-    Weights weights;    ///< W  #mesh.V by #skeleton.joints
+    Mesh mesh;                        ///< the user's mesh, vertex order kept, input units and frame
+    Frame frame;                      ///< input -> canonical (+Y up, +Z forward); exporters write canonical space
+    Skeleton skeleton;                ///< joints in the input's units and frame (space == SkeletonSpace::Mesh)
+    Weights weights;                  ///< W  #mesh.V by #skeleton.joints
     std::vector<AnimationClip> clips; ///< local joint transforms in canonical space
     /// #mesh.V, 1 for the vertices of pieces set aside as the ground (ground.h), or empty.
     /// Faces whose three vertices are ground are written to an unskinned "ground" node,

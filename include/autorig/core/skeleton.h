@@ -14,7 +14,7 @@ struct JointSpec {
     Vec3 position{0, 0, 0};
     bool foot = false;
     bool fat = false;
-    int tip = -1;          ///< 1 / 0, or -1: a joint without children is a tip
+    int tip = -1; ///< 1 / 0, or -1: a joint without children is a tip
 };
 
 /// Resolves names into a Skeleton with joints parents first. Joints keep their given

@@ -34,7 +34,7 @@ struct Mesh {
     TexCoords UV;                  ///< UV #V by 2 texture coordinates, or 0 rows
     Eigen::VectorXi face_material; ///< #F material index per face into `materials`, or size 0
     std::vector<Material> materials;
-    std::string source;            ///< path the mesh was read from, for messages
+    std::string source; ///< path the mesh was read from, for messages
 };
 
 /// Signed coordinate axes, for `--up` and `--forward`.
@@ -51,12 +51,12 @@ std::string to_string(Axis a);
 /// the root at index 0 with parent -1.
 struct Joint {
     std::string name;
-    int parent = -1;       ///< index of the parent joint, -1 for the root
+    int parent = -1; ///< index of the parent joint, -1 for the root
     Vec3 position{0, 0, 0};
-    int symmetric = -1;    ///< index of the mirror-image joint (left/right), -1 if none
-    bool foot = false;     ///< should touch the ground (lowest part of the character)
-    bool fat = false;      ///< sits in a thick part of the body (large medial sphere)
-    bool tip = false;      ///< end of a chain: owns no skin weights
+    int symmetric = -1; ///< index of the mirror-image joint (left/right), -1 if none
+    bool foot = false;  ///< should touch the ground (lowest part of the character)
+    bool fat = false;   ///< sits in a thick part of the body (large medial sphere)
+    bool tip = false;   ///< end of a chain: owns no skin weights
 };
 
 enum class SkeletonSpace {
@@ -83,9 +83,9 @@ using Weights = Eigen::SparseMatrix<double, Eigen::RowMajor>;
 /// output space (input units, +Y up, +Z forward), relative to the parent joint.
 struct AnimationClip {
     std::string name;
-    std::vector<double> times;                            ///< #frames seconds, strictly increasing
+    std::vector<double> times;                              ///< #frames seconds, strictly increasing
     std::vector<std::vector<Eigen::Quaterniond>> rotations; ///< [frame][joint] local rotation
-    std::vector<std::vector<Vec3>> translations;          ///< [frame][joint] local translation
+    std::vector<std::vector<Vec3>> translations;            ///< [frame][joint] local translation
 };
 
 } // namespace autorig

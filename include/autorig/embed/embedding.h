@@ -2,9 +2,9 @@
 // Stage 2: discrete embedding of a skeleton template into the sphere graph (A* over
 // partial embeddings of the reduced skeleton, as in Pinocchio), then the removed
 // joints put back along the graph paths.
-#include "autorig/field/discretize.h"
 #include "autorig/core/progress.h"
 #include "autorig/core/types.h"
+#include "autorig/field/discretize.h"
 
 #include <array>
 #include <map>
@@ -16,15 +16,15 @@ namespace autorig {
 
 /// The nine terms of the discrete penalty, in this order (Pinocchio's).
 enum PenaltyTerm {
-    kShortBones = 0,             ///< graph path much shorter than the template chain
-    kWrongDirection,             ///< reduced bone (and siblings) pointing away from the template's
-    kLengthAsymmetry,            ///< a bone and its mirror with different lengths
-    kVertexSharing,              ///< bone chains running through the same spheres
-    kFeet,                       ///< feet above the bottom of the character
-    kZeroLength,                 ///< reduced bone on a single sphere
-    kWrongDirectionUnreduced,    ///< bones of the full skeleton pointing the wrong way
-    kExtremity,                  ///< chain ends that are not at an extremity of the graph
-    kShortDistance,              ///< joints close in the graph but far apart along the skeleton
+    kShortBones = 0,          ///< graph path much shorter than the template chain
+    kWrongDirection,          ///< reduced bone (and siblings) pointing away from the template's
+    kLengthAsymmetry,         ///< a bone and its mirror with different lengths
+    kVertexSharing,           ///< bone chains running through the same spheres
+    kFeet,                    ///< feet above the bottom of the character
+    kZeroLength,              ///< reduced bone on a single sphere
+    kWrongDirectionUnreduced, ///< bones of the full skeleton pointing the wrong way
+    kExtremity,               ///< chain ends that are not at an extremity of the graph
+    kShortDistance,           ///< joints close in the graph but far apart along the skeleton
     kPenaltyTermCount
 };
 using PenaltyVector = std::array<double, kPenaltyTermCount>;
@@ -68,26 +68,26 @@ struct EmbeddingOptions {
 /// One bone per chain: the joints that are not in the middle of a chain (root, chain
 /// ends, branch points), plus pinned joints.
 struct ReducedSkeleton {
-    std::vector<int> joint;             ///< #R full-skeleton index of each reduced joint (0 = root)
-    std::vector<int> parent;            ///< #R reduced parent, -1 for the root; parents first
-    std::vector<int> symmetric;         ///< #R reduced mirror joint or -1
+    std::vector<int> joint;              ///< #R full-skeleton index of each reduced joint (0 = root)
+    std::vector<int> parent;             ///< #R reduced parent, -1 for the root; parents first
+    std::vector<int> symmetric;          ///< #R reduced mirror joint or -1
     std::vector<std::vector<int>> chain; ///< #R full joints from the parent (excluded) down to this one
-    std::vector<int> reduced_of;        ///< #J reduced index of each full joint, or -1
-    std::vector<bool> leaf;             ///< #R no reduced children
+    std::vector<int> reduced_of;         ///< #J reduced index of each full joint, or -1
+    std::vector<bool> leaf;              ///< #R no reduced children
 };
 
 /// keep: extra full-joint indices to keep (pins). Precondition: validate_skeleton passes.
 ReducedSkeleton reduce_skeleton(const Skeleton& skeleton, const std::vector<int>& keep = {});
 
 struct Embedding {
-    Points joints;                   ///< #J by 3 joint positions in the unit box (skeleton order)
-    Points template_positions;       ///< #J by 3 template scaled to the character (unit-box lengths)
-    std::vector<bool> pinned;        ///< #J joint fixed by a pin
+    Points joints;             ///< #J by 3 joint positions in the unit box (skeleton order)
+    Points template_positions; ///< #J by 3 template scaled to the character (unit-box lengths)
+    std::vector<bool> pinned;  ///< #J joint fixed by a pin
     ReducedSkeleton reduced;
-    std::vector<int> spheres;        ///< #R graph sphere of each reduced joint
-    PenaltyVector terms{};           ///< unweighted penalty terms of the solution
-    double penalty = 0.0;            ///< weighted sum
-    std::size_t expansions = 0;      ///< A* nodes expanded (every search together)
+    std::vector<int> spheres;   ///< #R graph sphere of each reduced joint
+    PenaltyVector terms{};      ///< unweighted penalty terms of the solution
+    double penalty = 0.0;       ///< weighted sum
+    std::size_t expansions = 0; ///< A* nodes expanded (every search together)
     /// 1: optimal; w > 1: the optimal search ran out of budget and the weighted search
     /// found this one, within w times the optimal penalty; 0: the weighted searches ran
     /// out too and the best partial embedding was completed greedily.

@@ -19,7 +19,7 @@
 namespace autorig {
 
 struct LimbRootOptions {
-    double step = 0.0025;     ///< sampling step along the limb, slab width, bridged gap (unit box)
+    double step = 0.0025; ///< sampling step along the limb, slab width, bridged gap (unit box)
     /// The body starts where the surface from the limb's axis towards it reaches this many
     /// times as far as the limb's own half-thickness (measured away from the body) ...
     double depth_ratio = 3.0;
@@ -34,9 +34,9 @@ struct LimbRootOptions {
 };
 
 struct LimbRoot {
-    int joint = -1;                ///< full-skeleton joint index (an upper arm or leg)
-    Vec3 position{0, 0, 0};        ///< unit box, on the path through the chain to the parent
-    bool leg = false;              ///< a leg's root (the crotch), else an arm's
+    int joint = -1;         ///< full-skeleton joint index (an upper arm or leg)
+    Vec3 position{0, 0, 0}; ///< unit box, on the path through the chain to the parent
+    bool leg = false;       ///< a leg's root (the crotch), else an arm's
 };
 
 /// Limb roots: joints whose parent is a fat branching joint (three or more children), that
@@ -54,15 +54,14 @@ struct LimbRoot {
 /// max(depth_ratio r, r + min_gain), the body starts. An arm's root is pivot_offset r back
 /// out along the path, and for an arm that hangs more than 45 degrees below horizontal (its
 /// path over 10-50 % of the way) at least r across the arm under the top of the surface
-/// above it (the shoulder's; the armpit of a lowered arm is far below it); a leg's is there, moved to the middle of the surface's chord along z
-/// (front to back) through it. Surface only, so open, hollow and many-piece meshes work. Roots within min_fraction (legs: min_fraction_leg) of the path from its
-/// start, or with no body found, are left out.
-/// V  #V by 3 unit-box positions (+Y up, facing +Z, the character's left at +X), F  #F by 3;
-/// templ: the skeleton in template space (for directions); joints  #J by 3 unit-box
-/// positions (an embedding's). Deterministic; O(#F) per limb plus the slab's triangles
-/// per step.
-std::vector<LimbRoot> find_limb_roots(const Points& V, const Triangles& F, const Skeleton& templ,
-                                      const Points& joints, const LimbRootOptions& options = {});
+/// above it (the shoulder's; the armpit of a lowered arm is far below it); a leg's is there, moved to the middle of the
+/// surface's chord along z (front to back) through it. Surface only, so open, hollow and many-piece meshes work. Roots
+/// within min_fraction (legs: min_fraction_leg) of the path from its start, or with no body found, are left out. V  #V
+/// by 3 unit-box positions (+Y up, facing +Z, the character's left at +X), F  #F by 3; templ: the skeleton in template
+/// space (for directions); joints  #J by 3 unit-box positions (an embedding's). Deterministic; O(#F) per limb plus the
+/// slab's triangles per step.
+std::vector<LimbRoot> find_limb_roots(const Points& V, const Triangles& F, const Skeleton& templ, const Points& joints,
+                                      const LimbRootOptions& options = {});
 
 struct WristOptions {
     double step = 0.0025;       ///< sampling step along the forearm, slab width, bridged gap (unit box)
@@ -97,15 +96,14 @@ struct ShapeJoint {
 /// V  #V by 3 unit-box positions (+Y up), F  #F by 3; templ: the skeleton; joints  #J by 3
 /// unit-box positions (a refined embedding). Deterministic; O(#V + #F) per arm plus the
 /// slab's triangles per step.
-std::vector<ShapeJoint> find_wrists(const Points& V, const Triangles& F, const Skeleton& templ,
-                                    const Points& joints, const std::vector<LimbRoot>& roots,
-                                    const WristOptions& options = {});
+std::vector<ShapeJoint> find_wrists(const Points& V, const Triangles& F, const Skeleton& templ, const Points& joints,
+                                    const std::vector<LimbRoot>& roots, const WristOptions& options = {});
 
 struct LoopOptions {
-    double from = 0.3;    ///< the loop is sought from here ...
-    double to = 0.7;      ///< ... to here along root -> end (around the template's share)
-    double cap = 0.5;     ///< vertices farther from the axis are not the limb's (fraction of root -> end)
-    int min_vertices = 3; ///< a loop has at least this many distinct positions around the limb ...
+    double from = 0.3;     ///< the loop is sought from here ...
+    double to = 0.7;       ///< ... to here along root -> end (around the template's share)
+    double cap = 0.5;      ///< vertices farther from the axis are not the limb's (fraction of root -> end)
+    int min_vertices = 3;  ///< a loop has at least this many distinct positions around the limb ...
     int max_vertices = 64; ///< ... and a window with more is a dense limb's
 };
 
@@ -138,10 +136,10 @@ std::vector<ShapeJoint> find_limb_loops(const Points& V, const Triangles& F, con
                                         const std::vector<ShapeJoint>& ends, const LoopOptions& options = {});
 
 struct KneeOptions {
-    double step = 0.0025;    ///< sampling step along the leg, slab width, bridged gap (unit box)
-    double from = 0.15;      ///< the centre line is taken from here ...
-    double to = 0.9;         ///< ... to here along hip -> ankle (the crotch and the foot left out)
-    double min_bend = 10.0;  ///< degrees: straighter legs are left to the template
+    double step = 0.0025;      ///< sampling step along the leg, slab width, bridged gap (unit box)
+    double from = 0.15;        ///< the centre line is taken from here ...
+    double to = 0.9;           ///< ... to here along hip -> ankle (the crotch and the foot left out)
+    double min_bend = 10.0;    ///< degrees: straighter legs are left to the template
     double max_residual = 0.3; ///< the two-segment fit's RMS over the straight line's, at most
 };
 
@@ -155,9 +153,8 @@ struct KneeOptions {
 /// bent; a straight or lumpy leg, an armoured one, is left out).
 /// V  #V by 3 unit-box positions, F  #F by 3; templ: the skeleton; joints  #J by 3
 /// unit-box positions. Deterministic; O(#F) per leg plus the slab's triangles per step.
-std::vector<ShapeJoint> find_knees(const Points& V, const Triangles& F, const Skeleton& templ,
-                                   const Points& joints, const std::vector<LimbRoot>& roots,
-                                   const KneeOptions& options = {});
+std::vector<ShapeJoint> find_knees(const Points& V, const Triangles& F, const Skeleton& templ, const Points& joints,
+                                   const std::vector<LimbRoot>& roots, const KneeOptions& options = {});
 
 struct HeadOptions {
     double step = 0.0025;       ///< sampling step up the neck, slab thickness, bridged gap (unit box)
@@ -185,7 +182,7 @@ struct HeadOptions {
 /// V  #V by 3 unit-box positions (+Y up), F  #F by 3; templ: the skeleton; joints  #J by 3
 /// unit-box positions (a refined embedding). Deterministic; O(#V + #F) per head plus the
 /// slab's triangles per step.
-std::vector<ShapeJoint> find_heads(const Points& V, const Triangles& F, const Skeleton& templ,
-                                   const Points& joints, const HeadOptions& options = {});
+std::vector<ShapeJoint> find_heads(const Points& V, const Triangles& F, const Skeleton& templ, const Points& joints,
+                                   const HeadOptions& options = {});
 
 } // namespace autorig

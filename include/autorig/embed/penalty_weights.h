@@ -11,7 +11,7 @@ namespace autorig {
 /// Weights read from a penalty-weights file (`--penalty-weights FILE`).
 struct PenaltyWeights {
     PenaltyVector penalty = EmbeddingOptions{}.weights; ///< the nine discrete-penalty weights
-    bool has_refinement = false; ///< the file also sets the four refinement weights
+    bool has_refinement = false;                        ///< the file also sets the four refinement weights
     double surface = RefinementOptions{}.surface_weight;
     double length = RefinementOptions{}.length_weight;
     double angle = RefinementOptions{}.angle_weight;

@@ -1,21 +1,21 @@
 #pragma once
 // Stage 3: continuous refinement of the embedded joints by gradient descent on
 // Pinocchio's four-term penalty.
-#include "autorig/field/discretize.h"
-#include "autorig/embed/embedding.h"
 #include "autorig/core/progress.h"
 #include "autorig/core/types.h"
+#include "autorig/embed/embedding.h"
+#include "autorig/field/discretize.h"
 
 namespace autorig {
 
 struct RefinementOptions {
-    int iterations = 10;             ///< outer rounds (one global step, then one per bone)
+    int iterations = 10; ///< outer rounds (one global step, then one per bone)
     /// Bones near the surface, off the medial surface. Tuned by leave-one-out over the
     /// quality suite's characters (docs/learning.md); a stronger pull drags joints to side sheets.
     double surface_weight = 3000.0;
-    double length_weight = 0.25;     ///< bones shorter than the template's
-    double angle_weight = 2.0;       ///< bones turned away from the template's direction
-    double symmetry_weight = 1.0;    ///< mirror bones of different lengths
+    double length_weight = 0.25;  ///< bones shorter than the template's
+    double angle_weight = 2.0;    ///< bones turned away from the template's direction
+    double symmetry_weight = 1.0; ///< mirror bones of different lengths
     /// Mirror-image joints (left/right) also pulled towards mirrored positions across
     /// the plane x = hips.x, with this weight per squared unit-box distance.
     double mirror_weight = 50.0;
@@ -42,7 +42,7 @@ Points refine_embedding(const Discretization& discretization, const Skeleton& sk
                         const RefinementOptions& options = {}, const Progress* progress = nullptr);
 
 /// The penalty of a configuration (same terms as refine_joints).
-RefinementTerms refinement_terms(const Discretization& discretization, const Skeleton& skeleton,
-                                 const Points& joints, const Points& templ, const RefinementOptions& options = {});
+RefinementTerms refinement_terms(const Discretization& discretization, const Skeleton& skeleton, const Points& joints,
+                                 const Points& templ, const RefinementOptions& options = {});
 
 } // namespace autorig

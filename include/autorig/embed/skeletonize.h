@@ -3,12 +3,12 @@
 // medial spheres and their graph, simplified by a radius-aware Douglas-Peucker as in
 // RigMesh (Borosan et al. 2012), for shapes no template fits. Also re-rigging after an
 // edit: joints whose surroundings did not change keep their old positions and names.
-#include "autorig/field/discretize.h"
-#include "autorig/prep/normalize.h"
 #include "autorig/core/progress.h"
-#include "autorig/prep/repair.h"
 #include "autorig/core/rig.h"
 #include "autorig/core/types.h"
+#include "autorig/field/discretize.h"
+#include "autorig/prep/normalize.h"
+#include "autorig/prep/repair.h"
 
 #include <string>
 #include <vector>
@@ -41,13 +41,13 @@ struct SkeletonizeOptions {
 };
 
 struct SkeletonizeReport {
-    std::size_t spheres = 0;    ///< spheres of the main component used
-    std::size_t spurs = 0;      ///< end branches left out as spurs
-    std::size_t junctions = 0;  ///< joints with two or more children (the root included)
+    std::size_t spheres = 0;   ///< spheres of the main component used
+    std::size_t spurs = 0;     ///< end branches left out as spurs
+    std::size_t junctions = 0; ///< joints with two or more children (the root included)
     std::size_t tips = 0;
-    std::size_t merged = 0;     ///< joints removed by min_bone
-    std::size_t dropped = 0;    ///< joints removed by max_joints
-    int root_sphere = -1;       ///< sphere the geodesic distances are measured from
+    std::size_t merged = 0;  ///< joints removed by min_bone
+    std::size_t dropped = 0; ///< joints removed by max_joints
+    int root_sphere = -1;    ///< sphere the geodesic distances are measured from
 };
 
 /// Curve skeleton of the main graph component (component 0) of `disc`, in the unit box
@@ -84,8 +84,8 @@ struct ReuseOptions {
 };
 
 struct ReuseReport {
-    std::size_t kept = 0;       ///< joints with their old position and name
-    std::size_t recomputed = 0; ///< joints placed afresh
+    std::size_t kept = 0;          ///< joints with their old position and name
+    std::size_t recomputed = 0;    ///< joints placed afresh
     std::size_t unchanged_old = 0; ///< old joints whose surroundings did not change
     std::vector<std::string> kept_names, new_names;
 };

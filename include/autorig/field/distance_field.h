@@ -15,9 +15,9 @@ struct DistanceFieldOptions {
     /// than the half-diagonal) is not refined: the field is accurate inside and near the
     /// surface, and only correctly signed (positive) farther out.
     double tolerance = 0.003;
-    int max_depth = 7;  ///< finest cells are 2^-max_depth of the root; 1..10
-    int min_depth = 3;  ///< cells always split down to this depth, so thin parts are not missed
-    int threads = 0;    ///< 0 = all cores; the result does not depend on it
+    int max_depth = 7; ///< finest cells are 2^-max_depth of the root; 1..10
+    int min_depth = 3; ///< cells always split down to this depth, so thin parts are not missed
+    int threads = 0;   ///< 0 = all cores; the result does not depend on it
 };
 
 /// Octree of corner distances. Distances are signed: negative inside the mesh.
@@ -28,7 +28,7 @@ public:
     struct Cell {
         Eigen::AlignedBox3d box;
         int depth = 0;
-        int first_child = -1;   ///< index of the first of 8 children, -1 for a leaf
+        int first_child = -1;         ///< index of the first of 8 children, -1 for a leaf
         std::array<double, 8> corner; ///< signed distance at the 8 corners, corner k = (k&1, k>>1&1, k>>2&1)
         std::array<int, 8> point;     ///< lattice point of each corner (index into closest_points())
     };
@@ -61,8 +61,7 @@ private:
 
 /// V  #V by 3 positions in the unit box, F  #F by 3. Precondition: #F > 0.
 /// Throws InputError for options out of range.
-DistanceField build_distance_field(const Points& V, const Triangles& F,
-                                   const DistanceFieldOptions& options = {},
+DistanceField build_distance_field(const Points& V, const Triangles& F, const DistanceFieldOptions& options = {},
                                    const Progress* progress = nullptr);
 
 /// Steps p into the mesh along the field's gradient, p -= (d + margin) g/|g|, while
@@ -75,7 +74,6 @@ class WindingNumber;
 /// The same from acceleration structures built once over the same mesh (the rest of
 /// the discretization reuses them). Precondition: !bvh.empty() and !winding.empty().
 DistanceField build_distance_field(const TriangleBVH& bvh, const WindingNumber& winding,
-                                   const DistanceFieldOptions& options = {},
-                                   const Progress* progress = nullptr);
+                                   const DistanceFieldOptions& options = {}, const Progress* progress = nullptr);
 
 } // namespace autorig

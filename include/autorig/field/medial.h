@@ -1,9 +1,9 @@
 #pragma once
 // Stage 1b: samples of the medial surface (the centres of maximal inscribed balls),
 // found on the finest cells of the distance field as in Pinocchio.
-#include "autorig/field/distance_field.h"
 #include "autorig/core/progress.h"
 #include "autorig/core/types.h"
+#include "autorig/field/distance_field.h"
 
 namespace autorig {
 

@@ -1,8 +1,8 @@
 #pragma once
 // Stage 1c/1d output: packed medial spheres and the graph of overlapping ones.
-#include "autorig/field/medial.h"
 #include "autorig/core/progress.h"
 #include "autorig/core/types.h"
+#include "autorig/field/medial.h"
 #include <vector>
 
 namespace autorig {
@@ -10,13 +10,13 @@ namespace autorig {
 /// Spheres inside the mesh, in the unit box, and which of them overlap with the
 /// connecting segment inside. This is what the discrete embedding searches.
 struct SphereGraph {
-    Points centers;               ///< C  #S by 3 sphere centres (unit box), decreasing radius
-    Eigen::VectorXd radii;        ///< R  #S distance of each centre to the surface
+    Points centers;                          ///< C  #S by 3 sphere centres (unit box), decreasing radius
+    Eigen::VectorXd radii;                   ///< R  #S distance of each centre to the surface
     std::vector<std::vector<int>> adjacency; ///< #S sorted neighbour lists
-    Eigen::MatrixXd path;         ///< D  #S by #S shortest-path lengths along edges; +inf if disconnected
-    std::vector<int> component;   ///< #S connected component of each sphere, 0 = the largest
-    std::size_t bridges = 0;      ///< edges joining pieces across small gaps (SphereGraphOptions::bridge_gap)
-    std::size_t links = 0;        ///< edges joining detached large pieces to the body (SphereGraphOptions::detached_volume)
+    Eigen::MatrixXd path;                    ///< D  #S by #S shortest-path lengths along edges; +inf if disconnected
+    std::vector<int> component;              ///< #S connected component of each sphere, 0 = the largest
+    std::size_t bridges = 0; ///< edges joining pieces across small gaps (SphereGraphOptions::bridge_gap)
+    std::size_t links = 0;   ///< edges joining detached large pieces to the body (SphereGraphOptions::detached_volume)
 };
 
 class TriangleBVH;

@@ -8,10 +8,10 @@
 namespace autorig {
 
 struct AnimatedMesh {
-    Mesh rest;                         ///< rest pose (UVs/materials kept when the file has them)
-    std::vector<Points> frames;        ///< #frames poses, each #rest.V by 3, rest's vertex order
-    std::vector<std::string> sources;  ///< #frames where each frame came from, for messages
-    std::vector<double> times;         ///< #frames seconds when the input had them (glTF), else empty
+    Mesh rest;                        ///< rest pose (UVs/materials kept when the file has them)
+    std::vector<Points> frames;       ///< #frames poses, each #rest.V by 3, rest's vertex order
+    std::vector<std::string> sources; ///< #frames where each frame came from, for messages
+    std::vector<double> times;        ///< #frames seconds when the input had them (glTF), else empty
 };
 
 /// Files matching a shell pattern (e.g. "DIR/*.obj"), in natural order ("f2" < "f10").

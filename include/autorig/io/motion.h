@@ -9,20 +9,20 @@ namespace autorig {
 /// One joint of a motion's own skeleton.
 struct MotionJoint {
     std::string name;
-    int parent = -1;                ///< parents first; -1 for the root
-    Vec3 offset{0, 0, 0};           ///< rest-pose translation from the parent (root: rest position)
+    int parent = -1;      ///< parents first; -1 for the root
+    Vec3 offset{0, 0, 0}; ///< rest-pose translation from the parent (root: rest position)
     Eigen::Quaterniond rest_rotation = Eigen::Quaterniond::Identity(); ///< rest-pose local rotation
-    bool end_site = false;          ///< a chain end with no channels (BVH "End Site")
+    bool end_site = false; ///< a chain end with no channels (BVH "End Site")
 };
 
 /// A captured motion on its own skeleton, in the capture's units, Y up.
 /// Local transforms are x -> R x + t relative to the parent joint.
 struct MotionClip {
-    std::string name;                ///< file stem
-    std::string source;              ///< path, for messages
-    std::string format;              ///< "bvh" or "pinocchio"
-    std::vector<MotionJoint> joints; ///< parents first
-    double frame_time = 1.0 / 30.0;  ///< seconds per frame, > 0
+    std::string name;                                       ///< file stem
+    std::string source;                                     ///< path, for messages
+    std::string format;                                     ///< "bvh" or "pinocchio"
+    std::vector<MotionJoint> joints;                        ///< parents first
+    double frame_time = 1.0 / 30.0;                         ///< seconds per frame, > 0
     std::vector<std::vector<Eigen::Quaterniond>> rotations; ///< [frame][joint] local rotation
     std::vector<std::vector<Vec3>> translations;            ///< [frame][joint] local translation
 

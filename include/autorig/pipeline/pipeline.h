@@ -43,13 +43,12 @@ struct RigStats {
 /// moved template, so its template_positions and penalty are that template's, and the
 /// roots and hips count as pinned).
 Points embed_and_refine(const Points& U, const Triangles& F, const Discretization& disc, const Skeleton& templ,
-                        const Eigen::AlignedBox3d& bounds, const EmbeddingOptions& eopt,
-                        const RefinementOptions& ropt, Embedding* embedding, const Progress* progress = nullptr,
-                        StageTimes* times = nullptr);
+                        const Eigen::AlignedBox3d& bounds, const EmbeddingOptions& eopt, const RefinementOptions& ropt,
+                        Embedding* embedding, const Progress* progress = nullptr, StageTimes* times = nullptr);
 
 struct EmbedResult {
-    Skeleton skeleton;        ///< space == SkeletonSpace::Mesh
-    Embedding embedding;      ///< unit-box joints before refinement, penalty terms
+    Skeleton skeleton;   ///< space == SkeletonSpace::Mesh
+    Embedding embedding; ///< unit-box joints before refinement, penalty terms
     DiscretizeReport discretization;
 };
 

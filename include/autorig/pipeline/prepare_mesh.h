@@ -22,9 +22,9 @@ struct PrepareOptions {
 
 /// A mesh ready for the stages: as loaded, repaired without its ground, and its frame.
 struct PreparedMesh {
-    Mesh mesh;                     ///< as loaded (what the rig's weights refer to)
-    RepairedMesh repaired;         ///< welded and cleaned, ground pieces set aside
-    Frame frame;                   ///< input <-> unit box, with the orientation used
+    Mesh mesh;             ///< as loaded (what the rig's weights refer to)
+    RepairedMesh repaired; ///< welded and cleaned, ground pieces set aside
+    Frame frame;           ///< input <-> unit box, with the orientation used
     OrientationReport orientation;
     std::vector<std::string> warnings; ///< warned while preparing (also passed on to progress)
 };
@@ -36,8 +36,8 @@ Mesh load_input_mesh(const std::string& path, const PrepareOptions& options = {}
 /// Repair (timed "repair"), orient_mesh with options.up/forward (timed "orientation"), then
 /// normalize. Throws InputError naming mesh.source when no face survives the repair.
 /// threads: 0 = all cores; the result does not depend on it.
-PreparedMesh prepare_mesh(Mesh mesh, const PrepareOptions& options, int threads = 0,
-                          const Progress* progress = nullptr, StageTimes* times = nullptr);
+PreparedMesh prepare_mesh(Mesh mesh, const PrepareOptions& options, int threads = 0, const Progress* progress = nullptr,
+                          StageTimes* times = nullptr);
 
 /// load_input_mesh + prepare_mesh.
 PreparedMesh prepare_mesh(const std::string& path, const PrepareOptions& options = {}, int threads = 0,

@@ -28,12 +28,12 @@ struct RigOptions {
     std::string joints;             ///< joint positions file: weights only, no embedding
     std::string reuse;              ///< old rig (.glb/.gltf) to keep unchanged joints from; implies "auto"
     std::vector<Pin> pins;
-    std::string motion;             ///< BVH or Pinocchio motion file, empty for none
-    PrepareOptions prepare;         ///< up, forward (empty: detected), allow_external_uris
-    int max_influences = 4;         ///< joints per vertex (validate_rig_options: 1..8)
+    std::string motion;     ///< BVH or Pinocchio motion file, empty for none
+    PrepareOptions prepare; ///< up, forward (empty: detected), allow_external_uris
+    int max_influences = 4; ///< joints per vertex (validate_rig_options: 1..8)
     OutputFormat format = OutputFormat::Gltf;
-    std::string penalty_weights;    ///< penalty-weights file (`autorig learn`), empty = built-in weights
-    int threads = 0;                ///< 0 = all cores; outputs do not depend on it (not in the table)
+    std::string penalty_weights; ///< penalty-weights file (`autorig learn`), empty = built-in weights
+    int threads = 0;             ///< 0 = all cores; outputs do not depend on it (not in the table)
 };
 
 /// What the table says of one option besides the member it binds.
@@ -55,8 +55,8 @@ struct RigOptionInfo {
 template <class Options, class Visit>
 void for_each_rig_option(Options& o, Visit&& visit) {
     using I = RigOptionInfo;
-    visit(I{"skeleton", "--skeleton,-s", "human|quadruped|horse|centaur, a skeleton file, or auto (built from the shape)",
-            I::kPath},
+    visit(I{"skeleton", "--skeleton,-s",
+            "human|quadruped|horse|centaur, a skeleton file, or auto (built from the shape)", I::kPath},
           o.skeleton);
     visit(I{"joints", "--joints", "Joint positions (embed output or a skeleton file in mesh space): weights only",
             I::kRigOnly | I::kPath},

@@ -5,8 +5,8 @@
 // the nearest foot, so that a walk tears the floor. Set aside, it is left out of all
 // three; the weights bind it rigidly to the root joint, and the glTF writer puts its
 // faces in a node of their own outside the skin, so that it stays put (rig.h).
-#include "autorig/prep/repair.h"
 #include "autorig/core/types.h"
+#include "autorig/prep/repair.h"
 #include <vector>
 
 namespace autorig {
@@ -28,8 +28,8 @@ struct GroundOptions {
 };
 
 struct GroundPiece {
-    int component = -1;       ///< in RepairedMesh::component
-    Vec3 normal{0, 1, 0};     ///< unit, from the piece towards the rest of the mesh
+    int component = -1;   ///< in RepairedMesh::component
+    Vec3 normal{0, 1, 0}; ///< unit, from the piece towards the rest of the mesh
     std::size_t faces = 0;
 };
 

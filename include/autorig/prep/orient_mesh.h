@@ -15,9 +15,9 @@ namespace autorig {
 /// The orientation used and how it was found.
 struct OrientationReport {
     Axis up = Axis::PosY, forward = Axis::PosZ;
-    bool detected = false;   ///< found by detect_orientation (else given)
-    double confidence = 1.0; ///< of the detection
-    bool fell_back = false;  ///< detection unsure: the glTF convention (+y up, +z forward) was used
+    bool detected = false;         ///< found by detect_orientation (else given)
+    double confidence = 1.0;       ///< of the detection
+    bool fell_back = false;        ///< detection unsure: the glTF convention (+y up, +z forward) was used
     std::size_t ground_pieces = 0; ///< flat pieces under the character set aside (orient_mesh)
     std::vector<std::string> notes;
 };

@@ -18,11 +18,11 @@
 namespace autorig {
 
 struct OrientationOptions {
-    int samples = 6000;        ///< surface samples (area-weighted, fixed seed)
-    double slab = 0.04;        ///< foot slab thickness as a fraction of the extent along up
+    int samples = 6000; ///< surface samples (area-weighted, fixed seed)
+    double slab = 0.04; ///< foot slab thickness as a fraction of the extent along up
     /// Restrict the search: std::nullopt-like via `fixed_up`/`fixed_forward` flags.
     bool fixed_up = false;
-    Axis up = Axis::PosY;      ///< used when fixed_up
+    Axis up = Axis::PosY; ///< used when fixed_up
     bool fixed_forward = false;
     Axis forward = Axis::PosZ; ///< used when fixed_forward
     int threads = 0;           ///< 0 = all cores; the result does not depend on it
@@ -36,10 +36,10 @@ struct OrientationOptions {
 struct OrientationResult {
     Axis up = Axis::PosY;
     Axis forward = Axis::PosZ;
-    double symmetry_error = 0;  ///< mean mirror distance / bbox diagonal of the chosen plane
-    double up_confidence = 0;   ///< 0..1
-    double forward_confidence = 0; ///< 0..1
-    double confidence = 0;      ///< min of the three steps' confidences, 0..1
+    double symmetry_error = 0;      ///< mean mirror distance / bbox diagonal of the chosen plane
+    double up_confidence = 0;       ///< 0..1
+    double forward_confidence = 0;  ///< 0..1
+    double confidence = 0;          ///< min of the three steps' confidences, 0..1
     std::vector<std::string> notes; ///< what decided each step, for reports
     static constexpr double kConfident = 0.3;
 };

@@ -25,18 +25,18 @@ struct RepairReport {
     std::size_t nonmanifold_edges = 0;     ///< edges with three or more faces
     bool closed = false;                   ///< no boundary and no non-manifold edge
     double area = 0.0;
-    double volume = 0.0;                   ///< |signed volume|, meaningful when nearly closed
+    double volume = 0.0; ///< |signed volume|, meaningful when nearly closed
     Vec3 bbox_min{0, 0, 0}, bbox_max{0, 0, 0};
     std::vector<std::size_t> component_faces; ///< faces per component, largest first
 };
 
 struct RepairedMesh {
-    Points V;                        ///< V  #V by 3 welded positions (input frame and units)
-    Triangles F;                     ///< F  #F by 3 kept faces
-    std::vector<int> to_input;       ///< #V   the lowest input vertex welded into each vertex
-    std::vector<int> from_input;     ///< #Vin repaired vertex of each input vertex, -1 if dropped
-    std::vector<int> face_to_input;  ///< #F   input face of each kept face
-    Eigen::VectorXi component;       ///< #F   component of each face; 0 is the largest (by area)
+    Points V;                       ///< V  #V by 3 welded positions (input frame and units)
+    Triangles F;                    ///< F  #F by 3 kept faces
+    std::vector<int> to_input;      ///< #V   the lowest input vertex welded into each vertex
+    std::vector<int> from_input;    ///< #Vin repaired vertex of each input vertex, -1 if dropped
+    std::vector<int> face_to_input; ///< #F   input face of each kept face
+    Eigen::VectorXi component;      ///< #F   component of each face; 0 is the largest (by area)
     /// #Vin, or empty: 1 for input vertices of a piece set aside as ground (ground.h),
     /// which the skinning binds rigidly to the root joint.
     std::vector<char> grounded;

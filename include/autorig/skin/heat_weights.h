@@ -64,8 +64,7 @@ Weights heat_weights(const Points& V, const Triangles& F, const Skeleton& skelet
 /// W  #mesh.V by #joints (from heat_weights on mesh.V, mesh.F);
 /// V_input  #Vin by 3 the user's positions (same space as the skeleton).
 /// Returns #Vin by #joints.
-Weights weights_to_input(const Weights& W, const RepairedMesh& mesh, const Points& V_input,
-                         const Skeleton& skeleton);
+Weights weights_to_input(const Weights& W, const RepairedMesh& mesh, const Points& V_input, const Skeleton& skeleton);
 
 /// Keeps the at most k largest weights of each row (ties: lower joint index first), drops
 /// those below `prune_threshold` (never the row's largest), clamps negatives to zero and

@@ -1,8 +1,8 @@
 #pragma once
 // Motion retargeting: a captured motion (motion.h) onto a rig's skeleton (docs/motion.md).
-#include "autorig/io/motion.h"
 #include "autorig/core/rig.h"
 #include "autorig/core/types.h"
+#include "autorig/io/motion.h"
 #include <map>
 #include <string>
 

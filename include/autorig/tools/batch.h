@@ -1,8 +1,8 @@
 #pragma once
 // Batch rigging of many files for build pipelines: discovery, per-file options,
 // incremental skips, sharding, parallel runs that survive bad files, reports.
-#include "autorig/pipeline/pipeline.h"
 #include "autorig/core/progress.h"
+#include "autorig/pipeline/pipeline.h"
 #include <atomic>
 #include <functional>
 #include <string>
@@ -12,23 +12,23 @@ namespace autorig {
 
 /// One input file and where its output goes.
 struct BatchItem {
-    std::string input;    ///< path as found
-    std::string relative; ///< path below its input root, used to mirror the tree
-    std::string output;   ///< OUTDIR/relative with the output extension
-    RigOptions options;   ///< effective options (defaults < config rules < sidecar)
+    std::string input;          ///< path as found
+    std::string relative;       ///< path below its input root, used to mirror the tree
+    std::string output;         ///< OUTDIR/relative with the output extension
+    RigOptions options;         ///< effective options (defaults < config rules < sidecar)
     std::string options_source; ///< where the options came from ("defaults", config path, sidecar path)
     std::string error;          ///< a malformed sidecar: this file fails, the batch goes on
 };
 
 struct BatchOptions {
     std::string output_dir;
-    RigOptions defaults;          ///< from the command line
-    std::string config;           ///< config file mapping glob patterns to options, or empty
+    RigOptions defaults; ///< from the command line
+    std::string config;  ///< config file mapping glob patterns to options, or empty
     std::string extension = ".glb";
-    bool force = false;           ///< redo files that are up to date
-    int shard_index = 1;          ///< K of --shard K/N (1-based)
-    int shard_count = 1;          ///< N
-    int jobs = 0;                 ///< files in parallel, 0 = all cores
+    bool force = false;  ///< redo files that are up to date
+    int shard_index = 1; ///< K of --shard K/N (1-based)
+    int shard_count = 1; ///< N
+    int jobs = 0;        ///< files in parallel, 0 = all cores
 };
 
 /// Expands files, folders (recursive, known mesh extensions) and glob patterns into a
@@ -44,8 +44,8 @@ const char* to_string(BatchStatus s);
 struct BatchResult {
     BatchItem item;
     BatchStatus status = BatchStatus::Ok;
-    int exit_code = 0;    ///< the code `autorig rig` would have returned for this file
-    std::string error;    ///< one line, for Failed
+    int exit_code = 0; ///< the code `autorig rig` would have returned for this file
+    std::string error; ///< one line, for Failed
     double seconds = 0;
     RigStats stats;
 };

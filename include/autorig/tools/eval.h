@@ -39,7 +39,7 @@ struct Reference {
     Skeleton skeleton;         ///< artist joints, SkeletonSpace::Mesh, parents first (file order)
     Axis up = Axis::PosY;      ///< the mesh's up axis: the folder's manifest.json "items"/NAME/"up", else +Y
     std::vector<Eigen::Matrix4d> bind_matrices; ///< #joints bind-pose world matrices
-    Weights weights;           ///< W  #mesh.V by #skeleton.joints, rows sum to 1
+    Weights weights;                            ///< W  #mesh.V by #skeleton.joints, rows sum to 1
     /// map.json "joints" in file order: template joint name -> artist joint name ("" for null).
     std::vector<std::pair<std::string, std::string>> joint_map;
 
@@ -129,19 +129,19 @@ struct JointError {
 };
 
 struct EvalReport {
-    std::string reference;    ///< NAME
-    double height = 0.0;      ///< reference height (input units)
-    std::vector<JointError> joints;   ///< mapped joints the rig has, map order
-    std::vector<std::string> missing; ///< mapped template joints the rig lacks
+    std::string reference;                                        ///< NAME
+    double height = 0.0;                                          ///< reference height (input units)
+    std::vector<JointError> joints;                               ///< mapped joints the rig has, map order
+    std::vector<std::string> missing;                             ///< mapped template joints the rig lacks
     double mean_error = 0.0, median_error = 0.0, max_error = 0.0; ///< over `joints` (0 if none)
-    std::string max_joint;    ///< joint with the largest error
-    bool embedded_ok = false; ///< no joint missing and every error <= tolerance
+    std::string max_joint;                                        ///< joint with the largest error
+    bool embedded_ok = false;                                     ///< no joint missing and every error <= tolerance
     PartMetrics parts;
     double cd_j2j = 0.0, cd_j2b = 0.0, cd_b2b = 0.0; ///< RigNet metrics / height, all joints of both skeletons
-    long long zero_weight_vertices = 0; ///< rig vertices whose weights sum to 0
-    int max_influences = 0;             ///< most non-zero weights on one vertex
+    long long zero_weight_vertices = 0;              ///< rig vertices whose weights sum to 0
+    int max_influences = 0;                          ///< most non-zero weights on one vertex
     int rig_joints = 0, artist_joints = 0;
-    long long vertices = 0;             ///< reference vertices compared
+    long long vertices = 0; ///< reference vertices compared
 };
 
 /// Evaluates a rig against the reference.

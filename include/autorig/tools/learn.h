@@ -13,14 +13,14 @@
 // found by random starts and Nelder-Mead downhill simplex on w_k = x_k^2 / sum x^2.
 // The weights written are rescaled to the sum of the built-in ones so that
 // EmbeddingOptions::max_penalty keeps its meaning.
-#include "autorig/field/discretize.h"
+#include "autorig/core/progress.h"
+#include "autorig/core/types.h"
 #include "autorig/embed/embedding.h"
 #include "autorig/embed/penalty_weights.h"
-#include "autorig/prep/normalize.h"
-#include "autorig/core/progress.h"
 #include "autorig/embed/refinement.h"
+#include "autorig/field/discretize.h"
+#include "autorig/prep/normalize.h"
 #include "autorig/prep/repair.h"
-#include "autorig/core/types.h"
 
 #include <cstdint>
 #include <memory>
@@ -55,12 +55,12 @@ struct LearnOptions {
 };
 
 struct LearnResult {
-    PenaltyVector weights{};            ///< w >= 0, sum 1
-    double margin = 0;                  ///< margin(weights), the objective
+    PenaltyVector weights{};             ///< w >= 0, sum 1
+    double margin = 0;                   ///< margin(weights), the objective
     std::vector<double> example_margins; ///< per example, same weights
-    double default_margin = 0;          ///< margin of the built-in weights normalized to sum 1
+    double default_margin = 0;           ///< margin of the built-in weights normalized to sum 1
     std::vector<double> default_example_margins;
-    int evaluations = 0;                ///< objective evaluations in all
+    int evaluations = 0; ///< objective evaluations in all
 };
 
 /// Maximizes the margin above over the simplex. Examples without good or without bad
@@ -71,20 +71,20 @@ LearnResult learn_weights(const std::vector<LearningExample>& examples, const Le
 
 /// A mesh with its reference rig, prepared for learning and for measuring joint error.
 struct PreparedExample {
-    std::string name;             ///< file stem
-    std::string source;           ///< the example's path
-    Skeleton templ;               ///< the template embedded (template space)
+    std::string name;   ///< file stem
+    std::string source; ///< the example's path
+    Skeleton templ;     ///< the template embedded (template space)
     RepairedMesh mesh;
     Frame frame;
     Discretization disc;
-    Eigen::AlignedBox3d bounds;   ///< repaired mesh in the unit box
-    Points reference;             ///< #J by 3 reference joints in the unit box (template order)
-    std::vector<bool> mapped;     ///< #J joint has an artist joint (used for the error)
-    double height = 1;            ///< extent along up, unit box
+    Eigen::AlignedBox3d bounds; ///< repaired mesh in the unit box
+    Points reference;           ///< #J by 3 reference joints in the unit box (template order)
+    std::vector<bool> mapped;   ///< #J joint has an artist joint (used for the error)
+    double height = 1;          ///< extent along up, unit box
 };
 
 struct ExampleOptions {
-    std::string skeleton = "human"; ///< template when the example does not name one (glb, no map.json)
+    std::string skeleton = "human";  ///< template when the example does not name one (glb, no map.json)
     std::optional<Axis> up, forward; ///< the examples' axes; empty: detected
     int threads = 0;
 };
@@ -102,10 +102,10 @@ std::unique_ptr<PreparedExample> prepare_example(const std::string& path, const 
 double joint_error(const PreparedExample& example, const Points& joints);
 
 struct CollectOptions {
-    int random_searches = 24;     ///< A* runs under random weight vectors (plus the defaults)
-    int good_perturbations = 60;  ///< good embeddings besides the nearest one
-    int bad_perturbations = 120;  ///< good embedding with one or two joints moved far
-    double good_slack = 0.04;     ///< a good joint's sphere is within nearest + slack * height
+    int random_searches = 24;    ///< A* runs under random weight vectors (plus the defaults)
+    int good_perturbations = 60; ///< good embeddings besides the nearest one
+    int bad_perturbations = 120; ///< good embedding with one or two joints moved far
+    double good_slack = 0.04;    ///< a good joint's sphere is within nearest + slack * height
     /// A bad embedding has a reduced joint this much (* height) farther from its reference
     /// joint than the nearest candidate sphere is.
     double bad_distance = 0.08;
@@ -117,17 +117,17 @@ struct CollectOptions {
 /// Diagnostics of one collected example.
 struct CollectReport {
     int reduced_joints = 0;
-    double nearest_error = 0;  ///< joint_error of the nearest-candidate embedding (placed)
-    double default_error = 0;  ///< joint_error of the A* solution with the built-in weights
+    double nearest_error = 0; ///< joint_error of the nearest-candidate embedding (placed)
+    double default_error = 0; ///< joint_error of the A* solution with the built-in weights
     int searches = 0, searches_failed = 0;
-    int searches_bad = 0;      ///< A* solutions far enough to count as bad
+    int searches_bad = 0; ///< A* solutions far enough to count as bad
 };
 
 /// Good and bad embeddings of one prepared example. `extra_weights`: more weight vectors
 /// to search with (e.g. the weights of a previous round).
 LearningExample collect_example(const PreparedExample& example, const CollectOptions& options = {},
-                                const std::vector<PenaltyVector>& extra_weights = {},
-                                CollectReport* report = nullptr, const Progress* progress = nullptr);
+                                const std::vector<PenaltyVector>& extra_weights = {}, CollectReport* report = nullptr,
+                                const Progress* progress = nullptr);
 
 /// Embeds the example's template with these weights (A* + place joints), optionally
 /// refined; unit-box joints #J by 3.
@@ -156,13 +156,13 @@ struct ExampleDiagnostics {
 };
 
 struct LearnRun {
-    PenaltyVector weights{};  ///< learned, scaled like the defaults (what the file holds)
-    LearnResult result;       ///< the last round's optimization (weights summing to 1)
+    PenaltyVector weights{}; ///< learned, scaled like the defaults (what the file holds)
+    LearnResult result;      ///< the last round's optimization (weights summing to 1)
     std::vector<LearningExample> examples;
     std::vector<ExampleDiagnostics> diagnostics;
-    int rounds = 0;           ///< rounds run
+    int rounds = 0; ///< rounds run
     std::uint64_t seed = 0;
-    bool worst_good = false;  ///< which margin (LearnOptions::worst_good)
+    bool worst_good = false; ///< which margin (LearnOptions::worst_good)
 };
 
 /// Collect, learn, mine hard negatives, learn again (options.rounds), then measure each

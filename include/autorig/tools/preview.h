@@ -28,24 +28,24 @@ std::vector<PreviewView> parse_preview_views(const std::string& s);
 
 struct PreviewOptions {
     std::vector<PreviewView> views{PreviewView::Front}; ///< tiled left to right, one square tile each
-    int size = 512;             ///< tile side in pixels, 16..8192
+    int size = 512;                                     ///< tile side in pixels, 16..8192
     /// "" = plain grey surface, "all" = each vertex coloured by its dominant joint,
     /// otherwise a joint name: heat map of that joint's weight (vertices without weight
     /// for it stay grey).
     std::string weights;
     PreviewPose pose = PreviewPose::Rest;
-    bool skeleton = true;       ///< draw bones (lines) and joints (dots) over the mesh
-    double margin = 0.06;       ///< empty border around the mesh, as a fraction of the tile
-    int threads = 0;            ///< for parallel_for; the image does not depend on it
+    bool skeleton = true; ///< draw bones (lines) and joints (dots) over the mesh
+    double margin = 0.06; ///< empty border around the mesh, as a fraction of the tile
+    int threads = 0;      ///< for parallel_for; the image does not depend on it
 };
 
 /// How one tile maps canonical space to pixels. Pixel (x, y) has its centre at
 /// (x + 0.5, y + 0.5); x grows to the right, y downwards; whole image coordinates.
 struct PreviewViewport {
     PreviewView view = PreviewView::Front;
-    int x0 = 0, y0 = 0, size = 0; ///< tile origin and side in the image
+    int x0 = 0, y0 = 0, size = 0;                             ///< tile origin and side in the image
     Vec3 right{1, 0, 0}, up{0, 1, 0}, toward_camera{0, 0, 1}; ///< canonical axes of the tile
-    Vec3 center{0, 0, 0};         ///< canonical point shown at the tile's centre
+    Vec3 center{0, 0, 0};                                     ///< canonical point shown at the tile's centre
     double pixels_per_unit = 1;
     /// Image coordinates (x, y) and depth (larger = nearer the camera) of a canonical point.
     Vec3 project(const Vec3& canonical) const;
@@ -56,9 +56,9 @@ struct PreviewViewport {
 /// RGBA8 pixels plus what tests and tools need to check the picture.
 struct Image {
     int width = 0, height = 0;
-    std::vector<std::uint8_t> rgba; ///< width*height*4, rows top to bottom
-    std::vector<std::uint8_t> mask; ///< width*height, 1 where the mesh covers the pixel centre
-    std::vector<int> face;          ///< width*height, visible triangle index or -1
+    std::vector<std::uint8_t> rgba;         ///< width*height*4, rows top to bottom
+    std::vector<std::uint8_t> mask;         ///< width*height, 1 where the mesh covers the pixel centre
+    std::vector<int> face;                  ///< width*height, visible triangle index or -1
     std::vector<PreviewViewport> viewports; ///< one per view, in options.views order
 };
 
