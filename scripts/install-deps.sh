@@ -4,7 +4,9 @@
 set -euo pipefail
 packages=(build-essential cmake pkg-config libeigen3-dev libopenmesh-dev libtinygltf-dev nlohmann-json3-dev
           libcli11-dev catch2 libstb-dev)
-# Headless Chromium loads the batch report page in the tests (tests/test_report_page.cpp).
+# clang-format 14 (Debian 12's) checks the code's layout in the test suite (ctest format:check).
+packages+=(clang-format)
+# Headless Chromium loads the batch report page in the tests (tests/tools/test_report_page.cpp).
 command -v chromium >/dev/null 2>&1 || packages+=(chromium)
 # Node.js runs the Khronos glTF validator and the three.js checks in the test suite.
 command -v node >/dev/null 2>&1 || packages+=(nodejs)

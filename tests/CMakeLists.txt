@@ -56,3 +56,16 @@ add_test(NAME layers:cli_reaches_no_stage COMMAND ${CMAKE_COMMAND} -DROOT=${CMAK
          -P ${CMAKE_CURRENT_SOURCE_DIR}/layers/check_layers.cmake)
 set_tests_properties(layers:cli_reaches_no_stage PROPERTIES
   PASS_REGULAR_EXPRESSION "layer violation: src/cli/reach.cpp \\(cli\\) includes field/")
+
+# Layout: every C++ file as .clang-format says. Major versions of clang-format lay code out
+# differently, so only Debian 12's (14) is trusted; with another the check is not registered.
+find_program(AUTORIG_CLANG_FORMAT NAMES clang-format-14 clang-format)
+if(AUTORIG_CLANG_FORMAT)
+  execute_process(COMMAND ${AUTORIG_CLANG_FORMAT} --version OUTPUT_VARIABLE clang_format_version)
+  if(clang_format_version MATCHES "version 14\\.")
+    add_test(NAME format:check COMMAND ${CMAKE_COMMAND} -DCLANG_FORMAT=${AUTORIG_CLANG_FORMAT} -DROOT=${PROJECT_SOURCE_DIR}
+             -P ${CMAKE_CURRENT_SOURCE_DIR}/layers/check_format.cmake)
+  else()
+    message(STATUS "format:check not registered: ${AUTORIG_CLANG_FORMAT} is not clang-format 14")
+  endif()
+endif()
