@@ -1,10 +1,13 @@
 #!/usr/bin/env bash
-# Rig quality against the artists' rigs: rigs every shared character from its raw file
-# (../shared/data/characters/NAME.obj beside the checkout, and NAME.orig.glb when present)
-# and prints `autorig eval` metrics as a Markdown table.
-# The only option given to `autorig rig` is --skeleton, the template NAME.map.json is
-# written for (human or quadruped); everything else is the default.
-# Usage: bench/quality.sh [BUILD_DIR] [OUT_DIR]   (OUT_DIR keeps the rigs and eval JSON)
+# Rig quality against the artists' rigs, over every shared character
+# (../shared/data/characters beside the checkout): each is rigged from its raw NAME.obj and
+# from its original file NAME.orig.* with default options except --skeleton (the template
+# NAME.map.json is written for) and, unless ORIENT=auto, --up/--forward from manifest.json;
+# then scored with `autorig eval`. Prints one Markdown row per input, then per part of
+# bench/quality-split.txt and in total: inputs embedded ok, mean of the mean and of the max
+# joint errors (/ height), mean part agreement. An original the reader cannot read yet is
+# listed as not read.
+# Usage: [ORIENT=auto] bench/quality.sh [BUILD_DIR] [OUT_DIR]   (OUT_DIR keeps rigs and eval JSON)
 set -euo pipefail
 here="$(cd "$(dirname "$0")/.." && pwd)"
 build="${1:-$here/build}"
@@ -13,43 +16,58 @@ cli="$build/autorig"
 if [ -n "${2:-}" ]; then work="$2"; mkdir -p "$work"; else work="$(mktemp -d)"; trap 'rm -rf "$work"' EXIT; fi
 data="$here/../shared/data/characters"
 [ -d "$data" ] || { echo "no $data (the shared characters live beside the checkout)" >&2; exit 2; }
-
-# Targets (issue #8): mean joint error <= 0.04 of height; part agreement per character.
-declare -A agree_target=([cesiumman]=0.80 [brainstem]=0.80 [riggedfigure]=0.65 [fox]=0.70)
-
-field() { python3 -c "import json,sys; j=json.load(open(sys.argv[1])); print(eval(sys.argv[2]))" "$@"; }
-
-printf '| character | input | rig s | mean | median | max (joint) | embedded | agreement | L1 | CD-J2J | CD-J2B | CD-B2B | zero-w | infl | targets |\n'
-printf '|---|---|---:|---:|---:|---|---|---:|---:|---:|---:|---:|---:|---:|---|\n'
-for name in cesiumman brainstem riggedfigure fox; do
-  template="$(field "$data/$name.map.json" 'j["template"]')"
-  inputs=("$data/$name.obj")
-  if [ -f "$data/$name.orig.glb" ]; then inputs+=("$data/$name.orig.glb"); fi
-  for input in "${inputs[@]}"; do
-    base="$(basename "$input")"
-    rig="$work/$base.rig.glb"
-    start=$(date +%s.%N)
-    if ! "$cli" rig "$input" -o "$rig" --skeleton "$template" -q 2>"$work/$base.rig.err"; then
-      printf '| %s | %s | - | rig failed: %s |\n' "$name" "$base" "$(tail -1 "$work/$base.rig.err")"
-      continue
-    fi
-    secs=$(echo "$(date +%s.%N) - $start" | bc -l)
-    js="$work/$base.eval.json"
-    if ! "$cli" eval "$rig" --reference "$data/$name" --json >"$js" 2>"$work/$base.eval.err"; then
-      printf '| %s | %s | %.1f | eval failed: %s |\n' "$name" "$base" "$secs" "$(tail -1 "$work/$base.eval.err")"
-      continue
-    fi
-    python3 - "$js" "$name" "$base" "$secs" "${agree_target[$name]}" <<'PY'
-import json, sys
-j = json.load(open(sys.argv[1]))
-name, base, secs, target = sys.argv[2], sys.argv[3], float(sys.argv[4]), float(sys.argv[5])
-e = j["joint_error"]
-verdict = ("joints ok" if e["mean"] <= 0.04 else "joints MISSED") + ", " + \
-          ("parts ok" if j["part_agreement"] >= target else "parts MISSED (%.0f%%)" % (100 * target))
-print("| %s | %s | %.1f | %.4f | %.4f | %.4f (%s) | %s | %.1f%% | %.3f | %.4f | %.4f | %.4f | %d | %d | %s |" % (
-    name, base, secs, e["mean"], e["median"], e["max"], e["max_joint"], "yes" if j["embedded_ok"] else "no",
-    100 * j["part_agreement"], j["part_l1"], j["cd_j2j"], j["cd_j2b"], j["cd_b2b"], j["zero_weight_vertices"],
-    j["max_influences"], verdict))
+exec python3 - "$cli" "$data" "$work" "$here/bench/quality-split.txt" "${ORIENT:-given}" <<'PY'
+import glob, json, os, subprocess, sys, time
+cli, data, work, split_file, orient = sys.argv[1:6]
+split = {}
+for line in open(split_file):
+    line = line.split("#")[0].split()
+    if len(line) == 2: split[line[1]] = line[0]
+items = json.load(open(os.path.join(data, "manifest.json")))["items"]
+rows = []
+print("| character | part | input | rig s | embedded | mean | max (joint) | agreement |")
+print("|---|---|---|---:|---|---:|---|---:|")
+for name in sorted(items, key=lambda n: (split.get(n, "~"), n)):
+    item = items[name]
+    template = json.load(open(os.path.join(data, name + ".map.json")))["template"]
+    inputs = [os.path.join(data, name + ".obj")] + sorted(glob.glob(os.path.join(data, name + ".orig.*")))
+    for inp in inputs:
+        base = os.path.basename(inp)
+        rig = os.path.join(work, base + ".rig.glb")
+        args = [cli, "rig", inp, "-o", rig, "--skeleton", template, "-q"]
+        if orient == "given": args += ["--up", item["up"], "--forward", item["forward"]]
+        t0 = time.monotonic()
+        r = subprocess.run(args, capture_output=True, text=True)
+        secs = time.monotonic() - t0
+        part = split.get(name, "-")
+        if r.returncode != 0:
+            err = (r.stderr.strip().splitlines() or ["?"])[-1]
+            what = "not read" if r.returncode == 2 and inp != inputs[0] else "rig failed"
+            print("| %s | %s | %s | - | %s (exit %d): %s | | | |" % (name, part, base, what, r.returncode, err[:90]))
+            if what == "rig failed": rows.append((part, base, False, None, None, None))
+            continue
+        e = subprocess.run([cli, "eval", rig, "--reference", os.path.join(data, name), "--json"],
+                           capture_output=True, text=True)
+        if e.returncode != 0:
+            print("| %s | %s | %s | %.1f | eval failed: %s | | | |" % (name, part, base, secs, e.stderr.strip()[:90]))
+            continue
+        open(os.path.join(work, base + ".eval.json"), "w").write(e.stdout)
+        j = json.loads(e.stdout)
+        je = j["joint_error"]
+        ok = bool(j["embedded_ok"])
+        print("| %s | %s | %s | %.1f | %s | %.4f | %.4f (%s) | %.1f%% |" % (
+            name, part, base, secs, "yes" if ok else "no", je["mean"], je["max"], je["max_joint"],
+            100 * j["part_agreement"]))
+        rows.append((part, base, ok, je["mean"], je["max"], j["part_agreement"]))
+print()
+print("| part | inputs | embedded ok | mean joint error | mean max error | mean agreement |")
+print("|---|---:|---:|---:|---:|---:|")
+for part in ["train", "validation", "all"]:
+    for kind, pick in [("OBJ", lambda b: b.endswith(".obj")), ("original", lambda b: ".orig." in b)]:
+        sel = [r for r in rows if (part == "all" or r[0] == part) and pick(r[1])]
+        if not sel: continue
+        scored = [r for r in sel if r[3] is not None]
+        mean = lambda k: sum(r[k] for r in scored) / len(scored) if scored else float("nan")
+        print("| %s, %s | %d | %d | %.4f | %.4f | %.1f%% |" % (part, kind, len(sel), sum(1 for r in sel if r[2]),
+                                                         mean(3), mean(4), 100 * mean(5)))
 PY
-  done
-done
