@@ -330,6 +330,58 @@ double DistanceField::distance(const Vec3& p) const {
     return trilinear(cell.corner, t.x(), t.y(), t.z()) + (p - q).norm();
 }
 
+std::vector<char> inside_lattice(const DistanceField& field, const Vec3& origin, const Vec3& step,
+                                 const Eigen::Vector3i& dims) {
+    const std::size_t ny = static_cast<std::size_t>(std::max(dims.y(), 0));
+    const std::size_t nz = static_cast<std::size_t>(std::max(dims.z(), 0));
+    std::vector<char> in(static_cast<std::size_t>(std::max(dims.x(), 0)) * ny * nz, 0);
+    if (in.empty() || field.cells_.empty()) return in;
+    // Lattice indices [lo, hi) along one axis whose points lie in [a, b) (or [a, b] on the
+    // root's upper faces), the box leaf_at() assigns a point to.
+    const auto range = [&](int axis, double a, double b, bool upper_closed, int& lo, int& hi) {
+        const auto at = [&](int n) { return origin[axis] + n * step[axis]; };
+        const auto first_from = [&](double estimate, auto&& below) {
+            int n = std::clamp(static_cast<int>(std::ceil(estimate)), 0, dims[axis]);
+            while (n > 0 && !below(at(n - 1))) --n;
+            while (n < dims[axis] && below(at(n))) ++n;
+            return n;
+        };
+        lo = first_from((a - origin[axis]) / step[axis], [&](double x) { return x < a; });
+        hi = first_from((b - origin[axis]) / step[axis], [&](double x) { return upper_closed ? x <= b : x < b; });
+    };
+    const Eigen::AlignedBox3d& root = field.cells_[0].box;
+    for (const DistanceField::Cell& cell : field.cells_) {
+        if (cell.first_child >= 0) continue;
+        int lo[3], hi[3];
+        bool empty = false;
+        for (int a = 0; a < 3 && !empty; ++a) {
+            range(a, cell.box.min()[a], cell.box.max()[a], cell.box.max()[a] >= root.max()[a], lo[a], hi[a]);
+            empty = lo[a] >= hi[a];
+        }
+        if (empty) continue;
+        const auto& c = cell.corner;
+        const bool all_in = std::all_of(c.begin(), c.end(), [](double d) { return d < 0.0; });
+        const bool all_out = std::all_of(c.begin(), c.end(), [](double d) { return d >= 0.0; });
+        if (all_out) continue;
+        const Vec3 size = cell.box.sizes();
+        for (int i = lo[0]; i < hi[0]; ++i)
+            for (int j = lo[1]; j < hi[1]; ++j) {
+                char* row = &in[(static_cast<std::size_t>(i) * ny + static_cast<std::size_t>(j)) * nz];
+                if (all_in) {
+                    std::fill(row + lo[2], row + hi[2], char(1));
+                    continue;
+                }
+                const double u = std::clamp((origin.x() + i * step.x() - cell.box.min().x()) / size.x(), 0.0, 1.0);
+                const double v = std::clamp((origin.y() + j * step.y() - cell.box.min().y()) / size.y(), 0.0, 1.0);
+                for (int k = lo[2]; k < hi[2]; ++k) {
+                    const double w = std::clamp((origin.z() + k * step.z() - cell.box.min().z()) / size.z(), 0.0, 1.0);
+                    row[k] = trilinear(c, u, v, w) < 0.0 ? 1 : 0;
+                }
+            }
+    }
+    return in;
+}
+
 Vec3 DistanceField::gradient(const Vec3& p) const {
     const Eigen::AlignedBox3d& root = cells_[0].box;
     const Vec3 q = p.cwiseMax(root.min()).cwiseMin(root.max());

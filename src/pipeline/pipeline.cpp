@@ -7,6 +7,7 @@
 #include "autorig/embed/limb_roots.h"
 #include "autorig/embed/penalty_weights.h"
 #include "autorig/embed/refinement.h"
+#include "autorig/embed/shape_proportions.h"
 #include "autorig/embed/skeletonize.h"
 #include "autorig/embed/templates.h"
 #include "autorig/field/discretize.h"
@@ -33,13 +34,18 @@ std::optional<PenaltyWeights> read_penalty_weights(const RigOptions& options) {
     return load_penalty_weights(options.penalty_weights);
 }
 
+// Hips of a first pass farther than this share of the measured crotch -> neck span from
+// the fitted template's are pinned there (embed_and_refine).
+constexpr double kHipsSlack = 0.25;
+
 } // namespace
 
 void check_penalty_weights(const RigOptions& options) { (void)read_penalty_weights(options); }
 
 Points embed_and_refine(const Points& U, const Triangles& F, const Discretization& disc, const Skeleton& templ,
                         const Eigen::AlignedBox3d& bounds, const EmbeddingOptions& eopt, const RefinementOptions& ropt,
-                        Embedding* embedding, const Progress* progress, StageTimes* times) {
+                        Embedding* embedding, const Progress* progress, StageTimes* times,
+                        const ShapeProportions* shape) {
     {
         ScopedTimer t(times, "embedding");
         *embedding = embed_skeleton(disc, templ, bounds, eopt, progress);
@@ -87,16 +93,43 @@ Points embed_and_refine(const Points& U, const Triangles& F, const Discretizatio
         pairs.push_back({{&roots[a], &roots[b]},
                          {step_inside(disc.field, roots[a].position, 0.0, 1e-3, 32),
                           step_inside(disc.field, roots[b].position, 0.0, 1e-3, 32)}});
-    if (pairs.empty()) return joints;
+    // The root's (hips') height from a template fitted to the measured crotch, a fraction of
+    // the character's height: in a short body the largest spheres, and the roots found,
+    // sit high above where the legs join.
+    // Only a gross misplacement is corrected (hips a quarter of the torso or more off): a
+    // pin in the narrow pelvis just above the crotch can over-constrain the legs' search,
+    // and a small offset is the refinement's to settle.
+    const double hips_level = bounds.min().y() + joint(0).position.y() * bounds.sizes().y();
+    const bool hips_from_shape =
+        shape && shape->applied && shape->crotch_found && !user_pinned(0) &&
+        std::abs(joints(0, 1) - hips_level) > kHipsSlack * (shape->neck - shape->crotch) * bounds.sizes().y();
+    // Four legs: the hips over the hind legs measured (shape_proportions.h), at the
+    // template's offset along z from those legs' knees and hocks; height and side from the
+    // first pass. The discrete hips otherwise sit in the largest spheres, which can be
+    // anywhere in a long body. The chest is left alone: a stride swings the front legs.
+    const auto template_scale = [&]() {
+        const Points& scaled = embedding->template_positions;
+        Eigen::Index far = 0;
+        scaled.rowwise().norm().maxCoeff(&far);
+        const double tnorm = joint(static_cast<int>(far)).position.norm();
+        return tnorm > 0.0 ? scaled.row(far).norm() / tnorm : 1.0;
+    };
+    std::vector<JointPin> body_pins;
+    if (shape && shape->legs_found && !user_pinned(0)) {
+        const int knee = templ.find("leftHindLowerLeg"), hock = templ.find("leftHindFoot");
+        if (knee >= 0 && hock >= 0) {
+            const double legs_z = 0.5 * (joint(knee).position.z() + joint(hock).position.z());
+            const Vec3 at(joints(0, 0), joints(0, 1),
+                          shape->hind_z + (joint(0).position.z() - legs_z) * template_scale());
+            body_pins.push_back({joint(0).name, step_inside(disc.field, at, 0.0, 1e-3, 32)});
+        }
+    }
+    if (pairs.empty() && !hips_from_shape && body_pins.empty()) return joints;
 
     // The template's limbs moved out (or in) to the roots' half-width, their chains with
     // them: the search then scores the pinned limbs as the template's own, not as bones
     // too long or too short, and needs far fewer expansions.
-    const Points& scaled = embedding->template_positions;
-    Eigen::Index far = 0;
-    scaled.rowwise().norm().maxCoeff(&far);
-    const double tnorm = joint(static_cast<int>(far)).position.norm();
-    const double scale = tnorm > 0.0 ? scaled.row(far).norm() / tnorm : 1.0;
+    const double scale = template_scale();
     Skeleton wide = templ;
     EmbeddingOptions again = eopt;
     std::vector<char> leg_pin(eopt.pins.size(), 0); // per pin of `again`: a leg root's or the hips'
@@ -126,10 +159,23 @@ Points embed_and_refine(const Points& U, const Triangles& F, const Discretizatio
             continue;
         const Vec3 mid = 0.5 * (pr.at[0] + pr.at[1]);
         const Vec3 tmid = 0.5 * (joint(pr.side[0]->joint).position + joint(pr.side[1]->joint).position);
-        again.pins.push_back({joint(parent).name,
-                              step_inside(disc.field, mid + (joint(parent).position - tmid) * scale, 0.0, 1e-3, 32)});
+        Vec3 at = mid + (joint(parent).position - tmid) * scale;
+        if (hips_from_shape && parent == 0) at.y() = hips_level;
+        again.pins.push_back({joint(parent).name, step_inside(disc.field, at, 0.0, 1e-3, 32)});
         leg_pin.push_back(1);
     }
+    if (hips_from_shape && std::none_of(again.pins.begin(), again.pins.end(),
+                                        [&](const JointPin& p) { return p.joint == joint(0).name; })) {
+        const Vec3 at(joints(0, 0), hips_level, joints(0, 2));
+        again.pins.push_back({joint(0).name, step_inside(disc.field, at, 0.0, 1e-3, 32)});
+        leg_pin.push_back(1);
+    }
+    for (const JointPin& bp : body_pins)
+        if (std::none_of(again.pins.begin(), again.pins.end(),
+                         [&](const JointPin& p) { return p.joint == bp.joint; })) {
+            again.pins.push_back(bp);
+            leg_pin.push_back(1);
+        }
     const std::size_t root_pins = again.pins.size(); // the user's, the roots', the hips'
     // Wrists where the hands widen (limb_roots.h), for arms whose roots are pinned, when
     // both wrists of a pair show one and the user pinned neither. They are read off the
@@ -295,9 +341,14 @@ EmbedResult embed_repaired(const RepairedMesh& rm, const Frame& frame, const Ske
             throw InputError("--pin " + p.joint + ": no such joint in skeleton '" + templ.name + "'");
         eopt.pins.push_back({p.joint, frame.to_unit(p.position)});
     }
+    // The template's heights moved to where this shape's crotch and neck are (big-headed
+    // figures otherwise squeeze an adult's proportions); unchanged when unsure.
+    ShapeProportions sp;
+    const Skeleton fitted = fit_template_to_shape(templ, disc.field, bounds, {}, &sp);
     EmbedResult res;
     res.discretization = disc.report;
-    const Points joints = embed_and_refine(U, rm.F, disc, templ, bounds, eopt, ropt, &res.embedding, progress, times);
+    const Points joints =
+        embed_and_refine(U, rm.F, disc, fitted, bounds, eopt, ropt, &res.embedding, progress, times, &sp);
     res.skeleton = templ;
     res.skeleton.space = SkeletonSpace::Mesh;
     for (std::size_t j = 0; j < res.skeleton.joints.size(); ++j)

@@ -491,3 +491,38 @@ TEST_CASE("a robot of 391 open plates gives one main body", "[discretize]") {
     CHECK(main_box.sizes().y() > 0.8 * mesh_box.sizes().y());
     CHECK(main_box.sizes().x() > 0.8 * mesh_box.sizes().x());
 }
+
+TEST_CASE("the inside of a lattice read leaf by leaf is inside() at every point", "[discretize]") {
+    // A torus has leaves of every kind (all in, all out, crossing the surface), and the
+    // lattice's points fall on leaf faces and on the root's upper faces as well as inside.
+    const Shape s = test::torus(Vec3(0.5, 0.5, 0.5), 0.3, 0.12);
+    const DistanceField field = build_distance_field(s.V, s.F, {});
+    const Eigen::AlignedBox3d& root = field.cells()[0].box;
+    const Vec3 step = root.sizes() / 64.0;  // points on the finest leaves' faces
+    const Eigen::Vector3i dims(65, 61, 70); // past the root's upper faces in z
+    const std::vector<char> in = inside_lattice(field, root.min(), step, dims);
+    REQUIRE(in.size() == static_cast<std::size_t>(dims.prod()));
+    std::size_t mismatched = 0, inside = 0;
+    for (int i = 0; i < dims.x(); ++i)
+        for (int j = 0; j < dims.y(); ++j)
+            for (int k = 0; k < dims.z(); ++k) {
+                const Vec3 p = root.min() + Vec3(i * step.x(), j * step.y(), k * step.z());
+                const char got = in[(static_cast<std::size_t>(i) * dims.y() + j) * dims.z() + k];
+                mismatched += got != (field.inside(p) ? 1 : 0);
+                inside += got;
+            }
+    CHECK(mismatched == 0);
+    CHECK(inside > 1000); // the tube is there
+    // An odd step and origin, off the leaves' faces.
+    const Vec3 o = root.min() + Vec3(0.013, 0.007, 0.021);
+    const Vec3 st(0.0111, 0.0097, 0.0123);
+    const Eigen::Vector3i d2(80, 90, 70);
+    const std::vector<char> in2 = inside_lattice(field, o, st, d2);
+    mismatched = 0;
+    for (int i = 0; i < d2.x(); ++i)
+        for (int j = 0; j < d2.y(); ++j)
+            for (int k = 0; k < d2.z(); ++k)
+                mismatched += in2[(static_cast<std::size_t>(i) * d2.y() + j) * d2.z() + k] !=
+                              (field.inside(o + Vec3(i * st.x(), j * st.y(), k * st.z())) ? 1 : 0);
+    CHECK(mismatched == 0);
+}

@@ -69,6 +69,14 @@ DistanceField build_distance_field(const Points& V, const Triangles& F, const Di
 /// or hollow shells p may still be outside afterwards: check distance() of the result.
 Vec3 step_inside(const DistanceField& field, Vec3 p, double depth, double margin, int max_steps);
 
+/// Inside flags of the lattice points origin + (i, j, k) * step, 0 <= i < dims.x() and so on,
+/// as inside() gives them, read leaf by leaf: a leaf whose corners share a sign is all inside
+/// or all outside, so most points need no interpolation and none a descent of the tree.
+/// Returns dims.x()*dims.y()*dims.z() flags, x slowest, z fastest. Points outside the root
+/// box are outside. Precondition: step > 0 componentwise, dims >= 0.
+std::vector<char> inside_lattice(const DistanceField& field, const Vec3& origin, const Vec3& step,
+                                 const Eigen::Vector3i& dims);
+
 class TriangleBVH;
 class WindingNumber;
 /// The same from acceleration structures built once over the same mesh (the rest of

@@ -7,6 +7,7 @@
 #include "autorig/core/types.h"
 #include "autorig/embed/embedding.h"
 #include "autorig/embed/refinement.h"
+#include "autorig/embed/shape_proportions.h"
 #include "autorig/embed/skeletonize.h"
 #include "autorig/field/discretize.h"
 #include "autorig/pipeline/prepare_mesh.h"
@@ -41,10 +42,13 @@ struct RigStats {
 /// disc: their discretization, bounds: U's box. Returns the refined joints (#J by 3, unit
 /// box); `embedding` receives the final discrete embedding (after a second pass: of the
 /// moved template, so its template_positions and penalty are that template's, and the
-/// roots and hips count as pinned).
+/// roots and hips count as pinned). shape: what fit_template_to_shape measured when `templ`
+/// is its result; when it was applied, the hips (unless pinned) are pinned in the second
+/// pass at templ's hips height, a fraction of the character's, even with no leg roots shown.
 Points embed_and_refine(const Points& U, const Triangles& F, const Discretization& disc, const Skeleton& templ,
                         const Eigen::AlignedBox3d& bounds, const EmbeddingOptions& eopt, const RefinementOptions& ropt,
-                        Embedding* embedding, const Progress* progress = nullptr, StageTimes* times = nullptr);
+                        Embedding* embedding, const Progress* progress = nullptr, StageTimes* times = nullptr,
+                        const ShapeProportions* shape = nullptr);
 
 struct EmbedResult {
     Skeleton skeleton;   ///< space == SkeletonSpace::Mesh

@@ -1,0 +1,239 @@
+// Template proportions from the shape (shape_proportions.h) on the project's own example
+// character, whose joints are known: the measured crotch and neck sit at its hips and
+// head, big-headed figures embed with them, and unsure shapes keep the template.
+#include "autorig/embed/shape_proportions.h"
+
+#include "autorig/embed/embedding.h"
+#include "autorig/embed/refinement.h"
+#include "autorig/embed/templates.h"
+#include "autorig/field/discretize.h"
+#include "autorig/pipeline/pipeline.h"
+#include "autorig/prep/normalize.h"
+#include "autorig/prep/repair.h"
+#include "autorig/tools/example_character.h"
+
+#include <catch2/catch.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <utility>
+#include <vector>
+
+using namespace autorig;
+
+namespace {
+
+struct Figure {
+    ExampleCharacter ch;
+    RepairedMesh mesh;
+    Frame frame;
+    Points U;
+    Discretization disc;
+    Eigen::AlignedBox3d bounds;
+
+    // Height of an input-frame point as a fraction of the figure's, from its lowest point.
+    double level(const Vec3& input) const { return (frame.to_unit(input).y() - bounds.min().y()) / bounds.sizes().y(); }
+    double level(const std::string& joint) const {
+        return level(ch.skeleton.joints[static_cast<std::size_t>(ch.skeleton.find(joint))].position);
+    }
+};
+
+Figure figure(const ExampleCharacterOptions& opt) {
+    Figure f;
+    f.ch = example_character(opt);
+    f.mesh = repair(f.ch.mesh);
+    NormalizeOptions no;
+    no.up = Axis::PosY;
+    no.forward = Axis::PosZ;
+    f.frame = normalize(f.mesh.V, no);
+    f.U = f.frame.to_unit(f.mesh.V);
+    f.disc = discretize(f.U, f.mesh.F);
+    f.bounds = Eigen::AlignedBox3d(f.U.colwise().minCoeff().transpose(), f.U.colwise().maxCoeff().transpose());
+    return f;
+}
+
+ExampleCharacterOptions big_headed() {
+    ExampleCharacterOptions o;
+    o.head_scale = 2.5;
+    return o;
+}
+
+// The largest distance of an embedded joint from the figure's true joint, over its height.
+double worst_joint_error(const Figure& f, const Skeleton& templ, const ShapeProportions* shape) {
+    Embedding e;
+    const Points unit = embed_and_refine(f.U, f.mesh.F, f.disc, templ, f.bounds, EmbeddingOptions{},
+                                         RefinementOptions{}, &e, nullptr, nullptr, shape);
+    double worst = 0.0;
+    for (std::size_t j = 0; j < templ.joints.size(); ++j) {
+        const int t = f.ch.skeleton.find(templ.joints[j].name);
+        if (t < 0 || templ.joints[j].tip) continue;
+        const Vec3 truth = f.frame.to_unit(f.ch.skeleton.joints[static_cast<std::size_t>(t)].position);
+        const double d = (unit.row(static_cast<Eigen::Index>(j)).transpose() - truth).norm() / f.bounds.sizes().y();
+        worst = std::max(worst, d);
+    }
+    return worst;
+}
+
+} // namespace
+
+TEST_CASE("shape proportions: crotch and neck at the hips and head of normal and big-headed figures") {
+    for (const double head : {1.0, 1.8, 2.5}) {
+        for (const double arms : {0.0, 30.0}) {
+            ExampleCharacterOptions o;
+            o.head_scale = head;
+            o.arm_angle = arms;
+            const Figure f = figure(o);
+            ShapeProportions sp;
+            const Skeleton fitted = fit_template_to_shape(template_skeleton("human"), f.disc.field, f.bounds, {}, &sp);
+            INFO("head scale " << head << ", arms " << arms << " degrees down: " << sp.note);
+            INFO("crotch " << sp.crotch << " hips " << f.level("hips") << " thighs " << f.level("leftUpperLeg")
+                           << "; neck " << sp.neck << " head " << f.level("head"));
+            REQUIRE(sp.crotch_found);
+            REQUIRE(sp.neck_found);
+            REQUIRE(sp.applied);
+            // The legs join near the thighs' roots, below the hips joint; the neck is
+            // narrowest just below the skull base.
+            CHECK(sp.crotch == Approx(f.level("leftUpperLeg")).margin(0.05));
+            CHECK(sp.crotch < f.level("hips"));
+            CHECK(sp.neck == Approx(f.level("head")).margin(0.05));
+            CHECK(sp.neck < f.level("head"));
+            // The fitted template's hips and head near the figure's.
+            const auto at = [&](const char* joint) {
+                return fitted.joints[static_cast<std::size_t>(fitted.find(joint))].position.y();
+            };
+            CHECK(at("hips") == Approx(f.level("hips")).margin(0.05));
+            CHECK(at("head") == Approx(f.level("head")).margin(0.05));
+        }
+    }
+}
+
+TEST_CASE("shape proportions: big-headed figures embed with them") {
+    // The generator's big-headed figures also embed without the rule (the adult template's
+    // limbs find their roots on these clean primitives), so this checks that the rule, and
+    // the hips pinned at its height, keep every joint within a tenth of the height.
+    ExampleCharacterOptions thin = big_headed();
+    thin.limb_thickness = 0.6;
+    thin.leg_spread = 15;
+    for (const ExampleCharacterOptions& o : {big_headed(), thin}) {
+        const Figure f = figure(o);
+        ShapeProportions sp;
+        const Skeleton fitted = fit_template_to_shape(template_skeleton("human"), f.disc.field, f.bounds, {}, &sp);
+        REQUIRE(sp.applied);
+        CHECK(worst_joint_error(f, fitted, &sp) < 0.10);
+    }
+}
+
+TEST_CASE("shape proportions: templates other than a biped are left as they are") {
+    const Figure f = figure(ExampleCharacterOptions{});
+    for (const char* name : {"quadruped", "horse", "centaur"}) {
+        const Skeleton templ = template_skeleton(name);
+        ShapeProportions sp;
+        const Skeleton out = fit_template_to_shape(templ, f.disc.field, f.bounds, {}, &sp);
+        CHECK_FALSE(sp.applied);
+        for (std::size_t j = 0; j < templ.joints.size(); ++j) CHECK(out.joints[j].position == templ.joints[j].position);
+    }
+}
+
+TEST_CASE("shape proportions: a shape with no legs apart leaves the template unchanged") {
+    // A closed box: a robe or legs that touch show no crotch.
+    Mesh box;
+    box.V.resize(8, 3);
+    for (int k = 0; k < 8; ++k) box.V.row(k) = Vec3(0.3 * (k & 1), 1.0 * (k >> 1 & 1), 0.2 * (k >> 2 & 1)).transpose();
+    box.F.resize(12, 3);
+    box.F << 0, 2, 1, 1, 2, 3, 4, 5, 6, 5, 7, 6, 0, 1, 4, 1, 5, 4, 2, 6, 3, 3, 6, 7, 0, 4, 2, 2, 4, 6, 1, 3, 5, 3, 7, 5;
+    Frame frame;
+    frame.center = Vec3(0.15, 0.5, 0.1);
+    const Points U = frame.to_unit(box.V);
+    const DistanceField field = build_distance_field(U, box.F);
+    const Eigen::AlignedBox3d bounds(U.colwise().minCoeff().transpose(), U.colwise().maxCoeff().transpose());
+    const Skeleton templ = template_skeleton("human");
+    ShapeProportions sp;
+    const Skeleton out = fit_template_to_shape(templ, field, bounds, {}, &sp);
+    CHECK_FALSE(sp.crotch_found);
+    CHECK_FALSE(sp.applied);
+    CHECK_FALSE(sp.note.empty());
+    for (std::size_t j = 0; j < templ.joints.size(); ++j) CHECK(out.joints[j].position == templ.joints[j].position);
+}
+
+namespace {
+
+// A four-legged animal of overlapping boxes (+Y up, facing +Z), its legs' centres at
+// z = -0.475 (hind) and +0.475 (front), optionally with a tail hanging low behind.
+Mesh box_animal(bool tail) {
+    Mesh m;
+    std::vector<std::pair<Vec3, Vec3>> boxes{
+        {{-0.15, 0.5, -0.6}, {0.15, 0.8, 0.6}}, // body
+        {{-0.1, 0.7, 0.55}, {0.1, 1.0, 0.85}},  // head
+    };
+    for (const double x : {-1.0, 1.0})
+        for (const double z : {-0.475, 0.475})
+            boxes.push_back({{x * 0.13, 0.0, z - 0.075}, {x * 0.05, 0.55, z + 0.075}});
+    if (tail) {
+        boxes.push_back({{-0.03, 0.55, -0.8}, {0.03, 0.65, -0.55}});
+        boxes.push_back({{-0.03, 0.15, -0.8}, {0.03, 0.6, -0.72}});
+    }
+    m.V.resize(static_cast<Eigen::Index>(8 * boxes.size()), 3);
+    m.F.resize(static_cast<Eigen::Index>(12 * boxes.size()), 3);
+    const int faces[12][3] = {{0, 2, 1}, {1, 2, 3}, {4, 5, 6}, {5, 7, 6}, {0, 1, 4}, {1, 5, 4},
+                              {2, 6, 3}, {3, 6, 7}, {0, 4, 2}, {2, 4, 6}, {1, 3, 5}, {3, 7, 5}};
+    for (std::size_t b = 0; b < boxes.size(); ++b) {
+        const Vec3 lo = boxes[b].first.cwiseMin(boxes[b].second), hi = boxes[b].first.cwiseMax(boxes[b].second);
+        for (int k = 0; k < 8; ++k)
+            m.V.row(static_cast<Eigen::Index>(8 * b + k)) =
+                Vec3(k & 1 ? hi.x() : lo.x(), k >> 1 & 1 ? hi.y() : lo.y(), k >> 2 & 1 ? hi.z() : lo.z()).transpose();
+        for (int f = 0; f < 12; ++f)
+            for (int c = 0; c < 3; ++c)
+                m.F(static_cast<Eigen::Index>(12 * b + f), c) = static_cast<int>(8 * b) + faces[f][c];
+    }
+    return m;
+}
+
+} // namespace
+
+TEST_CASE("shape proportions: a four-legged shape's front and hind legs, with or without a low tail") {
+    for (const bool tail : {false, true}) {
+        const Mesh m = box_animal(tail);
+        Frame frame;
+        const Vec3 lo = m.V.colwise().minCoeff().transpose(), hi = m.V.colwise().maxCoeff().transpose();
+        frame.center = 0.5 * (lo + hi);
+        frame.scale = 1.0 / (hi - lo).maxCoeff();
+        const Points U = frame.to_unit(m.V);
+        const DistanceField field = build_distance_field(U, m.F);
+        const Eigen::AlignedBox3d bounds(U.colwise().minCoeff().transpose(), U.colwise().maxCoeff().transpose());
+        for (const char* name : {"quadruped", "horse"}) {
+            const Skeleton templ = template_skeleton(name);
+            ShapeProportions sp;
+            const Skeleton out = fit_template_to_shape(templ, field, bounds, {}, &sp);
+            INFO(name << (tail ? " with a tail: " : ": ") << sp.note);
+            REQUIRE(sp.legs_found);
+            const double h = bounds.sizes().y();
+            CHECK(std::abs(sp.hind_z - frame.to_unit(Vec3(0, 0, -0.475)).z()) < 0.02 * h);
+            CHECK(std::abs(sp.front_z - frame.to_unit(Vec3(0, 0, 0.475)).z()) < 0.02 * h);
+            CHECK_FALSE(sp.applied); // measured only: the pipeline pins the body over the legs
+            for (std::size_t j = 0; j < templ.joints.size(); ++j)
+                CHECK(out.joints[j].position == templ.joints[j].position);
+        }
+    }
+}
+
+TEST_CASE("shape proportions: the pipeline puts a four-legged shape's hips over its hind legs") {
+    const Mesh m = box_animal(true);
+    RepairedMesh rm = repair(m);
+    NormalizeOptions no;
+    no.up = Axis::PosY;
+    no.forward = Axis::PosZ;
+    const Frame frame = normalize(rm.V, no);
+    const Points U = frame.to_unit(rm.V);
+    const Discretization disc = discretize(U, rm.F);
+    const Eigen::AlignedBox3d bounds(U.colwise().minCoeff().transpose(), U.colwise().maxCoeff().transpose());
+    const Skeleton templ = template_skeleton("quadruped");
+    ShapeProportions sp;
+    const Skeleton fitted = fit_template_to_shape(templ, disc.field, bounds, {}, &sp);
+    REQUIRE(sp.legs_found);
+    Embedding e;
+    const Points joints = embed_and_refine(U, rm.F, disc, fitted, bounds, EmbeddingOptions{}, RefinementOptions{}, &e,
+                                           nullptr, nullptr, &sp);
+    // Over the legs to within a tenth of the height (the template's own offsets are smaller).
+    const double h = bounds.sizes().y();
+    CHECK(std::abs(joints(templ.find("hips"), 2) - sp.hind_z) < 0.1 * h);
+}
