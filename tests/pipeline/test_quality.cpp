@@ -224,3 +224,59 @@ TEST_CASE("the Fox with its front legs swung forward is still found facing forwa
     CHECK(r.mean_error <= rest.mean_error + 0.01);
     CHECK(r.max_error <= 0.10);
 }
+
+TEST_CASE("CesiumMan with a band of its chest removed, front and back, still embeds") {
+    if (!require_shared("characters")) return;
+    const Reference ref = load_reference(shared_data("characters/cesiumman"));
+    const double height = reference_height(ref);
+    // The torso's half-width: twice the artist's shoulder joint's offset from the hips (its
+    // shoulder sits at the neck base); the arms beyond keep their faces.
+    const auto artist = [&](const char* j) {
+        return ref.skeleton.joints[static_cast<std::size_t>(ref.artist_joint(j))].position;
+    };
+    const Vec3 hips = artist("hips"), chest = artist("chest");
+    const double half = 2.0 * std::abs(artist("leftUpperArm").x() - hips.x());
+    // A band 12 % of the height tall below the chest joint: every face of the torso in it.
+    const double lo = chest.y() - 0.12 * height, hi = chest.y();
+    Mesh holed = ref.mesh;
+    std::vector<Eigen::Index> kept;
+    for (Eigen::Index f = 0; f < ref.mesh.F.rows(); ++f) {
+        Vec3 c = Vec3::Zero();
+        for (int k = 0; k < 3; ++k) c += ref.mesh.V.row(ref.mesh.F(f, k)).transpose() / 3.0;
+        const bool cut = c.y() >= lo && c.y() <= hi && std::abs(c.x() - hips.x()) <= half;
+        if (!cut) kept.push_back(f);
+    }
+    const Eigen::Index removed = ref.mesh.F.rows() - static_cast<Eigen::Index>(kept.size());
+    INFO("faces removed: " << removed << " of " << ref.mesh.F.rows());
+    REQUIRE(removed > ref.mesh.F.rows() / 50); // a real hole, not a few faces
+    holed.F.resize(static_cast<Eigen::Index>(kept.size()), 3);
+    if (ref.mesh.face_material.size()) holed.face_material.resize(static_cast<Eigen::Index>(kept.size()));
+    for (std::size_t f = 0; f < kept.size(); ++f) {
+        holed.F.row(static_cast<Eigen::Index>(f)) = ref.mesh.F.row(kept[f]);
+        if (ref.mesh.face_material.size())
+            holed.face_material[static_cast<Eigen::Index>(f)] = ref.mesh.face_material[kept[f]];
+    }
+
+    const RepairedMesh rm = repair(holed);
+    NormalizeOptions no;
+    no.up = Axis::PosY;
+    no.forward = Axis::PosZ;
+    const Frame frame = normalize(rm.V, no);
+    const EmbedResult er = embed_repaired(rm, frame, template_skeleton(ref.template_name), {}, 0);
+    double sum = 0, worst = 0;
+    int count = 0;
+    for (const auto& [tj, aj] : ref.joint_map) {
+        if (aj.empty()) continue;
+        const int r = er.skeleton.find(tj), a = ref.artist_joint(tj);
+        REQUIRE(r >= 0);
+        const double e = (er.skeleton.joints[static_cast<std::size_t>(r)].position -
+                          ref.skeleton.joints[static_cast<std::size_t>(a)].position)
+                             .norm() /
+                         height;
+        INFO(tj << ": " << e);
+        CHECK(e <= 0.1); // embedded ok: every mapped joint within a tenth of the height
+        sum += e, worst = std::max(worst, e), ++count;
+    }
+    INFO("mean " << sum / count << ", worst " << worst);
+    CHECK(sum / count <= 0.04);
+}
