@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <limits>
 #include <vector>
 
 namespace autorig {
@@ -177,6 +179,100 @@ void legs_along_z(const Slicer& slicer, const std::vector<Slice>& slices, const 
     m.front_z = bounds.min().z() + front / levels * slicer.cell();
 }
 
+// Four legs: the template spaced along z so that its front legs stand as far from its hind
+// legs as the measured ones (the template's leg levels are those legs_along_z reads: hocks
+// and wrists down to the ground). A long body (a sauropod, a dachshund) otherwise gets its
+// front legs rooted mid-body; a tall one (long legs or neck set the template's scale) its
+// legs spread beyond the body's. Longer: only the spine between hips and chest lengthens.
+// Shorter: the whole template shrinks, neck, head and tail no farther than the mesh reaches.
+Skeleton stretch_along_legs(const Skeleton& templ, const Eigen::AlignedBox3d& bounds,
+                            const ShapeProportionsOptions& options, ShapeProportions& m) {
+    const int hind[2] = {templ.find("leftHindFoot"), templ.find("leftHindFootTip")};
+    const int front[2] = {templ.find("leftFrontFoot"), templ.find("leftFrontFootTip")};
+    if (hind[0] < 0 || hind[1] < 0 || front[0] < 0 || front[1] < 0) return templ;
+    const auto z = [&](int j) { return templ.joints[static_cast<std::size_t>(j)].position.z(); };
+    const double th = 0.5 * (z(hind[0]) + z(hind[1])), tf = 0.5 * (z(front[0]) + z(front[1]));
+    const auto leg = [](const Joint& j, const char* which) { return j.name.find(which) != std::string::npos; };
+    double lo = std::numeric_limits<double>::infinity(), hi = -lo, ahead = 0.0, behind = 0.0;
+    for (const Joint& j : templ.joints) {
+        lo = std::min(lo, j.position.y()), hi = std::max(hi, j.position.y());
+        if (leg(j, "Front") || leg(j, "Hind")) continue;
+        ahead = std::max(ahead, j.position.z() - tf);
+        behind = std::max(behind, th - j.position.z());
+    }
+    // Template units to the unit box, as the embedding scales the template.
+    const double scale = options.template_scale * bounds.sizes().y() / std::max(hi - lo, 1e-12);
+    const double spacing = (tf - th) * scale;
+    if (!(spacing > 0.0) || !(m.front_z > m.hind_z)) return templ;
+    double s = std::clamp((m.front_z - m.hind_z) / spacing, options.min_stretch, options.max_stretch);
+    if (s > 1.0 && s < options.min_lengthening) s = 1.0;
+    const auto capped = [&](double reach, double room) {
+        return reach > 0.0 ? std::clamp(room / (reach * scale), options.min_stretch, s) : s;
+    };
+    // Room from where the template's front legs will stand, which is the measured place
+    // only when the factor was not bounded.
+    const double s_ahead = capped(ahead, bounds.max().z() - (m.hind_z + spacing * s));
+    const double s_behind = capped(behind, m.hind_z - bounds.min().z());
+    const double tf2 = th + (tf - th) * s;
+    Skeleton out = templ;
+    const int hips = templ.find("hips"), chest = templ.find("chest");
+    if (s > 1.0 && hips >= 0 && chest >= 0 && z(chest) > z(hips)) {
+        // Longer than the template: the spine between hips and chest takes the length; the
+        // legs, with the hips and chest they hang from, keep their shape (a leg's slant
+        // goes with its length, which the height measures).
+        const double zh = z(hips), zc = z(chest), shift = tf2 - tf;
+        for (Joint& j : out.joints) {
+            double& jz = j.position.z();
+            if (leg(j, "Hind") || jz <= zh) continue;
+            if (leg(j, "Front") || jz >= zc)
+                jz += shift;
+            else
+                jz = zh + (jz - zh) * (zc + shift - zh) / (zc - zh);
+        }
+    } else {
+        // Shorter: the template at the height's scale is too large along the body (long
+        // legs or neck set the height), so all of it shrinks, the head and tail no farther
+        // than the mesh reaches.
+        for (Joint& j : out.joints) {
+            double& jz = j.position.z();
+            if (leg(j, "Hind"))
+                jz = th + (jz - th) * s;
+            else if (leg(j, "Front"))
+                jz = tf2 + (jz - tf) * s;
+            else if (jz >= tf)
+                jz = tf2 + (jz - tf) * s_ahead;
+            else if (jz <= th)
+                jz = th + (jz - th) * s_behind;
+            else
+                jz = th + (jz - th) * s;
+        }
+    }
+    m.stretch = s;
+    m.applied = true;
+    return out;
+}
+
+std::string describe(const ShapeProportions& m) {
+    char buf[160];
+    std::string out = "shape proportions:";
+    if (m.crotch_found) {
+        std::snprintf(buf, sizeof buf, " crotch at %.2f of the height", m.crotch);
+        out += buf;
+    }
+    if (m.neck_found) {
+        std::snprintf(buf, sizeof buf, " neck at %.2f of the height", m.neck);
+        out += buf;
+    }
+    if (m.legs_found) {
+        std::snprintf(buf, sizeof buf, " hind legs at z %.3f, front legs at z %.3f; template spaced x%.2f", m.hind_z,
+                      m.front_z, m.stretch);
+        out += buf;
+    }
+    if (!m.applied) out += " template kept";
+    if (!m.note.empty()) out += " (" + m.note + ")";
+    return out;
+}
+
 Skeleton fit_template_to_shape(const Skeleton& templ, const DistanceField& field, const Eigen::AlignedBox3d& bounds,
                                const ShapeProportionsOptions& options, ShapeProportions* measured) {
     ShapeProportions local;
@@ -198,7 +294,8 @@ Skeleton fit_template_to_shape(const Skeleton& templ, const DistanceField& field
     for (int l = 0; l < L; ++l) slices.push_back(slicer.slice(l));
     if (four_legs) {
         legs_along_z(slicer, slices, bounds, m);
-        return templ;
+        if (!m.legs_found) return templ;
+        return stretch_along_legs(templ, bounds, options, m);
     }
     const auto level = [&](double l) { return (l + 0.5) / L; };
 

@@ -344,7 +344,10 @@ EmbedResult embed_repaired(const RepairedMesh& rm, const Frame& frame, const Ske
     // The template's heights moved to where this shape's crotch and neck are (big-headed
     // figures otherwise squeeze an adult's proportions); unchanged when unsure.
     ShapeProportions sp;
-    const Skeleton fitted = fit_template_to_shape(templ, disc.field, bounds, {}, &sp);
+    ShapeProportionsOptions spo;
+    spo.template_scale = eopt.template_scale;
+    const Skeleton fitted = fit_template_to_shape(templ, disc.field, bounds, spo, &sp);
+    log_info(progress, describe(sp));
     EmbedResult res;
     res.discretization = disc.report;
     const Points joints =

@@ -16,6 +16,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <string>
 #include <utility>
 #include <vector>
 
@@ -157,20 +158,21 @@ TEST_CASE("shape proportions: a shape with no legs apart leaves the template unc
 
 namespace {
 
-// A four-legged animal of overlapping boxes (+Y up, facing +Z), its legs' centres at
-// z = -0.475 (hind) and +0.475 (front), optionally with a tail hanging low behind.
-Mesh box_animal(bool tail) {
+// A four-legged animal of overlapping boxes (+Y up, facing +Z, 1 tall), its legs' centres
+// at z = -half_spacing (hind) and +half_spacing (front), optionally with a tail hanging
+// low behind.
+Mesh box_animal(bool tail, double half_spacing = 0.475) {
     Mesh m;
+    const double d = half_spacing;
     std::vector<std::pair<Vec3, Vec3>> boxes{
-        {{-0.15, 0.5, -0.6}, {0.15, 0.8, 0.6}}, // body
-        {{-0.1, 0.7, 0.55}, {0.1, 1.0, 0.85}},  // head
+        {{-0.15, 0.5, -d - 0.125}, {0.15, 0.8, d + 0.125}}, // body
+        {{-0.1, 0.7, d + 0.075}, {0.1, 1.0, d + 0.375}},    // head
     };
     for (const double x : {-1.0, 1.0})
-        for (const double z : {-0.475, 0.475})
-            boxes.push_back({{x * 0.13, 0.0, z - 0.075}, {x * 0.05, 0.55, z + 0.075}});
+        for (const double z : {-d, d}) boxes.push_back({{x * 0.13, 0.0, z - 0.075}, {x * 0.05, 0.55, z + 0.075}});
     if (tail) {
-        boxes.push_back({{-0.03, 0.55, -0.8}, {0.03, 0.65, -0.55}});
-        boxes.push_back({{-0.03, 0.15, -0.8}, {0.03, 0.6, -0.72}});
+        boxes.push_back({{-0.03, 0.55, -d - 0.325}, {0.03, 0.65, -d - 0.075}});
+        boxes.push_back({{-0.03, 0.15, -d - 0.325}, {0.03, 0.6, -d - 0.245}});
     }
     m.V.resize(static_cast<Eigen::Index>(8 * boxes.size()), 3);
     m.F.resize(static_cast<Eigen::Index>(12 * boxes.size()), 3);
@@ -190,50 +192,139 @@ Mesh box_animal(bool tail) {
 
 } // namespace
 
-TEST_CASE("shape proportions: a four-legged shape's front and hind legs, with or without a low tail") {
-    for (const bool tail : {false, true}) {
-        const Mesh m = box_animal(tail);
-        Frame frame;
-        const Vec3 lo = m.V.colwise().minCoeff().transpose(), hi = m.V.colwise().maxCoeff().transpose();
-        frame.center = 0.5 * (lo + hi);
-        frame.scale = 1.0 / (hi - lo).maxCoeff();
-        const Points U = frame.to_unit(m.V);
-        const DistanceField field = build_distance_field(U, m.F);
-        const Eigen::AlignedBox3d bounds(U.colwise().minCoeff().transpose(), U.colwise().maxCoeff().transpose());
-        for (const char* name : {"quadruped", "horse"}) {
-            const Skeleton templ = template_skeleton(name);
-            ShapeProportions sp;
-            const Skeleton out = fit_template_to_shape(templ, field, bounds, {}, &sp);
-            INFO(name << (tail ? " with a tail: " : ": ") << sp.note);
-            REQUIRE(sp.legs_found);
-            const double h = bounds.sizes().y();
-            CHECK(std::abs(sp.hind_z - frame.to_unit(Vec3(0, 0, -0.475)).z()) < 0.02 * h);
-            CHECK(std::abs(sp.front_z - frame.to_unit(Vec3(0, 0, 0.475)).z()) < 0.02 * h);
-            CHECK_FALSE(sp.applied); // measured only: the pipeline pins the body over the legs
-            for (std::size_t j = 0; j < templ.joints.size(); ++j)
-                CHECK(out.joints[j].position == templ.joints[j].position);
-        }
-    }
+namespace {
+
+struct BoxAnimal {
+    Frame frame;
+    Points U;
+    Mesh mesh;
+    Eigen::AlignedBox3d bounds;
+};
+
+BoxAnimal unit_box_animal(bool tail, double half_spacing) {
+    BoxAnimal a;
+    a.mesh = box_animal(tail, half_spacing);
+    const Vec3 lo = a.mesh.V.colwise().minCoeff().transpose(), hi = a.mesh.V.colwise().maxCoeff().transpose();
+    a.frame.center = 0.5 * (lo + hi);
+    a.frame.scale = 1.0 / (hi - lo).maxCoeff();
+    a.U = a.frame.to_unit(a.mesh.V);
+    a.bounds = Eigen::AlignedBox3d(a.U.colwise().minCoeff().transpose(), a.U.colwise().maxCoeff().transpose());
+    return a;
 }
 
-TEST_CASE("shape proportions: the pipeline puts a four-legged shape's hips over its hind legs") {
-    const Mesh m = box_animal(true);
-    RepairedMesh rm = repair(m);
-    NormalizeOptions no;
-    no.up = Axis::PosY;
-    no.forward = Axis::PosZ;
-    const Frame frame = normalize(rm.V, no);
-    const Points U = frame.to_unit(rm.V);
-    const Discretization disc = discretize(U, rm.F);
-    const Eigen::AlignedBox3d bounds(U.colwise().minCoeff().transpose(), U.colwise().maxCoeff().transpose());
+// Mean z of a leg's lowest two joints (hock or wrist, foot tip), as legs_along_z reads them.
+double leg_z(const Skeleton& s, const char* leg) {
+    const std::string l(leg);
+    return 0.5 * (s.joints[static_cast<std::size_t>(s.find(l + "Foot"))].position.z() +
+                  s.joints[static_cast<std::size_t>(s.find(l + "FootTip"))].position.z());
+}
+
+double template_height(const Skeleton& s) {
+    double lo = 1e300, hi = -1e300;
+    for (const Joint& j : s.joints) lo = std::min(lo, j.position.y()), hi = std::max(hi, j.position.y());
+    return hi - lo;
+}
+
+} // namespace
+
+TEST_CASE("shape proportions: a four-legged shape's legs are measured and the template spaced to them") {
+    // A compact body and one twice as long (a dachshund's or a sauropod's build), with or
+    // without a low tail that must not be read as a leg.
+    for (const double d : {0.475, 1.0})
+        for (const bool tail : {false, true}) {
+            const BoxAnimal a = unit_box_animal(tail, d);
+            const DistanceField field = build_distance_field(a.U, a.mesh.F);
+            for (const char* name : {"quadruped", "horse"}) {
+                const Skeleton templ = template_skeleton(name);
+                ShapeProportions sp;
+                const Skeleton out = fit_template_to_shape(templ, field, a.bounds, {}, &sp);
+                INFO(name << " half spacing " << d << (tail ? " with a tail: " : ": ") << sp.note);
+                REQUIRE(sp.legs_found);
+                const double h = a.bounds.sizes().y();
+                CHECK(std::abs(sp.hind_z - a.frame.to_unit(Vec3(0, 0, -d)).z()) < 0.02 * h);
+                CHECK(std::abs(sp.front_z - a.frame.to_unit(Vec3(0, 0, d)).z()) < 0.02 * h);
+                // Drawn at the embedding's scale, the spaced template's legs stand as far apart
+                // as the shape's (or as far as the factor may go, or as the template's when it
+                // would lengthen by less than a stride explains); the head no farther ahead of
+                // the front legs than the mesh reaches; heights and widths are the template's.
+                REQUIRE(sp.applied);
+                const ShapeProportionsOptions o;
+                const double scale = o.template_scale * h / template_height(templ);
+                const double spacing = (leg_z(out, "leftFront") - leg_z(out, "leftHind")) * scale;
+                const double wanted =
+                    (sp.front_z - sp.hind_z) / ((leg_z(templ, "leftFront") - leg_z(templ, "leftHind")) * scale);
+                if (wanted > 1.0 && wanted < o.min_lengthening) {
+                    CHECK(sp.stretch == 1.0);
+                } else if (wanted < o.max_stretch) {
+                    CHECK(sp.stretch == Approx(wanted).epsilon(1e-9));
+                    CHECK(spacing == Approx(sp.front_z - sp.hind_z).epsilon(1e-9));
+                } else {
+                    CHECK(spacing < sp.front_z - sp.hind_z);
+                }
+                const double head = out.joints[static_cast<std::size_t>(out.find("head"))].position.z();
+                CHECK((head - leg_z(out, "leftFront")) * scale <= a.bounds.max().z() - (sp.hind_z + spacing) + 1e-9);
+                for (std::size_t j = 0; j < templ.joints.size(); ++j) {
+                    CHECK(out.joints[j].position.x() == templ.joints[j].position.x());
+                    CHECK(out.joints[j].position.y() == templ.joints[j].position.y());
+                }
+            }
+        }
+}
+
+TEST_CASE("shape proportions: the spacing along the legs is bounded, and only four-legged templates get it") {
+    const BoxAnimal a = unit_box_animal(false, 1.0);
+    const DistanceField field = build_distance_field(a.U, a.mesh.F);
     const Skeleton templ = template_skeleton("quadruped");
+    const double template_spacing = leg_z(templ, "leftFront") - leg_z(templ, "leftHind");
+    ShapeProportionsOptions o;
+    o.max_stretch = 1.5;
     ShapeProportions sp;
-    const Skeleton fitted = fit_template_to_shape(templ, disc.field, bounds, {}, &sp);
+    const Skeleton out = fit_template_to_shape(templ, field, a.bounds, o, &sp);
     REQUIRE(sp.legs_found);
-    Embedding e;
-    const Points joints = embed_and_refine(U, rm.F, disc, fitted, bounds, EmbeddingOptions{}, RefinementOptions{}, &e,
-                                           nullptr, nullptr, &sp);
-    // Over the legs to within a tenth of the height (the template's own offsets are smaller).
-    const double h = bounds.sizes().y();
-    CHECK(std::abs(joints(templ.find("hips"), 2) - sp.hind_z) < 0.1 * h);
+    CHECK(sp.stretch == Approx(1.5));
+    CHECK(leg_z(out, "leftFront") - leg_z(out, "leftHind") == Approx(1.5 * template_spacing));
+    for (std::size_t j = 0; j < templ.joints.size(); ++j) {
+        CHECK(out.joints[j].position.x() == templ.joints[j].position.x());
+        CHECK(out.joints[j].position.y() == templ.joints[j].position.y());
+    }
+    // A lengthening within what a stride makes of the legs' centres keeps the spacing.
+    o.max_stretch = 3.0;
+    o.min_lengthening = 10.0;
+    ShapeProportions kept;
+    const Skeleton same = fit_template_to_shape(templ, field, a.bounds, o, &kept);
+    CHECK(kept.stretch == 1.0);
+    CHECK(leg_z(same, "leftFront") - leg_z(same, "leftHind") == Approx(template_spacing));
+    // A biped template is no four-legged one: no legs are measured along z.
+    const Skeleton human = template_skeleton("human");
+    ShapeProportions hp;
+    (void)fit_template_to_shape(human, field, a.bounds, {}, &hp);
+    CHECK_FALSE(hp.legs_found);
+}
+
+TEST_CASE("shape proportions: the pipeline puts a four-legged shape's hips and front legs over its legs") {
+    for (const double d : {0.475, 1.0}) {
+        const Mesh m = box_animal(true, d);
+        RepairedMesh rm = repair(m);
+        NormalizeOptions no;
+        no.up = Axis::PosY;
+        no.forward = Axis::PosZ;
+        const Frame frame = normalize(rm.V, no);
+        const Points U = frame.to_unit(rm.V);
+        const Discretization disc = discretize(U, rm.F);
+        const Eigen::AlignedBox3d bounds(U.colwise().minCoeff().transpose(), U.colwise().maxCoeff().transpose());
+        const Skeleton templ = template_skeleton("quadruped");
+        ShapeProportions sp;
+        const Skeleton fitted = fit_template_to_shape(templ, disc.field, bounds, {}, &sp);
+        REQUIRE(sp.legs_found);
+        Embedding e;
+        const Points joints = embed_and_refine(U, rm.F, disc, fitted, bounds, EmbeddingOptions{}, RefinementOptions{},
+                                               &e, nullptr, nullptr, &sp);
+        // Over the legs to within a tenth of the height (the template's own offsets are
+        // smaller); the front feet in the front legs, not rooted mid-body.
+        INFO("half spacing " << d);
+        const double h = bounds.sizes().y();
+        CHECK(std::abs(joints(templ.find("hips"), 2) - sp.hind_z) < 0.1 * h);
+        for (const char* foot : {"leftFrontFoot", "rightFrontFoot"})
+            CHECK(std::abs(joints(templ.find(foot), 2) - sp.front_z) < 0.1 * h);
+    }
 }
