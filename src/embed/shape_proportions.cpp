@@ -109,8 +109,6 @@ double remap(double y, const std::vector<std::pair<double, double>>& anchors) {
     return y - anchors.back().first + anchors.back().second;
 }
 
-} // namespace
-
 // Four legs: over the levels where knees and hocks are, an empty run of rows (z) between
 // inside rows is the gap between the front and the hind legs; their centres are the mean
 // z of the inside rows on either side of it.
@@ -251,6 +249,8 @@ Skeleton stretch_along_legs(const Skeleton& templ, const Eigen::AlignedBox3d& bo
     m.applied = true;
     return out;
 }
+
+} // namespace
 
 std::string describe(const ShapeProportions& m) {
     char buf[160];
