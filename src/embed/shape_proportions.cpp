@@ -118,7 +118,11 @@ void legs_along_z(const Slicer& slicer, const std::vector<Slice>& slices, const 
     const int nz = slicer.nz();
     double hind = 0, front = 0;
     int levels = 0, tried = 0;
+    int run = 0;         // levels showing the gap in a row from the lowest one tried
+    bool running = true; // no level without it yet
     for (int l = static_cast<int>(0.08 * L); l < static_cast<int>(0.3 * L); ++l, ++tried) {
+        running = running && levels == tried; // the previous levels all showed it
+        if (running) run = levels;
         const Slice& s = slices[static_cast<std::size_t>(l)];
         std::vector<char> row(static_cast<std::size_t>(nz), 0);
         for (std::size_t q = 0; q < s.label.size(); ++q)
@@ -167,8 +171,10 @@ void legs_along_z(const Slicer& slicer, const std::vector<Slice>& slices, const 
         front += sf / nf;
         ++levels;
     }
-    // Most of those levels must show the gap: else it is a belly low down, or a prop.
-    if (levels == 0 || 2 * levels < tried) {
+    if (running && levels == tried) run = levels;
+    // Most of those levels must show the gap, else it is a belly low down or a prop; or
+    // the lowest of them, for a quarter of them in a row: short legs under a low body.
+    if (levels == 0 || (2 * levels < tried && 4 * run < tried)) {
         m.note = "no front and hind legs apart";
         return;
     }

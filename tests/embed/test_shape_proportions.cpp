@@ -158,18 +158,18 @@ TEST_CASE("shape proportions: a shape with no legs apart leaves the template unc
 
 namespace {
 
-// A four-legged animal of overlapping boxes (+Y up, facing +Z, 1 tall), its legs' centres
-// at z = -half_spacing (hind) and +half_spacing (front), optionally with a tail hanging
-// low behind.
-Mesh box_animal(bool tail, double half_spacing = 0.475) {
+// A four-legged animal of overlapping boxes (+Y up, facing +Z, 1 tall with the default
+// legs), its legs `legs` tall with centres at z = -half_spacing (hind) and +half_spacing
+// (front), optionally with a tail hanging low behind.
+Mesh box_animal(bool tail, double half_spacing = 0.475, double legs = 0.55) {
     Mesh m;
-    const double d = half_spacing;
+    const double d = half_spacing, b = legs - 0.05; // the body's underside
     std::vector<std::pair<Vec3, Vec3>> boxes{
-        {{-0.15, 0.5, -d - 0.125}, {0.15, 0.8, d + 0.125}}, // body
-        {{-0.1, 0.7, d + 0.075}, {0.1, 1.0, d + 0.375}},    // head
+        {{-0.15, b, -d - 0.125}, {0.15, b + 0.3, d + 0.125}},    // body
+        {{-0.1, b + 0.2, d + 0.075}, {0.1, b + 0.5, d + 0.375}}, // head
     };
     for (const double x : {-1.0, 1.0})
-        for (const double z : {-d, d}) boxes.push_back({{x * 0.13, 0.0, z - 0.075}, {x * 0.05, 0.55, z + 0.075}});
+        for (const double z : {-d, d}) boxes.push_back({{x * 0.13, 0.0, z - 0.075}, {x * 0.05, legs, z + 0.075}});
     if (tail) {
         boxes.push_back({{-0.03, 0.55, -d - 0.325}, {0.03, 0.65, -d - 0.075}});
         boxes.push_back({{-0.03, 0.15, -d - 0.325}, {0.03, 0.6, -d - 0.245}});
@@ -201,9 +201,9 @@ struct BoxAnimal {
     Eigen::AlignedBox3d bounds;
 };
 
-BoxAnimal unit_box_animal(bool tail, double half_spacing) {
+BoxAnimal unit_box_animal(bool tail, double half_spacing, double legs = 0.55) {
     BoxAnimal a;
-    a.mesh = box_animal(tail, half_spacing);
+    a.mesh = box_animal(tail, half_spacing, legs);
     const Vec3 lo = a.mesh.V.colwise().minCoeff().transpose(), hi = a.mesh.V.colwise().maxCoeff().transpose();
     a.frame.center = 0.5 * (lo + hi);
     a.frame.scale = 1.0 / (hi - lo).maxCoeff();
@@ -327,4 +327,29 @@ TEST_CASE("shape proportions: the pipeline puts a four-legged shape's hips and f
         for (const char* foot : {"leftFrontFoot", "rightFrontFoot"})
             CHECK(std::abs(joints(templ.find(foot), 2) - sp.front_z) < 0.1 * h);
     }
+}
+
+TEST_CASE("shape proportions: short legs under a low body are measured") {
+    // Legs a quarter of the height (a dachshund's, a lizard's): above them the body fills
+    // most of the knee and hock levels, but the gap runs up from the lowest of them.
+    for (const double d : {0.475, 0.8}) {
+        const BoxAnimal a = unit_box_animal(false, d, 0.15);
+        const DistanceField field = build_distance_field(a.U, a.mesh.F);
+        ShapeProportions sp;
+        (void)fit_template_to_shape(template_skeleton("quadruped"), field, a.bounds, {}, &sp);
+        INFO("half spacing " << d << ": " << sp.note);
+        REQUIRE(sp.legs_found);
+        const double h = a.bounds.sizes().y();
+        CHECK(std::abs(sp.hind_z - a.frame.to_unit(Vec3(0, 0, -d)).z()) < 0.02 * h);
+        CHECK(std::abs(sp.front_z - a.frame.to_unit(Vec3(0, 0, d)).z()) < 0.02 * h);
+        CHECK(sp.applied);
+    }
+    // Legs that leave the ground for less than a quarter of those levels are not taken: a
+    // body on short stubs (a sled's runners) keeps the template.
+    const BoxAnimal stubs = unit_box_animal(false, 0.475, 0.1);
+    ShapeProportions none;
+    (void)fit_template_to_shape(template_skeleton("quadruped"), build_distance_field(stubs.U, stubs.mesh.F),
+                                stubs.bounds, {}, &none);
+    CHECK_FALSE(none.legs_found);
+    CHECK_FALSE(none.applied);
 }
