@@ -118,11 +118,8 @@ void legs_along_z(const Slicer& slicer, const std::vector<Slice>& slices, const 
     const int nz = slicer.nz();
     double hind = 0, front = 0;
     int levels = 0, tried = 0;
-    int run = 0;         // levels showing the gap in a row from the lowest one tried
-    bool running = true; // no level without it yet
+    int run = 0; // levels showing the gap in a row from the lowest one tried
     for (int l = static_cast<int>(0.08 * L); l < static_cast<int>(0.3 * L); ++l, ++tried) {
-        running = running && levels == tried; // the previous levels all showed it
-        if (running) run = levels;
         const Slice& s = slices[static_cast<std::size_t>(l)];
         std::vector<char> row(static_cast<std::size_t>(nz), 0);
         for (std::size_t q = 0; q < s.label.size(); ++q)
@@ -169,9 +166,9 @@ void legs_along_z(const Slicer& slicer, const std::vector<Slice>& slices, const 
         if (!nh || !nf) continue;
         hind += sh / nh;
         front += sf / nf;
+        if (levels == tried) ++run; // every level so far showed it
         ++levels;
     }
-    if (running && levels == tried) run = levels;
     // Most of those levels must show the gap, else it is a belly low down or a prop; or
     // the lowest of them, for a quarter of them in a row: short legs under a low body.
     if (levels == 0 || (2 * levels < tried && 4 * run < tried)) {
@@ -210,13 +207,6 @@ Skeleton stretch_along_legs(const Skeleton& templ, const Eigen::AlignedBox3d& bo
     if (!(spacing > 0.0) || !(m.front_z > m.hind_z)) return templ;
     double s = std::clamp((m.front_z - m.hind_z) / spacing, options.min_stretch, options.max_stretch);
     if (s > 1.0 && s < options.min_lengthening) s = 1.0;
-    const auto capped = [&](double reach, double room) {
-        return reach > 0.0 ? std::clamp(room / (reach * scale), options.min_stretch, s) : s;
-    };
-    // Room from where the template's front legs will stand, which is the measured place
-    // only when the factor was not bounded.
-    const double s_ahead = capped(ahead, bounds.max().z() - (m.hind_z + spacing * s));
-    const double s_behind = capped(behind, m.hind_z - bounds.min().z());
     const double tf2 = th + (tf - th) * s;
     Skeleton out = templ;
     const int hips = templ.find("hips"), chest = templ.find("chest");
@@ -236,7 +226,13 @@ Skeleton stretch_along_legs(const Skeleton& templ, const Eigen::AlignedBox3d& bo
     } else {
         // Shorter: the template at the height's scale is too large along the body (long
         // legs or neck set the height), so all of it shrinks, the head and tail no farther
-        // than the mesh reaches.
+        // than the mesh reaches: from where the template's front legs will stand, which is
+        // the measured place only when the factor was not bounded.
+        const auto capped = [&](double reach, double room) {
+            return reach > 0.0 ? std::clamp(room / (reach * scale), options.min_stretch, s) : s;
+        };
+        const double s_ahead = capped(ahead, bounds.max().z() - (m.hind_z + spacing * s));
+        const double s_behind = capped(behind, m.hind_z - bounds.min().z());
         for (Joint& j : out.joints) {
             double& jz = j.position.z();
             if (leg(j, "Hind"))

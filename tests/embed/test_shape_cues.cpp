@@ -4,9 +4,7 @@
 #include "autorig/embed/shape_cues.h"
 #include "autorig/embed/templates.h"
 #include "autorig/field/discretize.h"
-#include "autorig/io/mesh_io.h"
-#include "autorig/prep/normalize.h"
-#include "autorig/prep/repair.h"
+#include "autorig/pipeline/prepare_mesh.h"
 #include "test_util.h"
 
 #include <catch2/catch.hpp>
@@ -27,12 +25,12 @@ const JointPin* pin_of(const std::vector<JointPin>& pins, const std::string& joi
 
 TEST_CASE("shape cues: a human's limb roots and hips become pins, the user's kept first, and the search holds them") {
     if (!test::require_shared("characters")) return;
-    RepairedMesh mesh = repair(load_mesh(test::shared_data("characters/cesiumman.obj")));
-    NormalizeOptions no;
-    no.up = Axis::PosY;
-    no.forward = Axis::PosZ;
-    const Frame frame = normalize(mesh.V, no);
-    const Points U = frame.to_unit(mesh.V);
+    PrepareOptions po;
+    po.up = Axis::PosY;
+    po.forward = Axis::PosZ;
+    const PreparedMesh prepared = prepare_mesh(test::shared_data("characters/cesiumman.obj"), po);
+    const RepairedMesh& mesh = prepared.repaired;
+    const Points U = prepared.frame.to_unit(mesh.V);
     const Discretization disc = discretize(U, mesh.F);
     const Eigen::AlignedBox3d bounds(U.colwise().minCoeff().transpose(), U.colwise().maxCoeff().transpose());
     const Skeleton templ = template_skeleton("human");

@@ -8,6 +8,7 @@
 #include "autorig/embed/templates.h"
 #include "autorig/field/discretize.h"
 #include "autorig/pipeline/pipeline.h"
+#include "autorig/pipeline/prepare_mesh.h"
 #include "autorig/prep/normalize.h"
 #include "autorig/prep/repair.h"
 #include "autorig/tools/example_character.h"
@@ -303,13 +304,12 @@ TEST_CASE("shape proportions: the spacing along the legs is bounded, and only fo
 
 TEST_CASE("shape proportions: the pipeline puts a four-legged shape's hips and front legs over its legs") {
     for (const double d : {0.475, 1.0}) {
-        const Mesh m = box_animal(true, d);
-        RepairedMesh rm = repair(m);
-        NormalizeOptions no;
-        no.up = Axis::PosY;
-        no.forward = Axis::PosZ;
-        const Frame frame = normalize(rm.V, no);
-        const Points U = frame.to_unit(rm.V);
+        PrepareOptions po;
+        po.up = Axis::PosY;
+        po.forward = Axis::PosZ;
+        const PreparedMesh prepared = prepare_mesh(box_animal(true, d), po);
+        const RepairedMesh& rm = prepared.repaired;
+        const Points U = prepared.frame.to_unit(rm.V);
         const Discretization disc = discretize(U, rm.F);
         const Eigen::AlignedBox3d bounds(U.colwise().minCoeff().transpose(), U.colwise().maxCoeff().transpose());
         const Skeleton templ = template_skeleton("quadruped");
