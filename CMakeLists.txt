@@ -19,6 +19,8 @@ find_package(TinyGLTF REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(Threads REQUIRED)
+# Assimp reads FBX, COLLADA and the older game formats (docs/dependencies.md).
+find_package(assimp 5.2 REQUIRED)
 
 if(AUTORIG_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
@@ -42,7 +44,7 @@ target_compile_options(autorig PRIVATE ${AUTORIG_WARNINGS})
 # OpenMesh's exported targets carry no include path on Debian; it lives in /usr/include.
 target_link_libraries(autorig
   PUBLIC Eigen3::Eigen Threads::Threads
-  PRIVATE OpenMeshCore TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json)
+  PRIVATE OpenMeshCore TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json assimp::assimp)
 set_target_properties(autorig PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 # The command-line tool: one file per subcommand under src/cli/.

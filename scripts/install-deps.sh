@@ -3,9 +3,11 @@
 # Installs only what is missing; safe to run again.
 set -euo pipefail
 packages=(build-essential cmake pkg-config libeigen3-dev libopenmesh-dev libtinygltf-dev nlohmann-json3-dev
-          libcli11-dev catch2 libstb-dev)
+          libcli11-dev catch2 libstb-dev libassimp-dev)
 # clang-format 14 (Debian 12's) checks the code's layout in the test suite (ctest format:check).
 packages+=(clang-format)
+# Debian's Assimp test models (FBX, COLLADA, X, B3D, MD5, MDL...) are read by tests/io/test_assimp_import.cpp.
+packages+=(assimp-testmodels)
 # Headless Chromium loads the batch report page in the tests (tests/tools/test_report_page.cpp).
 command -v chromium >/dev/null 2>&1 || packages+=(chromium)
 # Node.js runs the Khronos glTF validator and the three.js checks in the test suite.

@@ -12,6 +12,10 @@
 
 namespace autorig::cli {
 
+/// The help text of a mesh argument: the formats load_mesh reads.
+inline constexpr const char* kMeshFileHelp =
+    "Mesh file (.obj .gltf .glb .fbx .dae .zae .x .b3d .iqm .md5mesh .mdl .3ds .off .ply .stl)";
+
 /// Flags every subcommand takes.
 struct CommonFlags {
     bool json = false;  ///< print one JSON object on stdout instead of text

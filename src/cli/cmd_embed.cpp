@@ -19,7 +19,7 @@ Command add_embed_command(CLI::App& app) {
     };
     auto opts = std::make_shared<Opts>();
     CLI::App* sub = app.add_subcommand("embed", "Place a skeleton's joints inside the character (no weights)");
-    sub->add_option("mesh", opts->mesh, "Mesh file (.obj .off .ply .stl .gltf .glb)")->required();
+    sub->add_option("mesh", opts->mesh, kMeshFileHelp)->required();
     sub->add_option("--skeleton,-s", opts->rig.options.skeleton, "human|quadruped|horse|centaur or a skeleton file")
         ->capture_default_str();
     sub->add_option("-o,--output", opts->output, "Joints file to write (JSON skeleton, space \"mesh\")")->required();

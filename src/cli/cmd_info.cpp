@@ -22,7 +22,7 @@ Command add_info_command(CLI::App& app) {
     };
     auto opts = std::make_shared<Opts>();
     CLI::App* sub = app.add_subcommand("info", "Print vertices, triangles, bounding box, topology and planned repairs");
-    sub->add_option("mesh", opts->mesh, "Mesh file (.obj .off .ply .stl .gltf .glb)")->required();
+    sub->add_option("mesh", opts->mesh, kMeshFileHelp)->required();
     add_rig_flags(sub, opts->rig, {"up", "forward", "allow_external_uris"});
     add_common_flags(sub, opts->common);
 
@@ -43,6 +43,11 @@ Command add_info_command(CLI::App& app) {
         nlohmann::json j;
         j["version"] = AUTORIG_VERSION;
         j["file"] = opts->mesh;
+        j["format"] = mesh.info.format;
+        // metres per unit of the coordinates below; null when the file states no unit
+        j["units"] = mesh.info.to_metres > 0.0 ? nlohmann::json(mesh.info.to_metres) : nlohmann::json();
+        j["file_up"] = mesh.info.up.empty() ? nlohmann::json() : nlohmann::json(mesh.info.up);
+        j["read_notes"] = mesh.info.notes;
         j["vertices"] = mesh.V.rows();
         j["triangles"] = mesh.F.rows();
         j["has_normals"] = mesh.N.rows() > 0;
@@ -72,6 +77,13 @@ Command add_info_command(CLI::App& app) {
         } else if (!opts->common.quiet) {
             const Vec3 bmin = mesh.V.colwise().minCoeff().transpose(), bmax = mesh.V.colwise().maxCoeff().transpose();
             std::printf("file           %s\n", opts->mesh.c_str());
+            std::printf("format         %s\n", mesh.info.format.c_str());
+            if (mesh.info.to_metres > 0.0)
+                std::printf("units          metres%s\n",
+                            mesh.info.to_metres == 1.0 ? "" : " (converted from the file's unit)");
+            else
+                std::printf("units          not stated by the file (coordinates as they are)\n");
+            for (const std::string& n : mesh.info.notes) std::printf("read           %s\n", n.c_str());
             std::printf("vertices       %lld\n", static_cast<long long>(mesh.V.rows()));
             std::printf("triangles      %lld\n", static_cast<long long>(mesh.F.rows()));
             std::printf("normals/uvs    %s / %s, %zu material(s)\n", mesh.N.rows() ? "yes" : "no",

@@ -17,7 +17,7 @@ Command add_rig_command(CLI::App& app) {
     };
     auto opts = std::make_shared<Opts>();
     CLI::App* sub = app.add_subcommand("rig", "Rig and skin a character: mesh + skeleton -> rigged glTF");
-    sub->add_option("mesh", opts->mesh, "Mesh file (.obj .off .ply .stl .gltf .glb)")->required();
+    sub->add_option("mesh", opts->mesh, kMeshFileHelp)->required();
     sub->add_option("-o,--output", opts->output, "Output .glb or .gltf (a folder for --format pinocchio)")->required();
     sub->add_option("--preview", opts->preview, "Also write a PNG preview of the rig (docs/preview.md)");
     add_rig_flags(sub, opts->rig, /*batch=*/false);

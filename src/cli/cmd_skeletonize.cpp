@@ -19,7 +19,7 @@ Command add_skeletonize_command(CLI::App& app) {
     };
     auto opts = std::make_shared<Opts>();
     CLI::App* sub = app.add_subcommand("skeletonize", "Build a skeleton from the shape itself (no template)");
-    sub->add_option("mesh", opts->mesh, "Mesh file (.obj .off .ply .stl .gltf .glb)")->required();
+    sub->add_option("mesh", opts->mesh, kMeshFileHelp)->required();
     sub->add_option("-o,--output", opts->output, "Skeleton file to write (JSON, space \"mesh\")")->required();
     sub->add_option("--tolerance", opts->sk.tolerance,
                     "Keep a curve point as a joint when its sphere strays from the cone between kept joints by more "

@@ -1,4 +1,5 @@
 #include "autorig/io/mesh_io.h"
+#include "autorig/io/assimp_import.h"
 
 #include "autorig/core/errors.h"
 #include "autorig/core/file_util.h"
@@ -27,7 +28,11 @@ namespace fs = std::filesystem;
 namespace autorig {
 
 const std::vector<std::string>& mesh_extensions() {
-    static const std::vector<std::string> ext{"obj", "off", "ply", "stl", "gltf", "glb"};
+    static const std::vector<std::string> ext = [] {
+        std::vector<std::string> e{"obj", "off", "ply", "stl", "gltf", "glb"};
+        e.insert(e.end(), assimp_extensions().begin(), assimp_extensions().end());
+        return e;
+    }();
     return ext;
 }
 
@@ -692,17 +697,31 @@ Mesh load_gltf(const std::string& path, const LoadOptions& options) {
         if (node.mesh < 0) continue;
         if (node.mesh >= static_cast<int>(model.meshes.size())) fail(path, "node refers to missing mesh");
         Eigen::Matrix4d M = nodes.world[static_cast<std::size_t>(n)];
-        // A skinned mesh is posed by its joints, not its node: use the bind pose of the first joint.
+        // A skinned mesh is posed by its joints, not its node (glTF 2.0, 3.7.3): where every
+        // joint agrees on one matrix (the file's rest pose is its bind pose) that one places
+        // it; otherwise each vertex is skinned by its JOINTS_0/WEIGHTS_0 at the rest pose.
+        std::vector<Eigen::Matrix4d> skinning; // per joint of the skin, when they disagree
         if (node.skin >= 0 && node.skin < static_cast<int>(model.skins.size())) {
             const auto& skin = model.skins[static_cast<std::size_t>(node.skin)];
-            if (!skin.joints.empty() && skin.joints[0] >= 0 && skin.joints[0] < static_cast<int>(n_nodes) &&
+            std::vector<Eigen::Matrix4d> ibm;
+            if (skin.inverseBindMatrices >= 0) ibm = doc.read_matrices(skin.inverseBindMatrices);
+            std::vector<Eigen::Matrix4d> S;
+            for (std::size_t j = 0; j < skin.joints.size(); ++j) {
+                const int jn = skin.joints[j];
+                const bool reached =
+                    jn >= 0 && jn < static_cast<int>(n_nodes) && nodes.reached[static_cast<std::size_t>(jn)];
+                S.push_back(reached ? Eigen::Matrix4d(nodes.world[static_cast<std::size_t>(jn)] *
+                                                      (j < ibm.size() ? ibm[j] : Eigen::Matrix4d::Identity()))
+                                    : M);
+            }
+            if (!S.empty() && skin.joints[0] >= 0 && skin.joints[0] < static_cast<int>(n_nodes) &&
                 nodes.reached[static_cast<std::size_t>(skin.joints[0])]) {
-                Eigen::Matrix4d ibm = Eigen::Matrix4d::Identity();
-                if (skin.inverseBindMatrices >= 0) {
-                    const auto m = doc.read_matrices(skin.inverseBindMatrices);
-                    if (!m.empty()) ibm = m[0];
-                }
-                M = nodes.world[static_cast<std::size_t>(skin.joints[0])] * ibm;
+                const double scale = 1.0 + S[0].cwiseAbs().maxCoeff();
+                const bool agree = std::all_of(S.begin(), S.end(), [&](const Eigen::Matrix4d& m) {
+                    return m.allFinite() && (m - S[0]).cwiseAbs().maxCoeff() <= 1e-5 * scale;
+                });
+                M = S[0];
+                if (!agree) skinning = std::move(S);
             }
         }
         const Eigen::Matrix3d L = M.topLeftCorner<3, 3>();
@@ -725,10 +744,36 @@ Mesh load_gltf(const std::string& path, const LoadOptions& options) {
             const std::array<int, 3> key{pos_it->second, nit == prim.attributes.end() ? -1 : nit->second,
                                          tit == prim.attributes.end() ? -1 : tit->second};
             std::vector<Vec3> placed(nv);
+            std::vector<Eigen::Matrix3d> vertex_normal_matrix; // skinned vertices' own
+            std::vector<double> joints, weights;
+            if (!skinning.empty()) {
+                const auto jit = prim.attributes.find("JOINTS_0"), wit = prim.attributes.find("WEIGHTS_0");
+                if (jit != prim.attributes.end() && wit != prim.attributes.end()) {
+                    joints = doc.read(jit->second, 4);
+                    weights = doc.read(wit->second, 4);
+                    if (joints.size() != 4 * nv || weights.size() != 4 * nv) joints.clear(), weights.clear();
+                }
+            }
             double extent = 0.0;
             for (std::size_t i = 0; i < nv; ++i) {
                 const Eigen::Vector4d p(pos[3 * i], pos[3 * i + 1], pos[3 * i + 2], 1.0);
-                placed[i] = (M * p).head<3>();
+                Eigen::Matrix4d B = Eigen::Matrix4d::Zero();
+                double sum = 0.0;
+                for (std::size_t k = 0; k < 4 && !joints.empty(); ++k) {
+                    const double w = weights[4 * i + k], j = joints[4 * i + k];
+                    if (!(w > 0.0) || !(j >= 0.0) || j >= static_cast<double>(skinning.size())) continue;
+                    B += w * skinning[static_cast<std::size_t>(j)];
+                    sum += w;
+                }
+                if (sum > 0.0) {
+                    B /= sum;
+                    placed[i] = (B * p).head<3>();
+                    if (vertex_normal_matrix.empty()) vertex_normal_matrix.assign(nv, NM);
+                    const Eigen::Matrix3d BL = B.topLeftCorner<3, 3>();
+                    if (BL.determinant() != 0) vertex_normal_matrix[i] = BL.inverse().transpose();
+                } else {
+                    placed[i] = (M * p).head<3>();
+                }
                 extent = std::max(extent, placed[i].cwiseAbs().maxCoeff());
             }
             // Only the accessors' first placement is compared: instances placed elsewhere
@@ -750,7 +795,8 @@ Mesh load_gltf(const std::string& path, const LoadOptions& options) {
                     const auto nrm = doc.read(nit->second, 3);
                     if (nrm.size() != pos.size()) fail(path, "NORMAL count differs from POSITION count");
                     for (std::size_t i = 0; i < nv; ++i) {
-                        Vec3 v = NM * Vec3(nrm[3 * i], nrm[3 * i + 1], nrm[3 * i + 2]);
+                        const Eigen::Matrix3d& nm = vertex_normal_matrix.empty() ? NM : vertex_normal_matrix[i];
+                        Vec3 v = nm * Vec3(nrm[3 * i], nrm[3 * i + 1], nrm[3 * i + 2]);
                         const double len = v.norm();
                         N.push_back(len > 0 ? Vec3(v / len) : v);
                     }
@@ -853,12 +899,26 @@ void validate(const std::string& path, const Mesh& mesh) {
 
 Mesh load_mesh(const std::string& path, const LoadOptions& options) {
     const std::string ext = lower_extension(path);
-    if (std::find(mesh_extensions().begin(), mesh_extensions().end(), ext) == mesh_extensions().end())
-        fail(path, ext.empty() ? "no file extension (expected .obj, .off, .ply, .stl, .gltf or .glb)"
-                               : "unknown extension '." + ext + "' (expected .obj, .off, .ply, .stl, .gltf or .glb)");
+    if (std::find(mesh_extensions().begin(), mesh_extensions().end(), ext) == mesh_extensions().end()) {
+        std::string list;
+        for (const std::string& e : mesh_extensions()) list += (list.empty() ? "." : ", .") + e;
+        fail(path, (ext.empty() ? std::string("no file extension") : "unknown extension '." + ext + "'") +
+                       " (expected one of " + list + ")");
+    }
     std::error_code ec;
     if (!fs::exists(path, ec)) fail(path, "no such file");
-    Mesh mesh = (ext == "gltf" || ext == "glb") ? load_gltf(path, options) : load_with_openmesh(path, ext, options);
+    const bool by_assimp =
+        std::find(assimp_extensions().begin(), assimp_extensions().end(), ext) != assimp_extensions().end();
+    Mesh mesh = by_assimp                         ? load_with_assimp(path, options)
+                : (ext == "gltf" || ext == "glb") ? load_gltf(path, options)
+                                                  : load_with_openmesh(path, ext, options);
+    if (mesh.info.format.empty()) {
+        static const std::map<std::string, std::string> names{
+            {"obj", "OBJ"}, {"off", "OFF"}, {"ply", "PLY"}, {"stl", "STL"}, {"gltf", "glTF"}, {"glb", "glTF (binary)"}};
+        mesh.info.format = names.at(ext);
+        if (ext == "gltf" || ext == "glb") mesh.info.to_metres = 1.0; // glTF is in metres, +Y up by definition
+        if (ext == "gltf" || ext == "glb") mesh.info.up = "+Y";
+    }
     validate(path, mesh);
     if (mesh.N.rows() != 0 && !mesh.N.allFinite()) mesh.N.resize(0, 3);
     if (mesh.UV.rows() != 0 && !mesh.UV.allFinite()) mesh.UV.resize(0, 2);

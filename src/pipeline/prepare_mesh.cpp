@@ -23,6 +23,11 @@ PreparedMesh prepare_mesh(Mesh mesh, const PrepareOptions& options, int threads,
         if (level == LogLevel::Warning) p.warnings.push_back(message);
         log_message(caller, level, message);
     };
+    // What the reader converted or left out: a texture it could not take is a warning (the
+    // rig looks different from the file), the rest is information.
+    for (const std::string& note : p.mesh.info.notes)
+        log_message(&progress, note.rfind("texture ", 0) == 0 ? LogLevel::Warning : LogLevel::Info,
+                    p.mesh.source + ": " + note);
     {
         ScopedTimer t(times, "repair");
         p.repaired = repair(p.mesh, {}, &progress);

@@ -26,6 +26,14 @@ struct Material {
     std::string base_color_mime;                 // "image/png" or "image/jpeg"
 };
 
+/// What a reader learnt about the file beyond its triangles, for `autorig info` and notes.
+struct SourceInfo {
+    std::string format;             ///< "FBX", "COLLADA", "glTF", "OBJ", ...; empty if not set
+    double to_metres = 0.0;         ///< metres per file unit, applied to V; 0 when the file states no unit
+    std::string up;                 ///< the up axis the file states ("+Y", "+Z"), turned to +Y; empty if none
+    std::vector<std::string> notes; ///< what was converted or left out, one sentence each
+};
+
 /// A triangle mesh in the user's units, frame and vertex order.
 struct Mesh {
     Points V;                      ///< V  #V by 3 vertex positions
@@ -35,6 +43,7 @@ struct Mesh {
     Eigen::VectorXi face_material; ///< #F material index per face into `materials`, or size 0
     std::vector<Material> materials;
     std::string source; ///< path the mesh was read from, for messages
+    SourceInfo info;    ///< what the reader learnt about the file
 };
 
 /// Signed coordinate axes, for `--up` and `--forward`.
