@@ -24,6 +24,23 @@ for line in open(split_file):
     line = line.split("#")[0].split()
     if len(line) == 2: split[line[1]] = line[0]
 items = json.load(open(os.path.join(data, "manifest.json")))["items"]
+def turn(axis, file_up):
+    # The reader turns a file's stated up axis to +Y (assimp_import.h); the manifest's axes are
+    # the file's own, so they turn with it: the same least rotations as up_to_y there.
+    rot = {"+z": lambda x, y, z: (x, z, -y), "-z": lambda x, y, z: (x, -z, y), "+x": lambda x, y, z: (y, -x, z),
+           "-x": lambda x, y, z: (-y, x, z), "-y": lambda x, y, z: (x, -y, -z)}.get(file_up.lower())
+    a = axis.lower().lstrip("+")
+    sign = -1 if a.startswith("-") else 1
+    v = [0, 0, 0]
+    v["xyz".index(a[-1])] = sign
+    if rot: v = list(rot(*v))
+    k = [i for i in range(3) if v[i]][0]
+    return ("+" if v[k] > 0 else "-") + "xyz"[k]
+def given_axes(inp, item):
+    if inp.endswith(".obj"): return [item["up"], "--forward", item["forward"]]
+    info = json.loads(subprocess.run([cli, "info", inp, "--json", "-q"], capture_output=True, text=True).stdout or "{}")
+    up = info.get("file_up") or "+y"
+    return [turn(item["up"], up), "--forward", turn(item["forward"], up)]
 rows = []
 print("| character | part | input | rig s | embedded | mean | max (joint) | agreement |")
 print("|---|---|---|---:|---|---:|---|---:|")
@@ -35,7 +52,7 @@ for name in sorted(items, key=lambda n: (split.get(n, "~"), n)):
         base = os.path.basename(inp)
         rig = os.path.join(work, base + ".rig.glb")
         args = [cli, "rig", inp, "-o", rig, "--skeleton", template, "-q"]
-        if orient == "given": args += ["--up", item["up"], "--forward", item["forward"]]
+        if orient == "given": args += ["--up", *given_axes(inp, item)]
         t0 = time.monotonic()
         r = subprocess.run(args, capture_output=True, text=True)
         secs = time.monotonic() - t0

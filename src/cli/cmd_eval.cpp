@@ -120,7 +120,9 @@ Command add_eval_command(CLI::App& app) {
         EvalOptions eo;
         eo.embedded_tolerance = opts->tolerance;
         const Reference ref = load_reference(reference_base(opts->reference));
-        const Rig rig = load_rigged_gltf(opts->rig);
+        Rig rig = load_rigged_gltf(opts->rig);
+        // A rig of an FBX or COLLADA original is in metres and +Y up, its reference in the file's own.
+        apply_alignment(align_to_reference(rig.mesh.V, ref), rig.mesh.V, rig.skeleton);
         const std::vector<int> match = match_rig_vertices(rig.mesh.V, ref, opts->rig);
         const EvalReport r = evaluate_rig(rig.skeleton, weights_for_reference(rig.weights, match), ref, eo);
         if (opts->common.json)

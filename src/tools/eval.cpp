@@ -623,6 +623,77 @@ std::vector<int> match_rig_vertices(const Points& rig_V, const Reference& ref, c
     return out;
 }
 
+namespace {
+// How many of the sampled reference vertices have a rig vertex within tol, under the alignment.
+int matched_samples(const Points& rig_V, const Reference& ref, const ReferenceAlignment& a, double tol) {
+    auto key = [&](const Vec3& p) {
+        return std::array<long long, 3>{static_cast<long long>(std::floor(p.x() / tol)),
+                                        static_cast<long long>(std::floor(p.y() / tol)),
+                                        static_cast<long long>(std::floor(p.z() / tol))};
+    };
+    std::map<std::array<long long, 3>, std::vector<Vec3>> grid;
+    for (Eigen::Index i = 0; i < rig_V.rows(); ++i) {
+        const Vec3 p = a.apply(rig_V.row(i).transpose());
+        if (p.allFinite()) grid[key(p)].push_back(p);
+    }
+    const Eigen::Index n = ref.mesh.V.rows(), step = std::max<Eigen::Index>(1, n / 256);
+    int matched = 0;
+    for (Eigen::Index i = 0; i < n; i += step) {
+        const Vec3 q = ref.mesh.V.row(i).transpose();
+        const auto k = key(q);
+        bool hit = false;
+        for (long long dx = -1; dx <= 1 && !hit; ++dx)
+            for (long long dy = -1; dy <= 1 && !hit; ++dy)
+                for (long long dz = -1; dz <= 1 && !hit; ++dz) {
+                    const auto it = grid.find({k[0] + dx, k[1] + dy, k[2] + dz});
+                    if (it == grid.end()) continue;
+                    for (const Vec3& p : it->second)
+                        if ((p - q).norm() <= tol) hit = true;
+                }
+        matched += hit ? 1 : 0;
+    }
+    return matched;
+}
+} // namespace
+
+ReferenceAlignment align_to_reference(const Points& rig_V, const Reference& ref) {
+    ReferenceAlignment best;
+    if (rig_V.rows() == 0 || ref.mesh.V.rows() == 0) return best;
+    const double height = reference_height(ref);
+    const double tol = 1e-5 * (height > 0.0 ? height : 1.0);
+    const Eigen::Index n = ref.mesh.V.rows(), step = std::max<Eigen::Index>(1, n / 256);
+    const int samples = static_cast<int>((n + step - 1) / step);
+    int best_matched = matched_samples(rig_V, ref, best, tol);
+    if (best_matched == samples) return best;
+    const Vec3 rlo = rig_V.colwise().minCoeff().transpose(), rhi = rig_V.colwise().maxCoeff().transpose();
+    const Vec3 lo = ref.mesh.V.colwise().minCoeff().transpose(), hi = ref.mesh.V.colwise().maxCoeff().transpose();
+    const Vec3 extent = hi - lo;
+    const int perms[6][3] = {{0, 1, 2}, {0, 2, 1}, {1, 0, 2}, {1, 2, 0}, {2, 0, 1}, {2, 1, 0}};
+    for (const auto& perm : perms)
+        for (int signs = 0; signs < 8; ++signs) {
+            Eigen::Matrix3d R = Eigen::Matrix3d::Zero();
+            for (int r = 0; r < 3; ++r) R(r, perm[r]) = (signs >> r) & 1 ? -1.0 : 1.0;
+            if (R.determinant() < 0.0) continue;
+            const Vec3 e = (R.cwiseAbs() * (rhi - rlo));
+            if (!(e.squaredNorm() > 0.0)) continue;
+            ReferenceAlignment a;
+            a.rotation = R;
+            a.scale = e.dot(extent) / e.squaredNorm();
+            if (!(a.scale > 0.0) || (a.scale * e - extent).norm() > 1e-3 * extent.norm()) continue;
+            a.translation = 0.5 * (lo + hi) - a.scale * (R * (0.5 * (rlo + rhi)));
+            a.identity = false;
+            const int m = matched_samples(rig_V, ref, a, tol);
+            if (m > best_matched) best_matched = m, best = a;
+        }
+    return best;
+}
+
+void apply_alignment(const ReferenceAlignment& a, Points& V, Skeleton& skeleton) {
+    if (a.identity) return;
+    for (Eigen::Index i = 0; i < V.rows(); ++i) V.row(i) = a.apply(V.row(i).transpose()).transpose();
+    for (Joint& j : skeleton.joints) j.position = a.apply(j.position);
+}
+
 Weights weights_for_reference(const Weights& W, const std::vector<int>& rig_vertex_of) {
     std::vector<Eigen::Triplet<double>> t;
     for (std::size_t i = 0; i < rig_vertex_of.size(); ++i) {

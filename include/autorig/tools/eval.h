@@ -159,6 +159,25 @@ EvalReport evaluate_rig(const Skeleton& rig, const Weights& rig_weights, const R
 /// `rig_path` when some reference vertex has no rig vertex there: not the same mesh.
 std::vector<int> match_rig_vertices(const Points& rig_V, const Reference& reference, const std::string& rig_path);
 
+/// A similarity x -> scale * rotation * x + translation taking a rig's input frame to its
+/// reference's (an FBX read in metres and +Y up against its OBJ kept in the file's centimetres).
+struct ReferenceAlignment {
+    double scale = 1.0;
+    Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity(); ///< one of the 24 axis-aligned rotations
+    Vec3 translation = Vec3::Zero();
+    bool identity = true; ///< the rig is already in the reference's frame
+    Vec3 apply(const Vec3& p) const { return scale * (rotation * p) + translation; }
+};
+
+/// The alignment under which the most reference vertices (of 256 spread over the mesh) have a
+/// rig vertex within 1e-5 of the height: the identity when that already holds for all of
+/// them, else the axis rotation and the scale that map the rig mesh's bounding box onto the
+/// reference's. rig_V  #rig vertices by 3 in the rig file's input frame.
+ReferenceAlignment align_to_reference(const Points& rig_V, const Reference& reference);
+
+/// Moves V (#V by 3) and the skeleton's joints by the alignment.
+void apply_alignment(const ReferenceAlignment& a, Points& V, Skeleton& skeleton);
+
 /// The rows of W (#rig vertices by #joints) for the reference vertices, in their order.
 Weights weights_for_reference(const Weights& W, const std::vector<int>& rig_vertex_of);
 
