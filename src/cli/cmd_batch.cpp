@@ -133,6 +133,8 @@ Command add_batch_command(CLI::App& app) {
             }
             if (r.status == BatchStatus::Failed)
                 std::fprintf(stderr, "%sfailed: %s\n", tty && !quiet ? "\r\033[K" : "", r.error.c_str());
+            else if (r.status == BatchStatus::Skipped && !r.error.empty())
+                std::fprintf(stderr, "%sskipped: %s\n", tty && !quiet ? "\r\033[K" : "", r.error.c_str());
             if (quiet) return;
             const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
             const double eta = done ? elapsed / static_cast<double>(done) * static_cast<double>(total - done) : -1;
@@ -144,7 +146,7 @@ Command add_batch_command(CLI::App& app) {
                              std::string(static_cast<std::size_t>(width - filled), ' ').c_str(), done, total, ok,
                              failed, skipped, format_eta(eta).c_str());
                 if (done == total) std::fputc('\n', stderr);
-            } else if (r.status != BatchStatus::Failed) {
+            } else if (r.status != BatchStatus::Failed && r.error.empty()) {
                 std::fprintf(stderr, "[%zu/%zu] %s %s (%.2f s)\n", done, total, to_string(r.status),
                              r.item.input.c_str(), r.seconds);
             }

@@ -101,8 +101,24 @@ bool is_mesh_file(const fs::path& p) {
     return std::find(exts.begin(), exts.end(), e) != exts.end();
 }
 
+// Scene and model formats of authoring tools and engines that autorig does not read: a
+// folder walk lists them as skipped, with the reason, instead of passing over them.
+std::string unsupported_reason(const fs::path& p) {
+    std::string e = p.extension().string();
+    if (e.empty()) return {};
+    e.erase(0, 1);
+    std::transform(e.begin(), e.end(), e.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+    static const std::vector<std::string> known{
+        "blend", "max",  "ma",   "mb",      "c4d", "lwo", "lws", "lxo", "ms3d", "ase", "ac",   "3mf",  "amf",
+        "usd",   "usda", "usdc", "usdz",    "abc", "dxf", "ifc", "smd", "md2",  "md3", "x3d",  "wrl",  "vrml",
+        "cob",   "ogex", "irr",  "irrmesh", "hmp", "nff", "sib", "vrm", "pmx",  "pmd", "mesh", "step", "stp"};
+    if (std::find(known.begin(), known.end(), e) == known.end()) return {};
+    return "." + e + " files are not read (export the character as glTF, FBX or OBJ)";
+}
+
 struct Found {
     std::string input, relative;
+    std::string unsupported; ///< why the file is skipped, for a model format autorig does not read
 };
 
 void walk(const fs::path& root, std::vector<Found>& out, const std::function<bool(const std::string&)>& accept) {
@@ -116,7 +132,7 @@ void walk(const fs::path& root, std::vector<Found>& out, const std::function<boo
     std::sort(files.begin(), files.end());
     for (const auto& f : files) {
         const std::string rel = generic(f.lexically_relative(root));
-        if (accept(rel)) out.push_back({generic(f), rel});
+        if (accept(rel)) out.push_back({generic(f), rel, is_mesh_file(f) ? std::string() : unsupported_reason(f)});
     }
 }
 
@@ -177,9 +193,10 @@ std::vector<BatchItem> plan_batch(const std::vector<std::string>& inputs, const 
         std::error_code ec;
         if (!has_wildcard(in) || fs::exists(in, ec)) {
             if (fs::is_directory(in, ec)) {
-                walk(in, found, [](const std::string& rel) { return is_mesh_file(rel); });
+                walk(in, found,
+                     [](const std::string& rel) { return is_mesh_file(rel) || !unsupported_reason(rel).empty(); });
             } else if (fs::exists(in, ec)) {
-                found.push_back({generic(in), fs::path(in).filename().string()});
+                found.push_back({generic(in), fs::path(in).filename().string(), {}});
             } else {
                 throw InputError(in + ": no such file or folder");
             }
@@ -239,6 +256,7 @@ std::vector<BatchItem> plan_batch(const std::vector<std::string>& inputs, const 
         BatchItem item;
         item.input = found[i].input;
         item.relative = found[i].relative;
+        item.unsupported = found[i].unsupported;
         fs::path out = fs::path(options.output_dir) / item.relative;
         out.replace_extension(options.extension);
         item.output = generic(out);
@@ -313,6 +331,11 @@ std::vector<BatchResult> run_batch(const std::vector<BatchItem>& items, const Ba
         if (cancel && cancel->load()) {
             r.status = BatchStatus::Cancelled;
             r.exit_code = 130;
+        } else if (!items[i].unsupported.empty()) {
+            r.status = BatchStatus::Skipped;
+            r.exit_code = 2;
+            r.error = items[i].input + ": " + items[i].unsupported;
+            r.item.output.clear();
         } else if (!items[i].error.empty()) {
             r.status = BatchStatus::Failed;
             r.exit_code = 2;

@@ -146,7 +146,7 @@ std::string batch_report_html(const std::vector<BatchResult>& results, double wa
     std::vector<Thumb> thumbs(results.size());
     parallel_for(results.size(), options.threads, [&](std::size_t i) {
         const BatchResult& r = results[i];
-        if (r.status != BatchStatus::Ok && r.status != BatchStatus::Skipped) return;
+        if ((r.status != BatchStatus::Ok && r.status != BatchStatus::Skipped) || r.item.output.empty()) return;
         try {
             const Rig rig = load_rigged_gltf(r.item.output);
             PreviewOptions po;

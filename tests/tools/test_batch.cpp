@@ -269,3 +269,46 @@ TEST_CASE("batch: a malformed sidecar fails only its own file") {
     CHECK(j["files"][1]["status"] == "failed");
     CHECK(j["files"][1]["error"].get<std::string>().find("b.rig.json") != std::string::npos);
 }
+
+TEST_CASE("batch: FBX and COLLADA files are rigged, formats autorig does not read are skipped with the reason") {
+    if (!require_shared("characters")) return;
+    const fs::path in = fs::path(out("batch_formats_in"));
+    const fs::path outdir = fs::path(out("batch_formats_out"));
+    fs::remove_all(in);
+    fs::remove_all(outdir);
+    fs::create_directories(in / "sub");
+    fs::copy_file(shared_data("characters/horse.orig.fbx"), in / "horse.fbx");
+    fs::copy_file(shared_data("characters/stormtrooper.orig.dae"), in / "sub" / "trooper.dae");
+    std::ofstream(in / "hero.blend") << "BLENDER-v300";
+    std::ofstream(in / "sub" / "scene.c4d") << "XC4D";
+    std::ofstream(in / "broken.fbx") << "Kaydara FBX Binary  and nothing else";
+    std::ofstream(in / "readme.txt") << "not a model";
+    const bool models = fs::exists("/usr/share/assimp/models/MD5/SimpleCube.md5mesh");
+    if (models) { // cut short, it crashes Assimp 5.2's MD5 reader (test_assimp_import.cpp)
+        const std::string whole = slurp("/usr/share/assimp/models/MD5/SimpleCube.md5mesh");
+        std::ofstream(in / "cut.md5mesh", std::ios::binary) << whole.substr(0, 1200);
+    }
+    const std::string report = out("batch_formats_report.json");
+    const auto r = run_cli(
+        "batch " + quote(in.string()) + " -o " + quote(outdir.string()) + " -j2 --report " + quote(report), 300);
+    CHECK(r.exit_code == 3);
+    const auto j = nlohmann::json::parse(slurp(report));
+    std::map<std::string, nlohmann::json> file;
+    for (const auto& f : j["files"]) file[fs::path(f["input"].get<std::string>()).filename().string()] = f;
+    CHECK(j["files"].size() == (models ? 6u : 5u));
+    CHECK(file.count("readme.txt") == 0);
+    CHECK(file["horse.fbx"]["status"] == "ok");
+    CHECK(file["trooper.dae"]["status"] == "ok");
+    CHECK(fs::exists(outdir / "horse.glb"));
+    CHECK(fs::exists(outdir / "sub" / "trooper.glb"));
+    for (const char* name : {"hero.blend", "scene.c4d"}) {
+        INFO(name);
+        CHECK(file[name]["status"] == "skipped");
+        CHECK(file[name]["error"].get<std::string>().find("files are not read") != std::string::npos);
+    }
+    CHECK(file["broken.fbx"]["status"] == "failed");
+    if (models) CHECK(file["cut.md5mesh"]["status"] == "failed");
+    CHECK(j["summary"]["ok"] == 2);
+    CHECK(j["summary"]["skipped"] == 2);
+    CHECK(r.err.find("skipped: " + (in / "hero.blend").generic_string()) != std::string::npos);
+}

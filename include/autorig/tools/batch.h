@@ -18,6 +18,7 @@ struct BatchItem {
     RigOptions options;         ///< effective options (defaults < config rules < sidecar)
     std::string options_source; ///< where the options came from ("defaults", config path, sidecar path)
     std::string error;          ///< a malformed sidecar: this file fails, the batch goes on
+    std::string unsupported;    ///< a model format autorig does not read: skipped with this reason
 };
 
 struct BatchOptions {
@@ -31,7 +32,8 @@ struct BatchOptions {
     int jobs = 0;        ///< files in parallel, 0 = all cores
 };
 
-/// Expands files, folders (recursive, known mesh extensions) and glob patterns into a
+/// Expands files, folders (recursive: the mesh extensions load_mesh reads, and the model
+/// formats it does not, which run_batch reports as skipped with the reason) and glob patterns into a
 /// sorted, duplicate-free list, applies the shard, per-file sidecars (`NAME.rig.json`
 /// beside `NAME.ext`) and config rules. An input that matches nothing -> InputError.
 /// Throws InputError for a malformed config (naming it); a malformed sidecar becomes
@@ -45,7 +47,7 @@ struct BatchResult {
     BatchItem item;
     BatchStatus status = BatchStatus::Ok;
     int exit_code = 0; ///< the code `autorig rig` would have returned for this file
-    std::string error; ///< one line, for Failed
+    std::string error; ///< one line, for Failed, and for a file Skipped as unreadable (its reason)
     double seconds = 0;
     RigStats stats;
 };
