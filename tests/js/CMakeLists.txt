@@ -87,6 +87,33 @@ set_tests_properties(js:cli_rig_all PROPERTIES
   LABELS slow
   TIMEOUT 900)
 
+# Every shared character's original file (FBX, COLLADA, glTF) and the characters of Debian's
+# assimp-testmodels (X, B3D, IQM, MD5, MDL, 3DS, FBX, COLLADA with a texture) rigged by the CLI
+# with default options, through the validator and three.js (issue 30).
+file(GLOB AUTORIG_ORIGINALS ${AUTORIG_JS_DATA}/characters/*.orig.*)
+set(AUTORIG_ASSIMP_MODELS /usr/share/assimp/models)
+if(IS_DIRECTORY ${AUTORIG_ASSIMP_MODELS})
+  foreach(m FBX/spider.fbx Collada/human.zae Collada/duck.dae X/Testwuson.X X/BCN_Epileptic.X B3D/WusonBlitz.b3d
+            IQM/mrfixit.iqm MD5/SimpleCube.md5mesh "MDL/MDL (HL1)/man.mdl" 3DS/test1.3ds)
+    list(APPEND AUTORIG_ORIGINALS "${AUTORIG_ASSIMP_MODELS}/${m}")
+  endforeach()
+else()
+  message(STATUS "${AUTORIG_ASSIMP_MODELS} not found (assimp-testmodels): js:cli_rig_originals rigs the shared originals only")
+endif()
+string(REPLACE ";" "|" AUTORIG_ORIGINALS_ARG "${AUTORIG_ORIGINALS}")
+add_test(NAME js:cli_rig_originals
+  COMMAND ${CMAKE_COMMAND}
+          -DCLI=$<TARGET_FILE:autorig_cli> -DNODE=${AUTORIG_NODE}
+          "-DMESHES=${AUTORIG_ORIGINALS_ARG}"
+          -DOUTDIR=${AUTORIG_JS_OUT}/rig_originals
+          -DSCRIPTS=${CMAKE_CURRENT_SOURCE_DIR}
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/cli_rig_all.cmake)
+set_tests_properties(js:cli_rig_originals PROPERTIES
+  FIXTURES_REQUIRED autorig_npm
+  ENVIRONMENT "AUTORIG_NODE_PREFIX=${AUTORIG_JS_PREFIX}"
+  LABELS slow
+  TIMEOUT 900)
+
 # The automatic skeleton end to end (issue 10): rig a shared character with --skeleton auto, then check it.
 add_test(NAME js:cli_rig_auto
   COMMAND ${CMAKE_COMMAND}

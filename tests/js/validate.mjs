@@ -9,10 +9,12 @@ import path from 'path';
 const require = createRequire(path.join(process.env.AUTORIG_NODE_PREFIX || process.cwd(), 'node_modules', 'x.js'));
 const validator = require('gltf-validator');
 
-// The one info we accept: all primitives share one vertex buffer (the mesh's vertex
+// The infos we accept: all primitives share one vertex buffer (the mesh's vertex
 // order is kept), so a primitive whose material has no texture still lists the
-// shared TEXCOORD_0 that only the textured primitives read.
-const accepted = (m) => m.code === 'UNUSED_OBJECT' && /\/attributes\/TEXCOORD_0$/.test(m.pointer || '');
+// shared TEXCOORD_0 that only the textured primitives read; and a texture keeps the
+// size the input file gave it, which glTF 2.0 allows to be other than a power of two.
+const accepted = (m) => (m.code === 'UNUSED_OBJECT' && /\/attributes\/TEXCOORD_0$/.test(m.pointer || '')) ||
+                        m.code === 'IMAGE_NPOT_DIMENSIONS';
 
 let failed = false;
 for (const file of process.argv.slice(2)) {
