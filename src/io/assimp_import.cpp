@@ -2,6 +2,7 @@
 
 #include "autorig/core/errors.h"
 #include "autorig/core/file_util.h"
+#include "texture_image.h"
 
 #include <assimp/DefaultIOSystem.h>
 #include <assimp/IOStream.hpp>
@@ -29,29 +30,9 @@
 #include <unistd.h>
 #define AUTORIG_CAN_FORK 1
 #endif
-
-// stb_image (decoding TGA/BMP/PSD/GIF textures) and stb_image_write (re-encoding them as PNG),
-// kept static so that they cannot clash with the copies inside tinygltf.
-#if defined(__GNUC__)
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wmissing-field-initializers"
-#pragma GCC diagnostic ignored "-Wunused-function"
-#pragma GCC diagnostic ignored "-Wsign-compare"
-#pragma GCC diagnostic ignored "-Wpedantic"
-#pragma GCC diagnostic ignored "-Wunused-but-set-variable"
-#pragma GCC diagnostic ignored "-Wimplicit-fallthrough"
-#endif
-#define STB_IMAGE_STATIC
-#define STB_IMAGE_IMPLEMENTATION
-#define STBI_NO_STDIO
-#define STBI_FAILURE_USERMSG
-#include <stb/stb_image.h>
-#define STB_IMAGE_WRITE_STATIC
-#define STB_IMAGE_WRITE_IMPLEMENTATION
-#define STBI_WRITE_NO_STDIO
-#include <stb/stb_image_write.h>
-#if defined(__GNUC__)
-#pragma GCC diagnostic pop
+#if defined(__linux__) && defined(__GLIBC__)
+#include <malloc.h>
+#include <sys/mman.h>
 #endif
 
 namespace fs = std::filesystem;
@@ -69,25 +50,14 @@ namespace {
 
 // The same limit as for the other mesh formats (mesh_io.cpp).
 constexpr std::uintmax_t kMaxFileBytes = (std::uintmax_t(1) << 31) - 1;
-// A texture larger than this is left out rather than decoded (memory).
+// An embedded raw texture larger than this is left out rather than converted (memory).
 constexpr long long kMaxTexels = 8192LL * 8192LL;
-constexpr std::uintmax_t kMaxTextureBytes = 256u << 20;
 
 std::string lower_extension(const std::string& path) {
     std::string e = fs::path(path).extension().string();
     if (!e.empty() && e[0] == '.') e.erase(0, 1);
     for (char& c : e) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
     return e;
-}
-
-bool inside(const fs::path& base, const fs::path& file) {
-    std::error_code ec;
-    const fs::path b = fs::weakly_canonical(base, ec);
-    const fs::path f = fs::weakly_canonical(file, ec);
-    auto bi = b.begin(), fi = f.begin();
-    for (; bi != b.end(); ++bi, ++fi)
-        if (fi == f.end() || *bi != *fi) return false;
-    return true;
 }
 
 // Assimp opens side files itself (COLLADA images, MD5 animations, X/3DS textures): keep them
@@ -106,7 +76,7 @@ private:
         if (!file) return false;
         if (anywhere_) return true;
         const fs::path p(file);
-        return inside(base_, p.is_relative() ? fs::current_path() / p : p);
+        return io_detail::inside_folder(base_, p.is_relative() ? fs::current_path() / p : p);
     }
     fs::path base_;
     bool anywhere_;
@@ -193,43 +163,6 @@ Eigen::Matrix3d up_to_y(int axis, int sign) {
     return r;
 }
 
-bool is_png(const unsigned char* d, std::size_t n) { return n >= 8 && std::memcmp(d, "\x89PNG\r\n\x1a\n", 8) == 0; }
-bool is_jpeg(const unsigned char* d, std::size_t n) { return n >= 3 && d[0] == 0xFF && d[1] == 0xD8 && d[2] == 0xFF; }
-
-void append_bytes(void* ctx, void* data, int size) {
-    auto* out = static_cast<std::vector<unsigned char>*>(ctx);
-    const auto* p = static_cast<const unsigned char*>(data);
-    out->insert(out->end(), p, p + size);
-}
-
-bool encode_png(const unsigned char* rgba, int w, int h, std::vector<unsigned char>* out) {
-    out->clear();
-    return stbi_write_png_to_func(append_bytes, out, w, h, 4, rgba, w * 4) != 0 && !out->empty();
-}
-
-// PNG and JPEG go into glTF as they are; other encoded images are decoded and re-encoded as PNG.
-// Returns an empty string when the image is kept, else why it was not.
-std::string take_image(const unsigned char* data, std::size_t size, Material* mat) {
-    if (is_png(data, size) || is_jpeg(data, size)) {
-        mat->base_color_image.assign(data, data + size);
-        mat->base_color_mime = is_png(data, size) ? "image/png" : "image/jpeg";
-        return {};
-    }
-    if (size > static_cast<std::size_t>(std::numeric_limits<int>::max())) return "too large";
-    int w = 0, h = 0, c = 0;
-    if (!stbi_info_from_memory(data, static_cast<int>(size), &w, &h, &c)) return "an image format not read (DDS?)";
-    if (w <= 0 || h <= 0 || static_cast<long long>(w) * h > kMaxTexels) return "too large";
-    unsigned char* px = stbi_load_from_memory(data, static_cast<int>(size), &w, &h, &c, 4);
-    if (!px) return "an unreadable image";
-    std::vector<unsigned char> png;
-    const bool ok = encode_png(px, w, h, &png);
-    stbi_image_free(px);
-    if (!ok) return "an image that could not be re-encoded";
-    mat->base_color_image = std::move(png);
-    mat->base_color_mime = "image/png";
-    return {};
-}
-
 struct Importer {
     std::string path;
     LoadOptions options;
@@ -250,7 +183,7 @@ struct Importer {
         std::string why;
         if (const aiTexture* t = scene->GetEmbeddedTexture(tex.C_Str())) {
             if (t->mHeight == 0) {
-                why = take_image(reinterpret_cast<const unsigned char*>(t->pcData), t->mWidth, mat);
+                why = io_detail::take_image(reinterpret_cast<const unsigned char*>(t->pcData), t->mWidth, mat);
             } else if (static_cast<long long>(t->mWidth) * t->mHeight <= kMaxTexels) {
                 std::vector<unsigned char> rgba(static_cast<std::size_t>(t->mWidth) * t->mHeight * 4);
                 for (std::size_t i = 0; i < static_cast<std::size_t>(t->mWidth) * t->mHeight; ++i) {
@@ -259,47 +192,13 @@ struct Importer {
                     rgba[4 * i + 2] = t->pcData[i].b;
                     rgba[4 * i + 3] = t->pcData[i].a;
                 }
-                if (encode_png(rgba.data(), static_cast<int>(t->mWidth), static_cast<int>(t->mHeight),
-                               &mat->base_color_image))
-                    mat->base_color_mime = "image/png";
-                else
+                if (!io_detail::take_rgba(rgba.data(), static_cast<int>(t->mWidth), static_cast<int>(t->mHeight), mat))
                     why = "an image that could not be re-encoded";
             } else {
                 why = "too large";
             }
         } else {
-            // Authoring tools write absolute paths from the artist's machine, often with
-            // backslashes: look for the path as given, then for its file name beside the input.
-            std::string p = name;
-            std::replace(p.begin(), p.end(), '\\', '/');
-            std::vector<fs::path> tries;
-            const fs::path given(p);
-            if (given.is_relative())
-                tries.push_back(base / given);
-            else if (options.allow_external_uris)
-                tries.push_back(given);
-            tries.push_back(base / given.filename());
-            bool found = false, refused = false;
-            for (const fs::path& f : tries) {
-                std::error_code ec;
-                if (!fs::is_regular_file(f, ec)) continue;
-                if (!options.allow_external_uris && !inside(base, f)) {
-                    refused = true;
-                    continue;
-                }
-                const auto size = fs::file_size(f, ec);
-                if (ec || size > kMaxTextureBytes) {
-                    why = "too large";
-                    found = true;
-                    break;
-                }
-                const std::string bytes = read_file(f.string());
-                why = take_image(reinterpret_cast<const unsigned char*>(bytes.data()), bytes.size(), mat);
-                found = true;
-                break;
-            }
-            if (!found)
-                why = refused ? "outside the input's folder (use --allow-external-uris)" : "not found beside the input";
+            why = io_detail::take_image_file(name, base, options.allow_external_uris, mat);
         }
         if (!why.empty()) {
             mat->base_color_image.clear();
@@ -689,6 +588,23 @@ const char* signal_name(int sig) {
     }
 }
 
+// The importers allocate tens of megabytes in small blocks, and in a new process every 4 KiB
+// page faults on its first touch, which costs as much as the parsing itself where the kernel
+// gives huge pages only on request: the child's heap asks for 2 MiB pages.
+void ask_for_huge_pages() {
+#if defined(__linux__) && defined(__GLIBC__) && defined(MADV_HUGEPAGE) && !defined(__SANITIZE_ADDRESS__)
+    constexpr std::size_t kHuge = std::size_t(2) << 20, kReserve = std::size_t(64) << 20;
+    mallopt(M_MMAP_THRESHOLD, 256 << 20); // keep big blocks on the heap the advice covers
+    mallopt(M_TRIM_THRESHOLD, 512 << 20); // and the heap from shrinking under it
+    char* p = static_cast<char*>(std::malloc(kReserve));
+    if (!p) return;
+    const auto a = (reinterpret_cast<std::uintptr_t>(p) + kHuge - 1) & ~std::uintptr_t(kHuge - 1);
+    const auto e = (reinterpret_cast<std::uintptr_t>(p) + kReserve) & ~std::uintptr_t(kHuge - 1);
+    if (e > a) ::madvise(reinterpret_cast<void*>(a), e - a, MADV_HUGEPAGE);
+    std::free(p);
+#endif
+}
+
 Mesh import_isolated(const std::string& path, const LoadOptions& options) {
     int fds[2];
     if (::pipe(fds) != 0) return import_in_process(path, options);
@@ -704,6 +620,7 @@ Mesh import_isolated(const std::string& path, const LoadOptions& options) {
         // A fatal signal ends the child with that signal, whatever handlers the parent set.
         for (int sig : {SIGINT, SIGPIPE, SIGSEGV, SIGBUS, SIGFPE, SIGILL, SIGABRT}) std::signal(sig, SIG_DFL);
         ::close(fds[0]);
+        ask_for_huge_pages();
         std::string out;
         try {
             out = "M" + serialize(import_in_process(path, options));

@@ -4,6 +4,7 @@
 #include "autorig/core/errors.h"
 #include "autorig/core/file_util.h"
 #include "autorig/io/gltf_document.h"
+#include "texture_image.h"
 
 #include <OpenMesh/Core/IO/IOManager.hh>
 #include <OpenMesh/Core/IO/importer/BaseImporter.hh>
@@ -68,6 +69,10 @@ public:
     std::size_t bad_faces = 0;
     std::size_t max_triangles = 0;
     bool too_many = false;
+    // OBJ materials (autorig's OBJ reader only): `mtllib` files, `usemtl` names in order of
+    // first use, and each triangle's index into them (-1 before any usemtl).
+    std::vector<std::string> mtllibs, material_names;
+    std::vector<int> triangle_material;
 
     VertexHandle add_vertex(const OpenMesh::Vec3f& p) override { return add_vertex(OpenMesh::Vec3d(p)); }
     VertexHandle add_vertex(const OpenMesh::Vec3d& p) override {
@@ -447,7 +452,7 @@ bool index(const char* p, const char* end, int* out) {
 }
 
 // The line's keyword, one of those the reader knows, or kOther.
-enum Keyword { kV, kVt, kVn, kF, kOther };
+enum Keyword { kV, kVt, kVn, kF, kUsemtl, kMtllib, kOther };
 Keyword keyword(const char*& p, const char* end) {
     const char* k = p;
     while (p < end && !is_space(*p)) ++p;
@@ -456,6 +461,8 @@ Keyword keyword(const char*& p, const char* end) {
     if (n == 1 && k[0] == 'f') return kF;
     if (n == 2 && k[0] == 'v' && k[1] == 't') return kVt;
     if (n == 2 && k[0] == 'v' && k[1] == 'n') return kVn;
+    if (n == 6 && std::memcmp(k, "usemtl", 6) == 0) return kUsemtl;
+    if (n == 6 && std::memcmp(k, "mtllib", 6) == 0) return kMtllib;
     return kOther;
 }
 
@@ -535,9 +542,10 @@ bool read_obj(const std::string& data, RawImporter& importer) {
             }
         }
     }
-    // Pass 2: faces. Other keywords (o, g, s, usemtl, mtllib, vc, ...) carry nothing the
+    // Pass 2: faces and their materials. Other keywords (o, g, s, vc, ...) carry nothing the
     // importer keeps.
     int n_positions = 0, n_texcoords = 0, n_normals = 0;
+    int material = -1;
     OpenMesh::IO::BaseImporter::VHandles corners;
     for (const obj::Line& line : text) {
         const char* p = line.begin;
@@ -548,6 +556,16 @@ bool read_obj(const std::string& data, RawImporter& importer) {
             ++n_texcoords;
         } else if (key == obj::kVn) {
             ++n_normals;
+        } else if (key == obj::kUsemtl || key == obj::kMtllib) {
+            obj::skip_spaces(p, line.end);
+            const std::string name(p, line.end);
+            if (key == obj::kMtllib) {
+                if (!name.empty()) importer.mtllibs.push_back(name);
+            } else {
+                const auto it = std::find(importer.material_names.begin(), importer.material_names.end(), name);
+                material = static_cast<int>(it - importer.material_names.begin());
+                if (it == importer.material_names.end()) importer.material_names.push_back(name);
+            }
         } else if (key == obj::kF) {
             corners.clear();
             for (;;) {
@@ -595,12 +613,170 @@ bool read_obj(const std::string& data, RawImporter& importer) {
             for (auto it = corners.begin(); it != last; ++it) last = std::remove(it + 1, last, *it);
             corners.erase(last, corners.end());
             if (corners.size() > 2) importer.add_face(corners);
+            importer.triangle_material.resize(importer.triangles.size(), material);
         }
     }
     return true;
 }
 
 std::mutex openmesh_mutex; // OpenMesh's IO manager and log streams are global state
+
+// ---------------------------------------------------------------------------------------------
+// OBJ materials: the MTL files `mtllib` names, read for the names `usemtl` uses.
+namespace mtl {
+
+constexpr std::size_t kMaxMtlBytes = 16u << 20;
+
+std::string trim(const std::string& t) {
+    std::size_t b = 0, e = t.size();
+    while (b < e && obj::is_space(t[b])) ++b;
+    while (e > b && obj::is_space(t[e - 1])) --e;
+    return t.substr(b, e - b);
+}
+
+bool is_number(const std::string& t) {
+    char* end = nullptr;
+    std::strtod(t.c_str(), &end);
+    return !t.empty() && end == t.c_str() + t.size();
+}
+
+// The file name of a map_Kd line: what follows its options (-s 1 1 1, -clamp on, ...).
+std::string map_file(const std::string& rest) {
+    std::istringstream in(rest);
+    std::vector<std::string> tok;
+    for (std::string t; in >> t;) tok.push_back(t);
+    static const std::map<std::string, int> arity{{"-blendu", 1}, {"-blendv", 1}, {"-bm", 1},      {"-boost", 1},
+                                                  {"-cc", 1},     {"-clamp", 1},  {"-imfchan", 1}, {"-texres", 1},
+                                                  {"-mm", 2},     {"-o", 3},      {"-s", 3},       {"-t", 3}};
+    std::size_t i = 0;
+    while (i < tok.size()) {
+        const auto a = arity.find(tok[i]);
+        if (a == arity.end()) break;
+        ++i;
+        for (int k = 0; k < a->second && i + 1 < tok.size(); ++k) {
+            if (a->second == 3 && k > 0 && !is_number(tok[i])) break; // -o/-s/-t take 1 to 3 numbers
+            ++i;
+        }
+    }
+    std::string name;
+    for (; i < tok.size(); ++i) name += (name.empty() ? "" : " ") + tok[i];
+    return name;
+}
+
+void read(const std::string& obj_path, const RawImporter& importer, const LoadOptions& options, Mesh& mesh) {
+    const fs::path base = fs::absolute(fs::path(obj_path)).parent_path();
+    std::map<std::string, Material> found;
+    std::map<std::string, std::string> texture_of;
+    for (const std::string& lib : importer.mtllibs) {
+        // One name with spaces, or (as the format has it) several names separated by spaces.
+        std::vector<std::string> files{lib};
+        std::error_code ec;
+        if (!fs::is_regular_file(base / lib, ec)) {
+            files.clear();
+            std::istringstream in(lib);
+            for (std::string t; in >> t;) files.push_back(t);
+        }
+        for (const std::string& f : files) {
+            const fs::path file = fs::path(f).is_relative() ? base / f : fs::path(f);
+            if (!fs::is_regular_file(file, ec)) {
+                mesh.info.notes.push_back("material library '" + f + "' not found beside the input");
+                continue;
+            }
+            if (!options.allow_external_uris && !io_detail::inside_folder(base, file)) {
+                mesh.info.notes.push_back("material library '" + f +
+                                          "' is outside the input's folder (use --allow-external-uris)");
+                continue;
+            }
+            std::string text;
+            try {
+                text = read_file(file.string(), kMaxMtlBytes);
+            } catch (const InputError&) {
+                mesh.info.notes.push_back("material library '" + f + "' could not be read");
+                continue;
+            }
+            std::istringstream in(text);
+            Material* cur = nullptr;
+            std::string current;
+            bool have_d = false;
+            for (std::string raw; std::getline(in, raw);) {
+                const std::string line = trim(raw);
+                if (line.empty() || line[0] == '#') continue;
+                std::istringstream ls(line);
+                std::string key;
+                ls >> key;
+                std::string rest;
+                std::getline(ls, rest);
+                rest = trim(rest);
+                if (key == "newmtl") {
+                    current = rest;
+                    cur = &found[current];
+                    *cur = Material();
+                    cur->name = current;
+                    have_d = false;
+                    continue;
+                }
+                if (!cur) continue;
+                std::istringstream vs(rest);
+                double a = 0, b = 0, c = 0;
+                if (key == "Kd" && (vs >> a >> b >> c) && std::isfinite(a + b + c)) {
+                    cur->base_color.head<3>() = Eigen::Vector3d(a, b, c).cwiseMax(0.0).cwiseMin(1.0);
+                } else if (key == "d" && (vs >> a) && a >= 0.05 && a <= 1.0) {
+                    cur->base_color[3] = a;
+                    have_d = true;
+                } else if (key == "Tr" && !have_d && (vs >> a) && a >= 0.0 && a <= 0.95) {
+                    cur->base_color[3] = 1.0 - a;
+                } else if (key == "Pr" && (vs >> a) && a >= 0.0 && a <= 1.0) {
+                    cur->roughness = a;
+                } else if (key == "Pm" && (vs >> a) && a >= 0.0 && a <= 1.0) {
+                    cur->metallic = a;
+                } else if (key == "map_Kd") {
+                    texture_of[current] = map_file(rest);
+                }
+            }
+        }
+    }
+    // One material per usemtl name, in order of first use; faces before any usemtl get a default.
+    mesh.materials.clear();
+    for (const std::string& name : importer.material_names) {
+        const auto it = found.find(name);
+        Material m;
+        if (it != found.end()) {
+            m = it->second;
+            const auto tex = texture_of.find(name);
+            if (tex != texture_of.end() && !tex->second.empty()) {
+                const std::string why = io_detail::take_image_file(tex->second, base, options.allow_external_uris, &m);
+                if (!why.empty()) {
+                    m.base_color_image.clear();
+                    m.base_color_mime.clear();
+                    mesh.info.notes.push_back("texture '" + tex->second + "' of material '" + name +
+                                              "' left out: " + why + "; its base colour is kept");
+                }
+            }
+        } else {
+            m.name = name;
+            if (!importer.mtllibs.empty())
+                mesh.info.notes.push_back("material '" + name + "' is in no material library: white is used");
+        }
+        mesh.materials.push_back(std::move(m));
+    }
+    int fallback = -1;
+    mesh.face_material.resize(static_cast<Eigen::Index>(importer.triangle_material.size()));
+    for (std::size_t f = 0; f < importer.triangle_material.size(); ++f) {
+        int m = importer.triangle_material[f];
+        if (m < 0) {
+            if (fallback < 0) {
+                fallback = static_cast<int>(mesh.materials.size());
+                Material d;
+                d.name = "default";
+                mesh.materials.push_back(d);
+            }
+            m = fallback;
+        }
+        mesh.face_material[static_cast<Eigen::Index>(f)] = m;
+    }
+}
+
+} // namespace mtl
 
 Mesh load_with_openmesh(const std::string& path, const std::string& ext, const LoadOptions& options) {
     const std::string data = read_file(path, kMaxMeshBytes);
@@ -670,6 +846,9 @@ Mesh load_with_openmesh(const std::string& path, const std::string& ext, const L
             mesh.UV.row(i) = Eigen::RowVector2d(importer.texcoords[static_cast<std::size_t>(i)].x(),
                                                 1.0 - importer.texcoords[static_cast<std::size_t>(i)].y());
     }
+    if (ext == "obj" && !importer.material_names.empty() &&
+        importer.triangle_material.size() == importer.triangles.size())
+        mtl::read(path, importer, options, mesh);
     return mesh;
 }
 

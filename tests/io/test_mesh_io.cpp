@@ -218,3 +218,41 @@ TEST_CASE("OBJ: autorig's reader is the one that runs (the whole load at least 1
 #endif
     require_same_mesh(load_mesh(path), load_mesh(path, openmesh_reader()));
 }
+
+TEST_CASE("OBJ materials: MTL colours, opacity and a map_Kd texture per usemtl, faces before any usemtl a default") {
+    const std::string dir = autorig::test::out("obj_mtl");
+    std::filesystem::create_directories(dir + "/tex");
+    // A 2 x 1 uncompressed 24-bit TGA (BGR), re-encoded as PNG on reading.
+    std::string tga(18, '\0');
+    tga[2] = 2, tga[12] = 2, tga[14] = 1, tga[16] = 24;
+    tga += std::string("\x00\x00\xff\x00\xff\x00", 6);
+    std::ofstream(dir + "/tex/skin.tga", std::ios::binary) << tga;
+    std::ofstream(dir + "/my mats.mtl")
+        << "# two materials\n"
+           "newmtl red coat\nKd 0.9 0.1 0.1\nd 0.5\n"
+           "newmtl skin\nKd 0.2 0.4 0.6\nTr 0.25\nmap_Kd -s 1 1 1 -clamp on C:\\art\\tex\\skin.tga\n";
+    std::ofstream(dir + "/box.obj") << "mtllib my mats.mtl\n"
+                                       "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\n"
+                                       "vt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\n"
+                                       "f 1/1 2/2 3/3\n"
+                                       "usemtl skin\nf 1/1 3/3 4/4\n"
+                                       "usemtl red coat\nf 1/1 2/2 4/4\n"
+                                       "usemtl nowhere\nf 2/2 3/3 4/4\n";
+    const Mesh m = load_mesh(dir + "/box.obj");
+    REQUIRE(m.F.rows() == 4);
+    REQUIRE(m.face_material.size() == 4);
+    auto material_of = [&](int f) { return m.materials[static_cast<std::size_t>(m.face_material[f])]; };
+    CHECK(material_of(0).name == "default");
+    CHECK(material_of(1).name == "skin");
+    CHECK(material_of(1).base_color.isApprox(Eigen::Vector4d(0.2, 0.4, 0.6, 0.75)));
+    CHECK(material_of(1).base_color_mime == "image/png"); // C:\art\tex\skin.tga found as tex/skin.tga
+    CHECK(material_of(2).name == "red coat");
+    CHECK(material_of(2).base_color.isApprox(Eigen::Vector4d(0.9, 0.1, 0.1, 0.5)));
+    CHECK(material_of(2).base_color_image.empty());
+    CHECK(material_of(3).name == "nowhere");
+    CHECK(material_of(3).base_color.isApprox(Eigen::Vector4d(1, 1, 1, 1)));
+    bool noted = false;
+    for (const std::string& n : m.info.notes)
+        noted = noted || n.find("'nowhere' is in no material library") != std::string::npos;
+    CHECK(noted);
+}

@@ -88,12 +88,12 @@ set_tests_properties(js:cli_rig_all PROPERTIES
   TIMEOUT 900)
 
 # Every shared character's original file (FBX, COLLADA, glTF) and the characters of Debian's
-# assimp-testmodels (X, B3D, IQM, MD5, MDL, 3DS, FBX, COLLADA with a texture) rigged by the CLI
+# assimp-testmodels (X, B3D, IQM, MD5, MDL, 3DS, FBX, COLLADA and OBJ+MTL with textures) rigged by the CLI
 # with default options, through the validator and three.js (issue 30).
 file(GLOB AUTORIG_ORIGINALS ${AUTORIG_JS_DATA}/characters/*.orig.*)
 set(AUTORIG_ASSIMP_MODELS /usr/share/assimp/models)
 if(IS_DIRECTORY ${AUTORIG_ASSIMP_MODELS})
-  foreach(m FBX/spider.fbx Collada/human.zae Collada/duck.dae X/Testwuson.X X/BCN_Epileptic.X B3D/WusonBlitz.b3d
+  foreach(m OBJ/spider.obj FBX/spider.fbx Collada/human.zae Collada/duck.dae X/Testwuson.X X/BCN_Epileptic.X B3D/WusonBlitz.b3d
             IQM/mrfixit.iqm MD5/SimpleCube.md5mesh "MDL/MDL (HL1)/man.mdl" 3DS/test1.3ds)
     list(APPEND AUTORIG_ORIGINALS "${AUTORIG_ASSIMP_MODELS}/${m}")
   endforeach()
