@@ -259,6 +259,55 @@ struct Importer {
         return have && skinned_at_bind ? first : at_node;
     }
 
+    // The file's skeleton: its bones in node-tree order, each under its nearest bone ancestor;
+    // several root bones hang from one root joint at the node above them all.
+    void skeleton_from_bones(const std::map<std::string, std::pair<Eigen::Matrix4d, bool>>& frames,
+                             const Eigen::Matrix4d& to_output) {
+        if (frames.empty()) return;
+        Skeleton& sk = mesh.info.skeleton;
+        sk.name = "input";
+        sk.space = SkeletonSpace::Mesh;
+        std::vector<const aiNode*> root_nodes;
+        std::vector<std::pair<const aiNode*, int>> stack{{scene->mRootNode, -1}};
+        std::set<const aiNode*> seen;
+        while (!stack.empty()) {
+            auto [n, parent] = stack.back();
+            stack.pop_back();
+            if (!n || !seen.insert(n).second) continue;
+            const auto f = frames.find(n->mName.C_Str());
+            if (f != frames.end() && sk.find(f->first) < 0) {
+                Joint j;
+                j.name = f->first;
+                j.parent = parent;
+                j.position = f->second.first.topRightCorner<3, 1>();
+                j.tip = !f->second.second;
+                if (parent < 0) root_nodes.push_back(n);
+                parent = static_cast<int>(sk.joints.size());
+                sk.joints.push_back(j);
+            }
+            for (unsigned c = n->mNumChildren; c-- > 0;) stack.push_back({n->mChildren[c], parent});
+        }
+        if (root_nodes.size() <= 1) return;
+        // The nearest node above every root bone.
+        auto above = [](const aiNode* anc, const aiNode* n) {
+            for (const aiNode* p = n; p; p = p->mParent)
+                if (p == anc) return true;
+            return false;
+        };
+        const aiNode* top = root_nodes[0]->mParent;
+        while (top &&
+               !std::all_of(root_nodes.begin(), root_nodes.end(), [&](const aiNode* r) { return above(top, r); }))
+            top = top->mParent;
+        Joint root;
+        root.name = top && top->mName.length ? top->mName.C_Str() : "root";
+        while (sk.find(root.name) >= 0) root.name += "_root";
+        root.position = (to_output * (top ? world_of(top) : Eigen::Matrix4d::Identity())).topRightCorner<3, 1>();
+        root.tip = true;
+        for (Joint& j : sk.joints) j.parent = j.parent < 0 ? 0 : j.parent + 1;
+        sk.joints.insert(sk.joints.begin(), root);
+        sk.joints[0].parent = -1;
+    }
+
     void read() {
         std::error_code ec;
         const auto size = fs::file_size(path, ec);
@@ -360,6 +409,7 @@ struct Importer {
         if (any_uv) mesh.UV = TexCoords::Zero(static_cast<Eigen::Index>(nv), 2);
         mesh.face_material.resize(static_cast<Eigen::Index>(nf));
         std::map<unsigned, int> material_index; // Assimp material -> ours, in order of first use
+        std::map<std::string, std::pair<Eigen::Matrix4d, bool>> bone_frame; // bind frame as read, weighted
         Eigen::Index v0 = 0, f0 = 0;
         std::size_t bad_faces = 0;
         for (const auto& [node, mi] : uses) {
@@ -371,6 +421,19 @@ struct Importer {
             const Eigen::Matrix3d A = T.topLeftCorner<3, 3>();
             const Eigen::Vector3d t = T.topRightCorner<3, 1>();
             const Eigen::Matrix3d normal_matrix = A.inverse().transpose();
+            // A bone's frame at the bind pose, where the mesh is read: the inverse of its
+            // offset (mesh space -> bone space), placed as the mesh is.
+            for (unsigned b = 0; b < m->mNumBones; ++b) {
+                const aiBone* bone = m->mBones[b];
+                if (!bone) continue;
+                const Eigen::Matrix4d off = to_eigen(bone->mOffsetMatrix);
+                if (!off.allFinite() || std::abs(off.determinant()) < 1e-300) continue;
+                const bool weighted = std::any_of(bone->mWeights, bone->mWeights + bone->mNumWeights,
+                                                  [](const aiVertexWeight& w) { return w.mWeight > 0.0f; });
+                auto [it, fresh] = bone_frame.emplace(bone->mName.C_Str(),
+                                                      std::make_pair(Eigen::Matrix4d(T * off.inverse()), weighted));
+                if (!fresh) it->second.second = it->second.second || weighted;
+            }
             const bool mirrored = A.determinant() < 0.0;
             for (unsigned i = 0; i < m->mNumVertices; ++i) {
                 const aiVector3D& p = m->mVertices[i];
@@ -423,6 +486,7 @@ struct Importer {
             mesh.materials.clear();
         }
 
+        skeleton_from_bones(bone_frame, to_output);
         if (!bones.empty())
             note("its own skeleton (" + std::to_string(bones.size()) +
                  " bones) and skin weights are replaced by autorig's rig");
@@ -526,6 +590,13 @@ std::string serialize(const Mesh& m) {
     w.str(m.info.up);
     w.pod(static_cast<std::uint64_t>(m.info.notes.size()));
     for (const std::string& s : m.info.notes) w.str(s);
+    w.pod(static_cast<std::uint64_t>(m.info.skeleton.joints.size()));
+    for (const Joint& j : m.info.skeleton.joints) {
+        w.str(j.name);
+        w.pod(static_cast<std::int32_t>(j.parent));
+        for (int k = 0; k < 3; ++k) w.pod(j.position[k]);
+        w.pod(static_cast<std::uint8_t>(j.tip));
+    }
     return w.out;
 }
 
@@ -556,6 +627,19 @@ Mesh deserialize(const std::string& bytes, const std::string& path) {
     m.info.up = r.str();
     const auto nn = r.pod<std::uint64_t>();
     for (std::uint64_t i = 0; i < nn; ++i) m.info.notes.push_back(r.str());
+    const auto nj = r.pod<std::uint64_t>();
+    for (std::uint64_t i = 0; i < nj; ++i) {
+        Joint j;
+        j.name = r.str();
+        j.parent = r.pod<std::int32_t>();
+        for (int k = 0; k < 3; ++k) j.position[k] = r.pod<double>();
+        j.tip = r.pod<std::uint8_t>() != 0;
+        m.info.skeleton.joints.push_back(j);
+    }
+    if (nj > 0) {
+        m.info.skeleton.name = "input";
+        m.info.skeleton.space = SkeletonSpace::Mesh;
+    }
     return m;
 }
 

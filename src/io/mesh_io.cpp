@@ -852,6 +852,62 @@ Mesh load_with_openmesh(const std::string& path, const std::string& ext, const L
     return mesh;
 }
 
+// The skin of the first skinned mesh node reached, as the file's skeleton: joints at their
+// nodes' rest positions (where the mesh is read), each under its nearest joint ancestor,
+// chain ends as tips; several roots hang from one root joint at the origin.
+void gltf_skeleton(const GltfDocument& doc, const GltfNodes& nodes, Mesh& mesh) {
+    const tinygltf::Model& model = doc.model();
+    const tinygltf::Skin* skin = nullptr;
+    for (int n : nodes.order) {
+        const auto& node = model.nodes[static_cast<std::size_t>(n)];
+        if (node.mesh >= 0 && node.skin >= 0 && node.skin < static_cast<int>(model.skins.size())) {
+            skin = &model.skins[static_cast<std::size_t>(node.skin)];
+            break;
+        }
+    }
+    if (!skin || skin->joints.empty()) return;
+    const std::vector<int> parents = doc.node_parents();
+    std::vector<int> joint_of(model.nodes.size(), -1);
+    for (int jn : skin->joints)
+        if (jn >= 0 && jn < static_cast<int>(model.nodes.size()) && nodes.reached[static_cast<std::size_t>(jn)])
+            joint_of[static_cast<std::size_t>(jn)] = 0;
+    Skeleton& sk = mesh.info.skeleton;
+    int roots = 0;
+    for (int n : nodes.order) { // depth first: parents before children
+        if (joint_of[static_cast<std::size_t>(n)] < 0) continue;
+        int parent = -1;
+        for (int p = parents[static_cast<std::size_t>(n)]; p >= 0 && parent < 0;
+             p = parents[static_cast<std::size_t>(p)])
+            if (joint_of[static_cast<std::size_t>(p)] >= 0) parent = joint_of[static_cast<std::size_t>(p)];
+        Joint j;
+        const auto& node = model.nodes[static_cast<std::size_t>(n)];
+        // An unnamed joint is named by its place in the skin, as skinning counts it.
+        const auto at = std::find(skin->joints.begin(), skin->joints.end(), n) - skin->joints.begin();
+        j.name = node.name.empty() ? "joint" + std::to_string(at) : node.name;
+        while (sk.find(j.name) >= 0) j.name += "_";
+        j.parent = parent;
+        j.position = nodes.world[static_cast<std::size_t>(n)].topRightCorner<3, 1>();
+        roots += parent < 0 ? 1 : 0;
+        joint_of[static_cast<std::size_t>(n)] = static_cast<int>(sk.joints.size());
+        sk.joints.push_back(j);
+    }
+    if (sk.joints.empty()) return;
+    if (roots > 1) {
+        Joint root;
+        root.name = "root";
+        while (sk.find(root.name) >= 0) root.name += "_";
+        for (Joint& j : sk.joints) j.parent = j.parent < 0 ? 0 : j.parent + 1;
+        sk.joints.insert(sk.joints.begin(), root);
+        sk.joints[0].parent = -1;
+    }
+    std::vector<char> has_child(sk.joints.size(), 0);
+    for (const Joint& j : sk.joints)
+        if (j.parent >= 0) has_child[static_cast<std::size_t>(j.parent)] = 1;
+    for (std::size_t j = 0; j < sk.joints.size(); ++j) sk.joints[j].tip = !has_child[j];
+    sk.name = "input";
+    sk.space = SkeletonSpace::Mesh;
+}
+
 // ---------------------------------------------------------------------------------------------
 // glTF: every triangle primitive of the default scene, placed by its node.
 Mesh load_gltf(const std::string& path, const LoadOptions& options) {
@@ -1019,6 +1075,7 @@ Mesh load_gltf(const std::string& path, const LoadOptions& options) {
         }
     }
     if (tris.empty()) fail(path, "no triangles in the default scene");
+    gltf_skeleton(doc, nodes, mesh);
     const auto nv = static_cast<Eigen::Index>(P.size());
     mesh.V.resize(nv, 3);
     for (Eigen::Index i = 0; i < nv; ++i) mesh.V.row(i) = P[static_cast<std::size_t>(i)].transpose();

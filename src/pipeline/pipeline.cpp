@@ -133,7 +133,12 @@ Rig rig_mesh(const Mesh& mesh, const RigOptions& options, const Progress* caller
     if (automatic && !options.joints.empty())
         throw InputError("--joints and --skeleton auto/--reuse exclude each other");
     if (automatic && !options.pins.empty()) throw InputError("--pin needs a template skeleton (not --skeleton auto)");
-    if (!options.joints.empty()) {
+    if (options.joints == "input") {
+        // The input file's own skeleton (a rigged FBX, glTF, ...), for the weights only.
+        given_joints = mesh.info.skeleton;
+        if (given_joints.joints.empty())
+            throw InputError(mesh.source + ": --joints input: the file has no skeleton of its own");
+    } else if (!options.joints.empty()) {
         given_joints = load_skeleton(options.joints);
         if (given_joints.space != SkeletonSpace::Mesh)
             throw InputError(options.joints + ": --joints needs positions in the mesh's frame (\"space\": \"mesh\")");

@@ -176,7 +176,7 @@ std::string stamp_text(const BatchItem& item) {
                                      {"reuse", o.reuse},
                                      {"motion", o.motion},
                                      {"penalty_weights", o.penalty_weights}})
-        if (!path.empty()) files[name] = content_hash(path);
+        if (!path.empty() && !(path == "input" && std::string(name) == "joints")) files[name] = content_hash(path);
     j["files"] = files;
     return j.dump();
 }

@@ -364,3 +364,53 @@ TEST_CASE("an FBX or COLLADA original rigs as its OBJ export does: joints within
         CHECK(d.cwiseAbs().rowwise().sum().mean() < 0.02); // mean L1 per vertex, of 2 at most
     }
 }
+
+TEST_CASE("the originals' own skeletons: the artists' joints where the files put them; --joints input skins them") {
+    if (!require_shared("characters")) return;
+    int files = 0;
+    for (const auto& entry : fs::directory_iterator(shared_data("characters"))) {
+        const std::string file = entry.path().filename().string();
+        const auto dot = file.find(".orig.");
+        if (dot == std::string::npos) continue;
+        const std::string name = file.substr(0, dot);
+        INFO(file);
+        const Reference ref = load_reference(shared_data("characters/" + name));
+        const Mesh m = load_mesh(entry.path().string());
+        REQUIRE_FALSE(m.info.skeleton.joints.empty());
+        CHECK(m.info.skeleton.space == SkeletonSpace::Mesh);
+        for (std::size_t j = 0; j < m.info.skeleton.joints.size(); ++j) // parents first, one root
+            CHECK(m.info.skeleton.joints[j].parent < static_cast<int>(j));
+        CHECK(m.info.skeleton.joints[0].parent == -1);
+        Points V = m.V;
+        Skeleton sk = m.info.skeleton;
+        apply_alignment(align_to_reference(m.V, ref), V, sk);
+        const double height = reference_height(ref);
+        int compared = 0;
+        for (const Joint& a : ref.skeleton.joints) {
+            const int k = sk.find(a.name);
+            // The references list weighted joints; files also hold helpers, and some
+            // converters renamed joints (name clashes): those are not compared.
+            if (k < 0) continue;
+            INFO(a.name);
+            CHECK((sk.joints[static_cast<std::size_t>(k)].position - a.position).norm() <= 1e-4 * height);
+            ++compared;
+        }
+        CHECK(compared >= static_cast<int>(ref.skeleton.joints.size()) / 2);
+        ++files;
+    }
+    CHECK(files >= 19);
+    // Weights only, on the file's skeleton: every joint that carries weight in the file gets some.
+    RigOptions o;
+    o.joints = "input";
+    o.threads = 2;
+    const Rig rig = rig_mesh(load_mesh(shared_data("characters/horse.orig.fbx")), o);
+    const Mesh m = load_mesh(shared_data("characters/horse.orig.fbx"));
+    REQUIRE(rig.skeleton.joints.size() == m.info.skeleton.joints.size());
+    const Eigen::VectorXd column_sum = Eigen::MatrixXd(rig.weights).colwise().sum().transpose();
+    int weighted = 0;
+    for (std::size_t j = 0; j < rig.skeleton.joints.size(); ++j) {
+        CHECK((rig.skeleton.joints[j].position - m.info.skeleton.joints[j].position).norm() == 0.0);
+        if (!m.info.skeleton.joints[j].tip) weighted += column_sum[static_cast<Eigen::Index>(j)] > 0.0 ? 1 : 0;
+    }
+    CHECK(weighted >= 10);
+}

@@ -26,36 +26,6 @@ struct Material {
     std::string base_color_mime;                 // "image/png" or "image/jpeg"
 };
 
-/// What a reader learnt about the file beyond its triangles, for `autorig info` and notes.
-struct SourceInfo {
-    std::string format;             ///< "FBX", "COLLADA", "glTF", "OBJ", ...; empty if not set
-    double to_metres = 0.0;         ///< metres per file unit, applied to V; 0 when the file states no unit
-    std::string up;                 ///< the up axis the file states ("+Y", "+Z"), turned to +Y; empty if none
-    std::vector<std::string> notes; ///< what was converted or left out, one sentence each
-};
-
-/// A triangle mesh in the user's units, frame and vertex order.
-struct Mesh {
-    Points V;                      ///< V  #V by 3 vertex positions
-    Triangles F;                   ///< F  #F by 3 vertex indices, counter-clockwise seen from outside
-    Points N;                      ///< N  #V by 3 vertex normals, or 0 rows when the file had none
-    TexCoords UV;                  ///< UV #V by 2 texture coordinates, or 0 rows
-    Eigen::VectorXi face_material; ///< #F material index per face into `materials`, or size 0
-    std::vector<Material> materials;
-    std::string source; ///< path the mesh was read from, for messages
-    SourceInfo info;    ///< what the reader learnt about the file
-};
-
-/// Signed coordinate axes, for `--up` and `--forward`.
-enum class Axis { PosX, NegX, PosY, NegY, PosZ, NegZ };
-
-/// Unit vector of an axis.
-Vec3 axis_vector(Axis a);
-/// Parses "x", "+x", "-x", "y", ... (case-insensitive); throws InputError otherwise.
-Axis parse_axis(const std::string& s);
-/// "+x", "-y", ...
-std::string to_string(Axis a);
-
 /// One joint of a skeleton. Joints are stored parents first: parent < own index,
 /// the root at index 0 with parent -1.
 struct Joint {
@@ -83,6 +53,40 @@ struct Skeleton {
     /// Indices of the children of joint j, in increasing order.
     std::vector<int> children(int j) const;
 };
+
+/// What a reader learnt about the file beyond its triangles, for `autorig info` and notes.
+struct SourceInfo {
+    std::string format;             ///< "FBX", "COLLADA", "glTF", "OBJ", ...; empty if not set
+    double to_metres = 0.0;         ///< metres per file unit, applied to V; 0 when the file states no unit
+    std::string up;                 ///< the up axis the file states ("+Y", "+Z"), turned to +Y; empty if none
+    std::vector<std::string> notes; ///< what was converted or left out, one sentence each
+    /// The file's own skeleton where it has one (FBX, COLLADA, X, MD5, ... and glTF skins):
+    /// joints where they sit with the mesh as read, in V's units and frame (SkeletonSpace::Mesh),
+    /// parents first; joints that carry no skin weight are tips. Empty otherwise. `--joints input`.
+    Skeleton skeleton;
+};
+
+/// A triangle mesh in the user's units, frame and vertex order.
+struct Mesh {
+    Points V;                      ///< V  #V by 3 vertex positions
+    Triangles F;                   ///< F  #F by 3 vertex indices, counter-clockwise seen from outside
+    Points N;                      ///< N  #V by 3 vertex normals, or 0 rows when the file had none
+    TexCoords UV;                  ///< UV #V by 2 texture coordinates, or 0 rows
+    Eigen::VectorXi face_material; ///< #F material index per face into `materials`, or size 0
+    std::vector<Material> materials;
+    std::string source; ///< path the mesh was read from, for messages
+    SourceInfo info;    ///< what the reader learnt about the file
+};
+
+/// Signed coordinate axes, for `--up` and `--forward`.
+enum class Axis { PosX, NegX, PosY, NegY, PosZ, NegZ };
+
+/// Unit vector of an axis.
+Vec3 axis_vector(Axis a);
+/// Parses "x", "+x", "-x", "y", ... (case-insensitive); throws InputError otherwise.
+Axis parse_axis(const std::string& s);
+/// "+x", "-y", ...
+std::string to_string(Axis a);
 
 /// Skin weights: W  #V by #joints, rows sum to 1, at most K non-zeros per row.
 /// Columns follow Skeleton::joints; tip joints have empty columns.

@@ -25,7 +25,7 @@ enum class OutputFormat {
 
 struct RigOptions {
     std::string skeleton = "human"; ///< built-in template name, a skeleton file, or "auto" (skeletonize.h)
-    std::string joints;             ///< joint positions file: weights only, no embedding
+    std::string joints;             ///< joint positions file, or "input" (the input's own skeleton): weights only
     std::string reuse;              ///< old rig (.glb/.gltf) to keep unchanged joints from; implies "auto"
     std::vector<Pin> pins;
     std::string motion;     ///< BVH or Pinocchio motion file, empty for none
@@ -58,7 +58,9 @@ void for_each_rig_option(Options& o, Visit&& visit) {
     visit(I{"skeleton", "--skeleton,-s",
             "human|quadruped|horse|centaur, a skeleton file, or auto (built from the shape)", I::kPath},
           o.skeleton);
-    visit(I{"joints", "--joints", "Joint positions (embed output or a skeleton file in mesh space): weights only",
+    visit(I{"joints", "--joints",
+            "Joint positions (embed output, a skeleton file in mesh space, or 'input': the input file's own skeleton): "
+            "weights only",
             I::kRigOnly | I::kPath},
           o.joints);
     visit(I{"reuse", "--reuse",
