@@ -48,6 +48,7 @@ Command add_info_command(CLI::App& app) {
         j["units"] = mesh.info.to_metres > 0.0 ? nlohmann::json(mesh.info.to_metres) : nlohmann::json();
         j["file_up"] = mesh.info.up.empty() ? nlohmann::json() : nlohmann::json(mesh.info.up);
         j["read_notes"] = mesh.info.notes;
+        j["file_skeleton_joints"] = mesh.info.skeleton.joints.size();
         j["vertices"] = mesh.V.rows();
         j["triangles"] = mesh.F.rows();
         j["has_normals"] = mesh.N.rows() > 0;
@@ -84,6 +85,9 @@ Command add_info_command(CLI::App& app) {
             else
                 std::printf("units          not stated by the file (coordinates as they are)\n");
             for (const std::string& n : mesh.info.notes) std::printf("read           %s\n", n.c_str());
+            if (!mesh.info.skeleton.joints.empty())
+                std::printf("own skeleton   %zu joints (rig --joints input skins to them)\n",
+                            mesh.info.skeleton.joints.size());
             std::printf("vertices       %lld\n", static_cast<long long>(mesh.V.rows()));
             std::printf("triangles      %lld\n", static_cast<long long>(mesh.F.rows()));
             std::printf("normals/uvs    %s / %s, %zu material(s)\n", mesh.N.rows() ? "yes" : "no",

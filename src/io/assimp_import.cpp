@@ -489,7 +489,7 @@ struct Importer {
         skeleton_from_bones(bone_frame, to_output);
         if (!bones.empty())
             note("its own skeleton (" + std::to_string(bones.size()) +
-                 " bones) and skin weights are replaced by autorig's rig");
+                 " bones) and skin weights are replaced by autorig's rig (--joints input keeps the skeleton)");
         if (posed > 0)
             note("its skeleton is posed away from the bind pose in the file; the mesh is read at its bind pose");
         if (scene->mNumAnimations > 0)
