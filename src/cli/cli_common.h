@@ -12,6 +12,18 @@
 
 namespace autorig::cli {
 
+/// `"template": {"name", "chosen": "detected"|"given", "confidence", "candidates": [{"name", "score"}]}`,
+/// or null when no template was used (--joints, --skeleton auto).
+inline nlohmann::json template_json(const TemplateReport& t) {
+    if (t.name.empty()) return nullptr;
+    nlohmann::json c = nlohmann::json::array();
+    for (const TemplateCandidate& k : t.candidates) c.push_back({{"name", k.name}, {"score", k.score}});
+    return {{"name", t.name},
+            {"chosen", t.detected ? "detected" : "given"},
+            {"confidence", t.confidence},
+            {"candidates", c}};
+}
+
 /// The help text of a mesh argument: the formats load_mesh reads.
 inline constexpr const char* kMeshFileHelp =
     "Mesh file (.obj .gltf .glb .fbx .dae .zae .x .b3d .iqm .md5mesh .mdl .3ds .off .ply .stl)";

@@ -20,7 +20,9 @@ Command add_embed_command(CLI::App& app) {
     auto opts = std::make_shared<Opts>();
     CLI::App* sub = app.add_subcommand("embed", "Place a skeleton's joints inside the character (no weights)");
     sub->add_option("mesh", opts->mesh, kMeshFileHelp)->required();
-    sub->add_option("--skeleton,-s", opts->rig.options.skeleton, "human|quadruped|horse|centaur or a skeleton file")
+    sub->add_option(
+           "--skeleton,-s", opts->rig.options.skeleton,
+           "detect (human or quadruped, chosen from the shape), human|quadruped|horse|centaur or a skeleton file")
         ->capture_default_str();
     sub->add_option("-o,--output", opts->output, "Joints file to write (JSON skeleton, space \"mesh\")")->required();
     sub->add_option("--pin", opts->rig.pins, "Fix a joint: JOINT=x,y,z in the mesh's units and frame (repeatable)");
@@ -42,6 +44,7 @@ Command add_embed_command(CLI::App& app) {
             j["version"] = AUTORIG_VERSION;
             j["file"] = opts->mesh;
             j["skeleton"] = out.name;
+            j["template"] = template_json(st.templ);
             j["output"] = opts->output;
             j["up"] = to_string(st.orientation.up);
             j["forward"] = to_string(st.orientation.forward);

@@ -54,6 +54,7 @@ Command add_rig_command(CLI::App& app) {
             j["times"] = times;
             j["total_seconds"] = stats.times.total();
             j["warnings"] = stats.warnings;
+            j["template"] = template_json(stats.templ);
             j["orientation"] = {
                 {"up", to_string(stats.orientation.up)},    {"forward", to_string(stats.orientation.forward)},
                 {"detected", stats.orientation.detected},   {"confidence", stats.orientation.confidence},

@@ -20,6 +20,7 @@
 #include "autorig/skin/retarget.h"
 
 #include <algorithm>
+#include <cstdio>
 #include <filesystem>
 #include <optional>
 
@@ -107,6 +108,46 @@ EmbedResult embed_mesh(const PreparedMesh& mesh, const Skeleton& templ, const Ri
                           mesh.mesh.source, weights);
 }
 
+namespace {
+
+// `--skeleton detect`: embeds the built-in template choose_template picks for the prepared
+// mesh; when that one fits nowhere in the shape (an eight-legged spider for the quadruped),
+// the next candidate, with a warning. Throws the first candidate's RigError when none fits.
+EmbedResult embed_detected(const PreparedMesh& prep, const RigOptions& options, const PenaltyWeights* weights,
+                           TemplateReport* report, const Progress* progress, StageTimes* times) {
+    TemplateChoice c;
+    {
+        ScopedTimer t(times, "template");
+        c = choose_template(prep.frame.to_canonical(prep.repaired.V), prep.repaired.F);
+    }
+    report->detected = true;
+    report->confidence = c.confidence;
+    report->candidates = c.candidates;
+    char b[160];
+    std::snprintf(b, sizeof b, "template: %s, chosen from the shape (%d ground contact%s, confidence %.2f)",
+                  c.name.c_str(), c.contacts, c.contacts == 1 ? "" : "s", c.confidence);
+    log_info(progress, b);
+    std::optional<RigError> first;
+    for (const TemplateCandidate& k : c.candidates) {
+        try {
+            EmbedResult r = embed_mesh(prep, template_skeleton(k.name), options, weights, progress, times);
+            report->name = k.name;
+            if (first) {
+                report->confidence = 0.0;
+                log_warning(progress, "the " + c.name + " template does not fit this character (" + first->what() +
+                                          "); the " + k.name +
+                                          " template is used: check the rig, or choose one with -s");
+            }
+            return r;
+        } catch (const RigError& e) {
+            if (!first) first = e;
+        }
+    }
+    throw *first;
+}
+
+} // namespace
+
 Rig rig_mesh(const Mesh& mesh, const RigOptions& options, const Progress* caller, RigStats* stats) {
     RigStats local;
     RigStats& st = stats ? *stats : local;
@@ -126,7 +167,7 @@ Rig rig_mesh(const Mesh& mesh, const RigOptions& options, const Progress* caller
     const bool automatic = options.skeleton == "auto" || !options.reuse.empty();
     Rig old_rig;
     if (!options.reuse.empty()) {
-        if (options.skeleton != "auto" && options.skeleton != "human")
+        if (options.skeleton != "auto" && options.skeleton != "human" && options.skeleton != "detect")
             throw InputError("--reuse works with the automatic skeleton, not --skeleton " + options.skeleton);
         old_rig = load_rigged_gltf(options.reuse);
     }
@@ -142,8 +183,9 @@ Rig rig_mesh(const Mesh& mesh, const RigOptions& options, const Progress* caller
         given_joints = load_skeleton(options.joints);
         if (given_joints.space != SkeletonSpace::Mesh)
             throw InputError(options.joints + ": --joints needs positions in the mesh's frame (\"space\": \"mesh\")");
-    } else if (!automatic) {
+    } else if (!automatic && options.skeleton != "detect") {
         templ = skeleton_from_argument(options.skeleton);
+        st.templ.name = options.skeleton;
     }
     const std::optional<PenaltyWeights> weights = read_penalty_weights(options);
     MotionClip motion;
@@ -174,7 +216,10 @@ Rig rig_mesh(const Mesh& mesh, const RigOptions& options, const Progress* caller
                                    std::to_string(rr.recomputed) + " afresh");
         }
     } else {
-        EmbedResult er = embed_mesh(prep, templ, options, weights ? &*weights : nullptr, progress, &st.times);
+        EmbedResult er =
+            options.skeleton == "detect"
+                ? embed_detected(prep, options, weights ? &*weights : nullptr, &st.templ, progress, &st.times)
+                : embed_mesh(prep, templ, options, weights ? &*weights : nullptr, progress, &st.times);
         st.spheres = er.discretization.spheres;
         rig.skeleton = std::move(er.skeleton);
     }
@@ -236,14 +281,20 @@ EmbedStats embed_file(const std::string& input, const std::string& output, const
                       const Progress* progress) {
     EmbedStats st;
     check_output_not_input(input, output);
-    const Skeleton templ = skeleton_from_argument(options.skeleton);
+    const bool detect = options.skeleton == "detect";
+    Skeleton templ;
+    if (!detect) {
+        templ = skeleton_from_argument(options.skeleton);
+        st.templ.name = options.skeleton;
+    }
     const std::optional<PenaltyWeights> weights = read_penalty_weights(options);
     if (templ.space == SkeletonSpace::Mesh)
         log_info(progress,
                  "note: " + options.skeleton + " is in mesh space; only its directions and proportions are used");
     const PreparedMesh prep = prepare_mesh(input, options.prepare, options.threads, progress, &st.times);
     st.orientation = prep.orientation;
-    st.result = embed_mesh(prep, templ, options, weights ? &*weights : nullptr, progress, &st.times);
+    st.result = detect ? embed_detected(prep, options, weights ? &*weights : nullptr, &st.templ, progress, &st.times)
+                       : embed_mesh(prep, templ, options, weights ? &*weights : nullptr, progress, &st.times);
     {
         ScopedTimer t(&st.times, "write");
         try {

@@ -399,6 +399,7 @@ json result_json(const BatchResult& r) {
     j["seconds"] = r.seconds;
     j["options_source"] = r.item.options_source;
     j["skeleton"] = r.item.options.skeleton;
+    j["template"] = r.stats.templ.name.empty() ? json(nullptr) : json(r.stats.templ.name);
     json counts;
     counts["vertices"] = r.stats.vertices;
     counts["triangles"] = r.stats.triangles;

@@ -365,7 +365,7 @@ TEST_CASE("an FBX or COLLADA original rigs as its OBJ export does: joints within
     }
 }
 
-TEST_CASE("the originals' own skeletons: the artists' joints where the files put them; --joints input skins them") {
+TEST_CASE("the originals' own skeletons: the artists' joints where the files put them, and --joints input skins them") {
     if (!require_shared("characters")) return;
     int files = 0;
     for (const auto& entry : fs::directory_iterator(shared_data("characters"))) {

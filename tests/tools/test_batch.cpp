@@ -239,7 +239,7 @@ TEST_CASE("batch: sidecar and config options apply per file, bad sidecar is that
             CHECK(f["options"]["skeleton"] == "quadruped");
             CHECK(f["options"]["max_influences"] == 4);
         } else {
-            CHECK(f["options"]["skeleton"] == "human");
+            CHECK(f["options"]["skeleton"] == "detect"); // the default
             CHECK(f["options"]["max_influences"] == 2);
         }
     }

@@ -9,6 +9,7 @@
 #include "autorig/embed/refinement.h"
 #include "autorig/embed/shape_proportions.h"
 #include "autorig/embed/skeletonize.h"
+#include "autorig/embed/template_choice.h"
 #include "autorig/field/discretize.h"
 #include "autorig/pipeline/prepare_mesh.h"
 #include "autorig/pipeline/rig_options.h"
@@ -24,8 +25,17 @@ struct PenaltyWeights; // embed/penalty_weights.h
 void check_penalty_weights(const RigOptions& options);
 
 /// What one rig run did, for reports.
+/// The template a rig used: given by the user, or chosen from the shape (`--skeleton detect`).
+struct TemplateReport {
+    std::string name;                          ///< built-in template name, or the skeleton file's name
+    bool detected = false;                     ///< chosen by choose_template
+    double confidence = 1.0;                   ///< choose_template's confidence; 1 for a given template
+    std::vector<TemplateCandidate> candidates; ///< best first; empty for a given template
+};
+
 struct RigStats {
     OrientationReport orientation;
+    TemplateReport templ; ///< empty name for --joints and --skeleton auto
     std::size_t vertices = 0, triangles = 0, components = 0, joints = 0, spheres = 0;
     std::size_t frames = 0; ///< animation frames written
     StageTimes times;
@@ -84,6 +94,7 @@ RigStats rig_file(const std::string& input, const std::string& output, const Rig
 /// What embed_file did.
 struct EmbedStats {
     OrientationReport orientation;
+    TemplateReport templ;
     EmbedResult result;
     StageTimes times;
 };

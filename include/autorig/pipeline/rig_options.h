@@ -24,9 +24,11 @@ enum class OutputFormat {
 };
 
 struct RigOptions {
-    std::string skeleton = "human"; ///< built-in template name, a skeleton file, or "auto" (skeletonize.h)
-    std::string joints;             ///< joint positions file, or "input" (the input's own skeleton): weights only
-    std::string reuse;              ///< old rig (.glb/.gltf) to keep unchanged joints from; implies "auto"
+    /// "detect" (a built-in template chosen from the shape: template_choice.h), a built-in
+    /// template name, a skeleton file, or "auto" (skeletonize.h)
+    std::string skeleton = "detect";
+    std::string joints; ///< joint positions file, or "input" (the input's own skeleton): weights only
+    std::string reuse;  ///< old rig (.glb/.gltf) to keep unchanged joints from; implies "auto"
     std::vector<Pin> pins;
     std::string motion;     ///< BVH or Pinocchio motion file, empty for none
     PrepareOptions prepare; ///< up, forward (empty: detected), allow_external_uris
@@ -56,7 +58,9 @@ template <class Options, class Visit>
 void for_each_rig_option(Options& o, Visit&& visit) {
     using I = RigOptionInfo;
     visit(I{"skeleton", "--skeleton,-s",
-            "human|quadruped|horse|centaur, a skeleton file, or auto (built from the shape)", I::kPath},
+            "detect (human or quadruped, chosen from the shape), human|quadruped|horse|centaur, a skeleton file, "
+            "or auto (built from the shape)",
+            I::kPath},
           o.skeleton);
     visit(I{"joints", "--joints",
             "Joint positions (embed output, a skeleton file in mesh space, or 'input': the input file's own skeleton): "
