@@ -525,14 +525,14 @@ struct Writer {
     }
     void bytes(const void* p, std::size_t n) {
         pod(static_cast<std::uint64_t>(n));
-        out.append(static_cast<const char*>(p), n);
+        if (n > 0) out.append(static_cast<const char*>(p), n);
     }
     void str(const std::string& s) { bytes(s.data(), s.size()); }
     template <class M>
     void matrix(const M& m) {
         pod(static_cast<std::int64_t>(m.rows()));
         pod(static_cast<std::int64_t>(m.cols()));
-        out.append(reinterpret_cast<const char*>(m.data()), sizeof(typename M::Scalar) * m.size());
+        if (m.size() > 0) out.append(reinterpret_cast<const char*>(m.data()), sizeof(typename M::Scalar) * m.size());
     }
 };
 
@@ -563,7 +563,8 @@ struct Reader {
         if (r < 0 || c < 0) throw std::runtime_error("bad size");
         need(sizeof(typename M::Scalar) * static_cast<std::size_t>(r * c));
         m.resize(r, c);
-        std::memcpy(m.data(), in.data() + at, sizeof(typename M::Scalar) * static_cast<std::size_t>(r * c));
+        if (r * c > 0) // an empty matrix's data() may be null
+            std::memcpy(m.data(), in.data() + at, sizeof(typename M::Scalar) * static_cast<std::size_t>(r * c));
         at += sizeof(typename M::Scalar) * static_cast<std::size_t>(r * c);
     }
 };
@@ -689,7 +690,31 @@ void ask_for_huge_pages() {
 #endif
 }
 
+#if defined(__SANITIZE_ADDRESS__)
+// True when this process runs more than one thread (Linux: /proc/self/status).
+bool threaded() {
+#if defined(__linux__)
+    std::FILE* f = std::fopen("/proc/self/status", "r");
+    if (!f) return true;
+    char line[256];
+    long threads = 0;
+    while (std::fgets(line, sizeof line, f))
+        if (std::strncmp(line, "Threads:", 8) == 0) threads = std::strtol(line + 8, nullptr, 10);
+    std::fclose(f);
+    return threads != 1;
+#else
+    return true;
+#endif
+}
+#endif
+
 Mesh import_isolated(const std::string& path, const LoadOptions& options) {
+#if defined(__SANITIZE_ADDRESS__)
+    // The sanitizer's allocator is not fork-safe: a thread holding its lock at the fork leaves
+    // the child deadlocked. glibc's malloc takes its locks across fork, so release builds fork
+    // from any thread; sanitizer builds only from a single-threaded process.
+    if (threaded()) return import_in_process(path, options);
+#endif
     int fds[2];
     if (::pipe(fds) != 0) return import_in_process(path, options);
     std::fflush(nullptr);

@@ -283,7 +283,13 @@ TEST_CASE("batch: FBX and COLLADA files are rigged, formats autorig does not rea
     std::ofstream(in / "sub" / "scene.c4d") << "XC4D";
     std::ofstream(in / "broken.fbx") << "Kaydara FBX Binary  and nothing else";
     std::ofstream(in / "readme.txt") << "not a model";
+    // A sanitizer build imports in-process from a threaded batch (src/io/assimp_import.cpp), so
+    // there the file that crashes the importer would take the batch down by design.
+#if defined(__SANITIZE_ADDRESS__)
+    const bool models = false;
+#else
     const bool models = fs::exists("/usr/share/assimp/models/MD5/SimpleCube.md5mesh");
+#endif
     if (models) { // cut short, it crashes Assimp 5.2's MD5 reader (test_assimp_import.cpp)
         const std::string whole = slurp("/usr/share/assimp/models/MD5/SimpleCube.md5mesh");
         std::ofstream(in / "cut.md5mesh", std::ios::binary) << whole.substr(0, 1200);
