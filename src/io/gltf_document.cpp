@@ -1,4 +1,5 @@
 #include "autorig/io/gltf_document.h"
+#include "texture_image.h"
 
 #include "autorig/core/errors.h"
 #include "autorig/core/file_util.h"
@@ -38,15 +39,7 @@ struct FsContext {
     std::string refused;
 };
 
-bool inside_base(const fs::path& base, const fs::path& file) {
-    std::error_code ec;
-    const fs::path b = fs::weakly_canonical(base, ec);
-    const fs::path f = fs::weakly_canonical(file, ec);
-    auto bi = b.begin(), fi = f.begin();
-    for (; bi != b.end(); ++bi, ++fi)
-        if (fi == f.end() || *bi != *fi) return false;
-    return true;
-}
+bool inside_base(const fs::path& base, const fs::path& file) { return io_detail::inside_folder(base, file); }
 
 // tinygltf asks whether a file exists before reading it: refuse here already, so that
 // the message says "outside the input's folder" rather than "not found".

@@ -621,6 +621,26 @@ bool read_obj(const std::string& data, RawImporter& importer) {
 
 std::mutex openmesh_mutex; // OpenMesh's IO manager and log streams are global state
 
+// mesh.face_material from one material index per face; faces without one (-1) get a white
+// "default" material appended, so that every face has an index.
+void set_face_materials(const std::vector<int>& per_face, Mesh& mesh) {
+    int fallback = -1;
+    mesh.face_material.resize(static_cast<Eigen::Index>(per_face.size()));
+    for (std::size_t f = 0; f < per_face.size(); ++f) {
+        int m = per_face[f];
+        if (m < 0) {
+            if (fallback < 0) {
+                fallback = static_cast<int>(mesh.materials.size());
+                Material d;
+                d.name = "default";
+                mesh.materials.push_back(d);
+            }
+            m = fallback;
+        }
+        mesh.face_material[static_cast<Eigen::Index>(f)] = m;
+    }
+}
+
 // ---------------------------------------------------------------------------------------------
 // OBJ materials: the MTL files `mtllib` names, read for the names `usemtl` uses.
 namespace mtl {
@@ -759,21 +779,7 @@ void read(const std::string& obj_path, const RawImporter& importer, const LoadOp
         }
         mesh.materials.push_back(std::move(m));
     }
-    int fallback = -1;
-    mesh.face_material.resize(static_cast<Eigen::Index>(importer.triangle_material.size()));
-    for (std::size_t f = 0; f < importer.triangle_material.size(); ++f) {
-        int m = importer.triangle_material[f];
-        if (m < 0) {
-            if (fallback < 0) {
-                fallback = static_cast<int>(mesh.materials.size());
-                Material d;
-                d.name = "default";
-                mesh.materials.push_back(d);
-            }
-            m = fallback;
-        }
-        mesh.face_material[static_cast<Eigen::Index>(f)] = m;
-    }
+    set_face_materials(importer.triangle_material, mesh);
 }
 
 } // namespace mtl
@@ -1093,22 +1099,7 @@ Mesh load_gltf(const std::string& path, const LoadOptions& options) {
     }
     const bool any_material = std::any_of(tri_mat.begin(), tri_mat.end(), [](int m) { return m >= 0; });
     if (any_material) {
-        // Faces without a material get a default one so every face has an index.
-        int fallback = -1;
-        mesh.face_material.resize(static_cast<Eigen::Index>(tri_mat.size()));
-        for (std::size_t f = 0; f < tri_mat.size(); ++f) {
-            int m = tri_mat[f];
-            if (m < 0) {
-                if (fallback < 0) {
-                    fallback = static_cast<int>(mesh.materials.size());
-                    Material d;
-                    d.name = "default";
-                    mesh.materials.push_back(d);
-                }
-                m = fallback;
-            }
-            mesh.face_material[static_cast<Eigen::Index>(f)] = m;
-        }
+        set_face_materials(tri_mat, mesh);
     } else {
         mesh.materials.clear();
     }
