@@ -4,6 +4,7 @@
 #include "autorig/core/types.h"
 #include "autorig/pipeline/pipeline.h"
 #include <CLI/CLI.hpp>
+#include <cstdio>
 #include <functional>
 #include <memory>
 #include <nlohmann/json.hpp>
@@ -23,6 +24,28 @@ inline nlohmann::json template_json(const TemplateReport& t) {
             {"confidence", t.confidence},
             {"candidates", c}};
 }
+
+/// `"review": {"needed", "score", "reasons": [{"code", "message", "severity"}]}` (docs/review.md).
+inline nlohmann::json review_json(const Review& r) {
+    nlohmann::json reasons = nlohmann::json::array();
+    for (const ReviewReason& k : r.reasons)
+        reasons.push_back({{"code", k.code}, {"message", k.message}, {"severity", k.severity}});
+    return {{"needed", r.needed}, {"score", r.score}, {"reasons", reasons}, {"penalty_per_bone", r.penalty_per_bone}};
+}
+
+/// The one text line of a rig that needs a person to look at it: its most severe reason.
+inline std::string review_line(const std::string& input, const Review& r) {
+    char score[16];
+    std::snprintf(score, sizeof score, "%.2f", r.score);
+    std::string line = input + ": review needed (score " + score + "): " + r.reasons.front().message;
+    if (r.reasons.size() > 1)
+        line += " (and " + std::to_string(r.reasons.size() - 1) + " more reason" + (r.reasons.size() > 2 ? "s" : "") +
+                "; --json lists them)";
+    return line;
+}
+
+/// Exit code of a flagged rig under --strict (the rig error's code, docs/cli.md).
+inline constexpr int kReviewExitCode = 3;
 
 /// The help text of a mesh argument: the formats load_mesh reads.
 inline constexpr const char* kMeshFileHelp =

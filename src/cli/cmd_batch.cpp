@@ -46,7 +46,7 @@ Command add_batch_command(CLI::App& app) {
     struct Opts {
         std::vector<std::string> inputs;
         std::string output_dir, config, report, shard;
-        bool force = false, dump_config = false, gltf_text = false;
+        bool force = false, dump_config = false, gltf_text = false, strict = false;
         RigFlags rig;
         CommonFlags common;
     };
@@ -60,6 +60,8 @@ Command add_batch_command(CLI::App& app) {
     sub->add_option("--report", opts->report,
                     "Write a report: FILE.json, FILE.csv or FILE.html (page with thumbnails)");
     sub->add_flag("--force", opts->force, "Redo files whose output is up to date");
+    sub->add_flag("--strict", opts->strict,
+                  "Count a rig that needs a person to look at it as failed (its file is kept; docs/review.md)");
     sub->add_option("--shard", opts->shard, "K/N: take every N-th file starting at the K-th (1-based)");
     sub->add_flag("--dump-config", opts->dump_config, "Print the effective options of each file and exit");
     sub->add_flag("--gltf", opts->gltf_text, "Write .gltf (JSON) instead of .glb");
@@ -74,6 +76,7 @@ Command add_batch_command(CLI::App& app) {
         bo.defaults = rig_options_from_flags(opts->rig);
         bo.config = opts->config;
         bo.force = opts->force;
+        bo.strict = opts->strict;
         bo.jobs = opts->common.threads;
         bo.extension = opts->gltf_text ? ".gltf" : ".glb";
         if (!opts->shard.empty()) {
@@ -114,9 +117,10 @@ Command add_batch_command(CLI::App& app) {
         const bool tty = ::isatty(STDERR_FILENO) != 0;
         const bool quiet = opts->common.quiet;
         const bool json_lines = opts->common.json;
-        std::size_t ok = 0, failed = 0, skipped = 0;
+        std::size_t ok = 0, failed = 0, skipped = 0, review = 0;
         const auto start = std::chrono::steady_clock::now();
         auto on_done = [&](const BatchResult& r, std::size_t done, std::size_t total) {
+            review += r.status == BatchStatus::Ok && needs_review(r);
             if (r.status == BatchStatus::Ok)
                 ++ok;
             else if (r.status == BatchStatus::Failed)
@@ -124,9 +128,9 @@ Command add_batch_command(CLI::App& app) {
             else if (r.status == BatchStatus::Skipped)
                 ++skipped;
             if (json_lines) {
-                nlohmann::json j{{"event", "file"},  {"input", r.item.input},  {"status", to_string(r.status)},
-                                 {"error", r.error}, {"seconds", r.seconds},   {"done", done},
-                                 {"total", total},   {"output", r.item.output}};
+                nlohmann::json j{{"event", "file"},  {"input", r.item.input},   {"status", to_string(r.status)},
+                                 {"error", r.error}, {"seconds", r.seconds},    {"done", done},
+                                 {"total", total},   {"output", r.item.output}, {"review", needs_review(r)}};
                 std::printf("%s\n", j.dump().c_str());
                 std::fflush(stdout);
                 return;
@@ -147,8 +151,10 @@ Command add_batch_command(CLI::App& app) {
                              failed, skipped, format_eta(eta).c_str());
                 if (done == total) std::fputc('\n', stderr);
             } else if (r.status != BatchStatus::Failed && r.error.empty()) {
-                std::fprintf(stderr, "[%zu/%zu] %s %s (%.2f s)\n", done, total, to_string(r.status),
-                             r.item.input.c_str(), r.seconds);
+                const char* what = r.status == BatchStatus::Ok && needs_review(r) ? "review" : to_string(r.status);
+                std::fprintf(stderr, "[%zu/%zu] %s %s (%.2f s)\n", done, total, what, r.item.input.c_str(), r.seconds);
+                if (r.status == BatchStatus::Ok && needs_review(r))
+                    std::fprintf(stderr, "  %s\n", r.stats.review.reasons.front().message.c_str());
             }
             std::fflush(stderr);
         };
@@ -172,13 +178,14 @@ Command add_batch_command(CLI::App& app) {
             write_file_atomically(opts->report, text);
         }
         if (json_lines) {
-            nlohmann::json j{{"event", "summary"},  {"files", results.size()}, {"ok", ok},
-                             {"failed", failed},    {"skipped", skipped},      {"cancelled", cancelled},
-                             {"wall_seconds", wall}};
+            nlohmann::json j{{"event", "summary"}, {"files", results.size()}, {"ok", ok},
+                             {"failed", failed},   {"skipped", skipped},      {"cancelled", cancelled},
+                             {"review", review},   {"wall_seconds", wall}};
             std::printf("%s\n", j.dump().c_str());
         } else if (!quiet) {
-            std::fprintf(stderr, "%zu files: %zu ok, %zu failed, %zu skipped%s in %.1f s\n", results.size(), ok, failed,
-                         skipped, cancelled ? (", " + std::to_string(cancelled) + " cancelled").c_str() : "", wall);
+            std::fprintf(stderr, "%zu files: %zu ok (%zu to review), %zu failed, %zu skipped%s in %.1f s\n",
+                         results.size(), ok, review, failed, skipped,
+                         cancelled ? (", " + std::to_string(cancelled) + " cancelled").c_str() : "", wall);
         }
         if (g_interrupted.load()) return 130;
         return failed > 0 ? 3 : 0;

@@ -14,6 +14,7 @@ namespace autorig::cli {
 Command add_embed_command(CLI::App& app) {
     struct Opts {
         std::string mesh, output;
+        bool strict = false;
         RigFlags rig;
         CommonFlags common;
     };
@@ -26,6 +27,8 @@ Command add_embed_command(CLI::App& app) {
         ->capture_default_str();
     sub->add_option("-o,--output", opts->output, "Joints file to write (JSON skeleton, space \"mesh\")")->required();
     sub->add_option("--pin", opts->rig.pins, "Fix a joint: JOINT=x,y,z in the mesh's units and frame (repeatable)");
+    sub->add_flag("--strict", opts->strict,
+                  "Exit 3 when the joints need a person to look at them (the file is still written; docs/review.md)");
     add_rig_flags(sub, opts->rig, {"up", "forward", "allow_external_uris", "penalty_weights"});
     add_common_flags(sub, opts->common);
 
@@ -45,6 +48,7 @@ Command add_embed_command(CLI::App& app) {
             j["file"] = opts->mesh;
             j["skeleton"] = out.name;
             j["template"] = template_json(st.templ);
+            j["review"] = review_json(st.review);
             j["output"] = opts->output;
             j["up"] = to_string(st.orientation.up);
             j["forward"] = to_string(st.orientation.forward);
@@ -72,6 +76,11 @@ Command add_embed_command(CLI::App& app) {
         } else if (!opts->common.quiet) {
             std::printf("%s: %zu joints of '%s' -> %s (penalty %.3f, %.2f s)\n", opts->mesh.c_str(), out.joints.size(),
                         out.name.c_str(), opts->output.c_str(), emb.penalty, st.times.total());
+            if (st.review.needed && !opts->strict) console.info(review_line(opts->mesh, st.review));
+        }
+        if (opts->strict && st.review.needed) {
+            std::fprintf(stderr, "autorig: error: %s\n", review_line(opts->mesh, st.review).c_str());
+            return kReviewExitCode;
         }
         return 0;
     };

@@ -7,11 +7,14 @@
 #include "autorig/io/gltf_export.h"
 #include "autorig/tools/preview.h"
 
+#include <cstdio>
+
 namespace autorig::cli {
 
 Command add_rig_command(CLI::App& app) {
     struct Opts {
         std::string mesh, output, preview;
+        bool strict = false;
         RigFlags rig;
         CommonFlags common;
     };
@@ -20,6 +23,8 @@ Command add_rig_command(CLI::App& app) {
     sub->add_option("mesh", opts->mesh, kMeshFileHelp)->required();
     sub->add_option("-o,--output", opts->output, "Output .glb or .gltf (a folder for --format pinocchio)")->required();
     sub->add_option("--preview", opts->preview, "Also write a PNG preview of the rig (docs/preview.md)");
+    sub->add_flag("--strict", opts->strict,
+                  "Exit 3 when the rig needs a person to look at it (the file is still written; docs/review.md)");
     add_rig_flags(sub, opts->rig, /*batch=*/false);
     add_common_flags(sub, opts->common);
 
@@ -55,6 +60,7 @@ Command add_rig_command(CLI::App& app) {
             j["total_seconds"] = stats.times.total();
             j["warnings"] = stats.warnings;
             j["template"] = template_json(stats.templ);
+            j["review"] = review_json(stats.review);
             j["orientation"] = {
                 {"up", to_string(stats.orientation.up)},    {"forward", to_string(stats.orientation.forward)},
                 {"detected", stats.orientation.detected},   {"confidence", stats.orientation.confidence},
@@ -64,6 +70,12 @@ Command add_rig_command(CLI::App& app) {
             print_json(j);
         } else {
             for (const auto& f : stats.outputs) console.info("wrote " + f);
+            if (stats.review.needed && !opts->strict) console.info(review_line(opts->mesh, stats.review));
+        }
+        // Under --strict a flagged rig is a failure: its line is printed even with -q or --json.
+        if (opts->strict && stats.review.needed) {
+            std::fprintf(stderr, "autorig: error: %s\n", review_line(opts->mesh, stats.review).c_str());
+            return kReviewExitCode;
         }
         return 0;
     };

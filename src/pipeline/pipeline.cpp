@@ -146,6 +146,16 @@ EmbedResult embed_detected(const PreparedMesh& prep, const RigOptions& options, 
     throw *first;
 }
 
+ReviewInput review_input(const Embedding* embedding, const OrientationReport& orientation,
+                         const TemplateReport& templ) {
+    ReviewInput in;
+    in.embedding = embedding;
+    in.orientation = orientation;
+    in.template_detected = templ.detected;
+    in.template_confidence = templ.confidence;
+    return in;
+}
+
 } // namespace
 
 Rig rig_mesh(const Mesh& mesh, const RigOptions& options, const Progress* caller, RigStats* stats) {
@@ -201,6 +211,7 @@ Rig rig_mesh(const Mesh& mesh, const RigOptions& options, const Progress* caller
 
     Rig rig;
     rig.frame = prep.frame;
+    std::optional<Embedding> embedding; // the template's search record, for the review
     if (!options.joints.empty()) {
         // Weights only: the joints are given in the mesh's own units and frame.
         rig.skeleton = std::move(given_joints);
@@ -222,8 +233,10 @@ Rig rig_mesh(const Mesh& mesh, const RigOptions& options, const Progress* caller
                 : embed_mesh(prep, templ, options, weights ? &*weights : nullptr, progress, &st.times);
         st.spheres = er.discretization.spheres;
         rig.skeleton = std::move(er.skeleton);
+        embedding = std::move(er.embedding);
     }
     st.joints = rig.skeleton.joints.size();
+    st.review = review_rig(review_input(embedding ? &*embedding : nullptr, st.orientation, st.templ));
     check_cancel(progress);
 
     HeatWeightsOptions ho;
@@ -295,6 +308,7 @@ EmbedStats embed_file(const std::string& input, const std::string& output, const
     st.orientation = prep.orientation;
     st.result = detect ? embed_detected(prep, options, weights ? &*weights : nullptr, &st.templ, progress, &st.times)
                        : embed_mesh(prep, templ, options, weights ? &*weights : nullptr, progress, &st.times);
+    st.review = review_rig(review_input(&st.result.embedding, st.orientation, st.templ));
     {
         ScopedTimer t(&st.times, "write");
         try {

@@ -357,10 +357,17 @@ std::vector<BatchResult> run_batch(const std::vector<BatchItem>& items, const Ba
                 const auto warnings = std::move(r.stats.warnings);
                 r.stats = rig_file(items[i].input, items[i].output, o, &progress);
                 r.stats.warnings.insert(r.stats.warnings.begin(), warnings.begin(), warnings.end());
-                const std::string stamp = stamp_path(items[i], options.output_dir);
-                fs::create_directories(fs::path(stamp).parent_path(), ec);
-                write_file_atomically(stamp, stamp_text(items[i]));
-                r.status = BatchStatus::Ok;
+                if (options.strict && r.stats.review.needed) {
+                    // No stamp: the next run rigs it again rather than skipping it as done.
+                    r.status = BatchStatus::Failed;
+                    r.exit_code = 3;
+                    r.error = items[i].input + ": review needed (--strict): " + r.stats.review.reasons.front().message;
+                } else {
+                    const std::string stamp = stamp_path(items[i], options.output_dir);
+                    fs::create_directories(fs::path(stamp).parent_path(), ec);
+                    write_file_atomically(stamp, stamp_text(items[i]));
+                    r.status = BatchStatus::Ok;
+                }
             } catch (const Cancelled&) {
                 r.status = BatchStatus::Cancelled;
                 r.exit_code = 130;
@@ -391,8 +398,10 @@ namespace {
 json result_json(const BatchResult& r) {
     json j;
     j["input"] = r.item.input;
-    j["output"] =
-        r.status == BatchStatus::Failed || r.status == BatchStatus::Cancelled ? json(nullptr) : json(r.item.output);
+    // A rig failed under --strict for its review is written all the same, for the person to look at.
+    const bool written = r.status == BatchStatus::Ok || (r.status == BatchStatus::Skipped && r.error.empty()) ||
+                         (r.status == BatchStatus::Failed && needs_review(r));
+    j["output"] = written ? json(r.item.output) : json(nullptr);
     j["status"] = to_string(r.status);
     j["exit_code"] = r.exit_code;
     j["error"] = r.error.empty() ? json(nullptr) : json(r.error);
@@ -412,19 +421,31 @@ json result_json(const BatchResult& r) {
     for (const auto& [name, s] : r.stats.times.entries) times[name] = s;
     j["times"] = times;
     j["warnings"] = r.stats.warnings;
+    if (r.stats.joints) {
+        json reasons = json::array();
+        for (const ReviewReason& k : r.stats.review.reasons)
+            reasons.push_back({{"code", k.code}, {"message", k.message}});
+        j["review"] = {{"needed", r.stats.review.needed}, {"score", r.stats.review.score}, {"reasons", reasons}};
+    } else {
+        j["review"] = nullptr; // not rigged in this run (skipped, failed before the rig)
+    }
     return j;
 }
 
 json summary_json(const json& files, double wall) {
     std::map<std::string, int> n{{"ok", 0}, {"failed", 0}, {"skipped", 0}, {"cancelled", 0}};
     double busy = 0;
+    int review = 0;
     for (const auto& f : files) {
         n[f["status"].get<std::string>()] += 1;
         busy += f["seconds"].get<double>();
+        const auto it = f.find("review");
+        if (it != f.end() && it->is_object() && it->value("needed", false)) ++review;
     }
     json s;
     s["files"] = files.size();
     for (const auto& [k, v] : n) s[k] = v;
+    s["review"] = review; // rigs flagged for a person to look at (among ok, or failed under --strict)
     s["wall_seconds"] = wall;
     s["file_seconds"] = busy;
     return s;
@@ -453,15 +474,23 @@ std::string batch_report_csv(const std::vector<BatchResult>& results) {
         return o + "\"";
     };
     std::ostringstream out;
-    out << "input,status,exit_code,output,error,seconds,vertices,triangles,components,joints,warnings\n";
+    out << "input,status,exit_code,output,error,seconds,vertices,triangles,components,joints,warnings,review,"
+           "review_score,review_reasons\n";
     for (const auto& r : results) {
-        const bool wrote = r.status == BatchStatus::Ok || r.status == BatchStatus::Skipped;
-        std::string warnings;
+        const bool wrote = r.status == BatchStatus::Ok || r.status == BatchStatus::Skipped || needs_review(r);
+        std::string warnings, reasons;
         for (const auto& w : r.stats.warnings) warnings += (warnings.empty() ? "" : "; ") + w;
+        for (const auto& k : r.stats.review.reasons) reasons += (reasons.empty() ? "" : "; ") + k.message;
         out << esc(r.item.input) << ',' << to_string(r.status) << ',' << r.exit_code << ','
             << esc(wrote ? r.item.output : "") << ',' << esc(r.error) << ',' << r.seconds << ',' << r.stats.vertices
             << ',' << r.stats.triangles << ',' << r.stats.components << ',' << r.stats.joints << ',' << esc(warnings)
-            << '\n';
+            << ','
+            << (!r.stats.joints   ? ""
+                : needs_review(r) ? "needed"
+                                  : "no")
+            << ',';
+        if (r.stats.joints) out << r.stats.review.score;
+        out << ',' << esc(reasons) << '\n';
     }
     return out.str();
 }

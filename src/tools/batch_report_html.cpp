@@ -71,18 +71,19 @@ std::string base64(const std::string& in) {
     return out;
 }
 
-int status_rank(BatchStatus s) {
-    switch (s) {
+// Failures first, then the rigs flagged for review, so the page opens on what needs a person.
+int status_rank(const BatchResult& r) {
+    switch (r.status) {
     case BatchStatus::Failed:
         return 0;
     case BatchStatus::Cancelled:
-        return 1;
-    case BatchStatus::Skipped:
         return 2;
-    case BatchStatus::Ok:
+    case BatchStatus::Skipped:
         return 3;
+    case BatchStatus::Ok:
+        return needs_review(r) ? 1 : 4;
     }
-    return 4;
+    return 5;
 }
 
 std::string fmt(const char* f, double v) {
@@ -105,6 +106,7 @@ th[aria-sort=ascending]::after{content:" \25B2"}th[aria-sort=descending]::after{
 td.num{text-align:right;font-variant-numeric:tabular-nums}
 tr.failed td.status,tr.cancelled td.status{color:#b00020;font-weight:600}
 tr.skipped td.status{color:#666}tr.ok td.status{color:#106b21;font-weight:600}
+tr.review td.status{color:#a05a00;font-weight:600}
 img.thumb{display:block;background:#262830}.nothumb{color:#888;font-size:12px}
 ul{margin:0;padding-left:16px}.err{color:#b00020}.path{word-break:break-all})";
 
@@ -170,13 +172,14 @@ std::string batch_report_html(const std::vector<BatchResult>& results, double wa
     std::vector<std::size_t> order(results.size());
     std::iota(order.begin(), order.end(), std::size_t(0));
     std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
-        const int ra = status_rank(results[a].status), rb = status_rank(results[b].status);
+        const int ra = status_rank(results[a]), rb = status_rank(results[b]);
         if (ra != rb) return ra < rb;
         return results[a].item.input < results[b].item.input;
     });
 
-    std::size_t n_ok = 0, n_failed = 0, n_skipped = 0, n_cancelled = 0, n_warn = 0;
+    std::size_t n_ok = 0, n_failed = 0, n_skipped = 0, n_cancelled = 0, n_warn = 0, n_review = 0;
     for (const BatchResult& r : results) {
+        n_review += needs_review(r);
         n_ok += r.status == BatchStatus::Ok;
         n_failed += r.status == BatchStatus::Failed;
         n_skipped += r.status == BatchStatus::Skipped;
@@ -190,11 +193,12 @@ std::string batch_report_html(const std::vector<BatchResult>& results, double wa
       << "<link rel=\"icon\" href=\"data:,\">\n"
       << "<title>autorig batch report</title>\n<style>" << kStyle << "</style>\n</head>\n<body>\n"
       << "<h1>autorig batch report</h1>\n<p class=\"summary\" id=\"summary\">" << results.size() << " file(s): " << n_ok
-      << " ok, " << n_failed << " failed, " << n_skipped << " skipped, " << n_cancelled << " cancelled; " << n_warn
-      << " with warnings; " << html_escape(fmt("%.1f", wall_seconds)) << " s wall time (autorig " << AUTORIG_VERSION
-      << ")</p>\n";
+      << " ok, " << n_review << " to review, " << n_failed << " failed, " << n_skipped << " skipped, " << n_cancelled
+      << " cancelled; " << n_warn << " with warnings; " << html_escape(fmt("%.1f", wall_seconds))
+      << " s wall time (autorig " << AUTORIG_VERSION << ")</p>\n";
     o << "<table id=\"files\">\n<thead><tr><th>preview</th><th data-key=\"file\">file</th>"
-      << "<th data-key=\"status\">status</th><th data-key=\"warnings\">warnings / error</th>"
+      << "<th data-key=\"status\">status</th><th data-key=\"review\">review</th>"
+      << "<th data-key=\"warnings\">warnings / error</th>"
       << "<th data-key=\"vertices\">vertices</th><th data-key=\"triangles\">triangles</th>"
       << "<th data-key=\"joints\">joints</th><th data-key=\"seconds\">seconds</th></tr></thead>\n<tbody>\n";
 
@@ -203,7 +207,8 @@ std::string batch_report_html(const std::vector<BatchResult>& results, double wa
         const BatchResult& r = results[i];
         const Thumb& t = thumbs[i];
         const bool has_stats = r.status == BatchStatus::Ok;
-        const std::string status = to_string(r.status);
+        const bool flagged = needs_review(r);
+        const std::string status = r.status == BatchStatus::Ok && flagged ? "review" : to_string(r.status);
         o << "<tr class=\"" << html_escape(status) << "\" data-i=\"" << row++ << "\">";
         // preview
         o << "<td class=\"preview\">";
@@ -229,13 +234,26 @@ std::string batch_report_html(const std::vector<BatchResult>& results, double wa
         o << "</td>";
         // file
         o << "<td class=\"path\" data-v=\"" << html_escape(r.item.input) << "\">" << html_escape(r.item.input);
-        if (!r.item.output.empty() && (r.status == BatchStatus::Ok || r.status == BatchStatus::Skipped))
+        if (!r.item.output.empty() && (r.status == BatchStatus::Ok || r.status == BatchStatus::Skipped || flagged))
             o << "<br><small>&rarr; " << html_escape(r.item.output) << "</small>";
         o << "</td>";
         // status: numeric key so failures sort first
-        o << "<td class=\"status\" data-num data-v=\"" << status_rank(r.status) << "\">" << html_escape(status);
+        o << "<td class=\"status\" data-num data-v=\"" << status_rank(r) << "\">" << html_escape(status);
         if (r.status == BatchStatus::Failed) o << " (exit " << r.exit_code << ")";
         o << "</td>";
+        // review: the score sorts (lowest first: the likeliest wrong rigs), the reasons say why
+        if (r.stats.joints == 0) {
+            o << "<td class=\"num\" data-num data-v=\"2\">&ndash;</td>";
+        } else {
+            o << "<td data-num data-v=\"" << fmt("%.6f", r.stats.review.score) << "\">"
+              << (flagged ? "<strong>needed</strong> " : "") << fmt("%.2f", r.stats.review.score);
+            if (!r.stats.review.reasons.empty()) {
+                o << "<ul>";
+                for (const ReviewReason& k : r.stats.review.reasons) o << "<li>" << html_escape(k.message) << "</li>";
+                o << "</ul>";
+            }
+            o << "</td>";
+        }
         // warnings / error
         o << "<td data-num data-v=\"" << (r.status == BatchStatus::Failed ? 1000000 : 0) + r.stats.warnings.size()
           << "\">";

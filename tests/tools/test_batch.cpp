@@ -318,3 +318,63 @@ TEST_CASE("batch: FBX and COLLADA files are rigged, formats autorig does not rea
     CHECK(j["summary"]["skipped"] == 2);
     CHECK(r.err.find("skipped: " + (in / "hero.blend").generic_string()) != std::string::npos);
 }
+
+TEST_CASE("batch: rigs that need review are said so in the lines, reports and summary, --strict fails them") {
+    if (!require_shared("characters")) return;
+    const fs::path in = fs::path(out("batch_review_in"));
+    fs::remove_all(in);
+    fs::create_directories(in);
+    fs::copy_file(shared_data("characters/riggedfigure.obj"), in / "figure.obj");
+    fs::copy_file(shared_data("characters/fox.obj"), in / "fox.obj");
+    const fs::path outdir = fs::path(out("batch_review_out"));
+    fs::remove_all(outdir);
+    const std::string report = out("batch_review.json"), csv = out("batch_review.csv"), html = out("batch_review.html");
+    // The human template on a fox: a wrong rig the review should catch.
+    const std::string base =
+        "batch " + quote(in.string()) + " -o " + quote(outdir.string()) + " -s human --up y --forward z -j1 --report ";
+    auto r = run_cli(base + quote(report), 300);
+    CHECK(r.exit_code == 0);
+    CHECK(r.err.find("review " + (in / "fox.obj").string()) != std::string::npos);
+    CHECK(r.err.find("ok " + (in / "figure.obj").string()) != std::string::npos);
+    CHECK(r.err.find("(1 to review)") != std::string::npos);
+    auto j = nlohmann::json::parse(slurp(report));
+    CHECK(j["summary"]["review"] == 1);
+    CHECK(j["summary"]["ok"] == 2);
+    for (const auto& f : j["files"]) {
+        const bool fox = fs::path(f["input"].get<std::string>()).filename() == "fox.obj";
+        CHECK(f["review"]["needed"].get<bool>() == fox);
+        CHECK(f["review"]["reasons"].empty() != fox);
+    }
+    // CSV and HTML carry the review too; the page lists the flagged rig first.
+    run_cli(base + quote(csv) + " --force -q", 300);
+    const std::string c = slurp(csv);
+    CHECK(c.find(",review,review_score,review_reasons\n") != std::string::npos);
+    CHECK(c.find(",needed,") != std::string::npos);
+    run_cli(base + quote(html) + " --force -q", 300);
+    const std::string h = slurp(html);
+    const auto fox_row = h.find("<tr class=\"review\""), figure_row = h.find("<tr class=\"ok\"");
+    CHECK(fox_row != std::string::npos);
+    CHECK(fox_row < figure_row);
+    CHECK(h.find("1 to review") != std::string::npos);
+
+    // --strict: the fox fails with exit 3, its file kept for the review; a rerun redoes it.
+    fs::remove_all(outdir);
+    r = run_cli(base + quote(report) + " --strict -q", 300);
+    CHECK(r.exit_code == 3);
+    j = nlohmann::json::parse(slurp(report));
+    CHECK(j["summary"]["failed"] == 1);
+    CHECK(j["summary"]["review"] == 1);
+    for (const auto& f : j["files"])
+        if (fs::path(f["input"].get<std::string>()).filename() == "fox.obj") {
+            CHECK(f["status"] == "failed");
+            CHECK(f["exit_code"] == 3);
+            CHECK(f["error"].get<std::string>().find("review needed") != std::string::npos);
+            CHECK(f["output"].is_string());
+        }
+    CHECK(fs::exists(outdir / "fox.glb"));
+    r = run_cli(base + quote(report) + " --strict -q", 300);
+    CHECK(r.exit_code == 3);
+    j = nlohmann::json::parse(slurp(report));
+    CHECK(j["summary"]["skipped"] == 1); // the figure, done
+    CHECK(j["summary"]["failed"] == 1);  // the fox, rigged and flagged again
+}

@@ -12,6 +12,7 @@
 #include "autorig/embed/template_choice.h"
 #include "autorig/field/discretize.h"
 #include "autorig/pipeline/prepare_mesh.h"
+#include "autorig/pipeline/review.h"
 #include "autorig/pipeline/rig_options.h"
 #include <string>
 #include <vector>
@@ -41,6 +42,7 @@ struct RigStats {
     StageTimes times;
     std::vector<std::string> warnings;
     std::vector<std::string> outputs; ///< files written
+    Review review;                    ///< whether a person should look at the rig, and why
 };
 
 /// The joints found for one mesh: skeleton in the input's units and frame, and the search's record.
@@ -97,6 +99,7 @@ struct EmbedStats {
     TemplateReport templ;
     EmbedResult result;
     StageTimes times;
+    Review review;
 };
 
 /// `autorig embed`: the template options.skeleton placed in the mesh at `input` as rig_mesh

@@ -30,6 +30,9 @@ struct BatchOptions {
     int shard_index = 1; ///< K of --shard K/N (1-based)
     int shard_count = 1; ///< N
     int jobs = 0;        ///< files in parallel, 0 = all cores
+    /// A rig flagged for review (docs/review.md) counts as failed (exit code 3); its output is
+    /// kept for the person who looks at it, and it is redone on the next run.
+    bool strict = false;
 };
 
 /// Expands files, folders (recursive: the mesh extensions load_mesh reads, and the model
@@ -64,6 +67,9 @@ bool batch_up_to_date(const BatchItem& item);
 /// the rest are reported Cancelled. Results come back in plan order.
 std::vector<BatchResult> run_batch(const std::vector<BatchItem>& items, const BatchOptions& options,
                                    const BatchCallback& on_done = {}, const std::atomic<bool>* cancel = nullptr);
+
+/// True when the result is a rig a person should look at (its review flagged it).
+inline bool needs_review(const BatchResult& r) { return r.stats.joints > 0 && r.stats.review.needed; }
 
 /// The report as JSON (`{"version", "summary", "files": [...]}`) or CSV (one row per file).
 std::string batch_report_json(const std::vector<BatchResult>& results, double wall_seconds);
