@@ -99,8 +99,11 @@ Skeleton quadruped() {
     b.add("headTip", "head", {0, 0.70, 0.78}, false, true);
     b.add("tail", "hips", {0, 0.64, -0.50});
     b.add("tailTip", "tail", {0, 0.50, -1.0}, false, true);
-    four_legs(b, 0.09, {0, 0.58, -0.38}, {0, 0.38, -0.34}, {0, 0.20, -0.47}, {0, 0.0, -0.42}, {0, 0.60, 0.23},
-              {0, 0.33, 0.22}, {0, 0.085, 0.23}, {0, 0.0, 0.28});
+    // Leg heights tuned on the training quadrupeds' artist rigs, which put the foot at the hock
+    // of a digitigrade build and at the ground under hoofs and paws, the hip at the back's top
+    // or under the body: between the two conventions, nearer the ground-level one.
+    four_legs(b, 0.09, {0, 0.56, -0.38}, {0, 0.36, -0.34}, {0, 0.08, -0.47}, {0, 0.0, -0.42}, {0, 0.55, 0.23},
+              {0, 0.27, 0.22}, {0, 0.05, 0.23}, {0, 0.0, 0.28});
     return build_skeleton("quadruped", b.specs, SkeletonSpace::Template, "template quadruped");
 }
 
