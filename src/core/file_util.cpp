@@ -129,6 +129,20 @@ void check_json_nesting(const std::string& source, const char* text, std::size_t
     }
 }
 
+std::string json_error_message(const std::string& source, const std::string& parser_message) {
+    const std::string where = source.empty() ? "" : source + ": ";
+    std::string m = parser_message;
+    // nlohmann's form: "[json.exception.parse_error.101] parse error at line 2, column 5: syntax error ..."
+    if (!m.empty() && m[0] == '[') {
+        const std::size_t close = m.find("] ");
+        if (close != std::string::npos) m.erase(0, close + 2);
+    }
+    const std::size_t at = m.find("at line ");
+    if (at != std::string::npos) return where + "not valid JSON " + m.substr(at);
+    if (m.rfind("parse error: ", 0) == 0) m.erase(0, 13);
+    return where + "not valid JSON: " + m;
+}
+
 std::uint64_t fnv1a64(const std::string& bytes) {
     std::uint64_t h = 1469598103934665603ULL;
     for (unsigned char c : bytes) h = (h ^ c) * 1099511628211ULL;

@@ -38,7 +38,7 @@ PenaltyWeights parse_penalty_weights(const std::string& text, const std::string&
     try {
         j = json::parse(text);
     } catch (const std::exception& e) {
-        throw InputError(source + ": not valid JSON: " + e.what());
+        throw InputError(json_error_message(source, e.what()));
     }
     if (!j.is_object()) throw InputError(source + ": a penalty-weights file is a JSON object");
     if (!j.contains("weights")) throw InputError(source + ": no \"weights\"");

@@ -54,7 +54,7 @@ Skeleton parse_skeleton_json(const std::string& text, const std::string& source)
     try {
         doc = json::parse(text);
     } catch (const json::exception& e) {
-        throw InputError(source + ": invalid JSON (" + std::string(e.what()) + ")");
+        throw InputError(json_error_message(source, e.what()));
     }
     if (!doc.is_object()) throw InputError(source + ": a skeleton file is a JSON object");
     std::string name = "skeleton";

@@ -1,6 +1,7 @@
 #include "autorig/pipeline/rig_options.h"
 
 #include "autorig/core/errors.h"
+#include "autorig/core/file_util.h"
 
 #include <nlohmann/json.hpp>
 
@@ -127,7 +128,7 @@ RigOptions rig_options_from_json(const std::string& text, const RigOptions& base
     try {
         j = json::parse(text);
     } catch (const std::exception& e) {
-        throw InputError(source + ": not valid JSON: " + e.what());
+        throw InputError(json_error_message(source, e.what()));
     }
     if (!j.is_object()) throw InputError(source + ": options must be a JSON object");
     for (auto it = j.begin(); it != j.end(); ++it) {

@@ -236,7 +236,7 @@ std::vector<BatchItem> plan_batch(const std::vector<std::string>& inputs, const 
         try {
             cfg = json::parse(text);
         } catch (const std::exception& e) {
-            throw InputError(options.config + ": not valid JSON: " + e.what());
+            throw InputError(json_error_message(options.config, e.what()));
         }
         if (!cfg.is_object() || !cfg.contains("rules") || !cfg["rules"].is_array())
             throw InputError(options.config + ": expected an object with a \"rules\" array");
@@ -471,12 +471,11 @@ std::string merge_batch_reports(const std::vector<std::string>& report_paths) {
     double wall = 0;
     for (const auto& p : report_paths) {
         json j;
+        const std::string text = read_file(p, 256u << 20);
         try {
-            j = json::parse(read_file(p, 256u << 20));
-        } catch (const InputError&) {
-            throw;
+            j = json::parse(text);
         } catch (const std::exception& e) {
-            throw InputError(p + ": not a batch report (" + std::string(e.what()) + ")");
+            throw InputError(json_error_message(p, e.what()));
         }
         if (!j.is_object() || !j.contains("files") || !j["files"].is_array() || !j.contains("summary"))
             throw InputError(p + ": not a batch report (no \"files\" array)");

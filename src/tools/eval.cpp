@@ -25,7 +25,7 @@ json read_json(const std::string& path) {
     try {
         return json::parse(text);
     } catch (const json::exception& e) {
-        throw InputError(path + ": invalid JSON (" + std::string(e.what()) + ")");
+        throw InputError(json_error_message(path, e.what()));
     }
 }
 
@@ -188,7 +188,7 @@ Reference load_reference(const std::string& dir_and_name) {
     try {
         jm = nlohmann::ordered_json::parse(read_file(map_path, std::size_t(1) << 30));
     } catch (const json::exception& e) {
-        throw InputError(map_path + ": invalid JSON (" + std::string(e.what()) + ")");
+        throw InputError(json_error_message(map_path, e.what()));
     }
     if (!jm.is_object() || !jm.contains("joints") || !jm["joints"].is_object())
         throw InputError(map_path + ": no \"joints\" object");

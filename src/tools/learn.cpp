@@ -264,7 +264,7 @@ json read_json_file(const std::string& path) {
     try {
         return json::parse(text);
     } catch (const std::exception& e) {
-        throw InputError(path + ": not valid JSON: " + e.what());
+        throw InputError(json_error_message(path, e.what()));
     }
 }
 

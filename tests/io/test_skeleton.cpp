@@ -192,7 +192,7 @@ TEST_CASE("JSON skeletons are put parents first and validated") {
     fails(R"({"joints": [{"name": "a", "parent": null, "position": [0,0]},
                          {"name": "b", "parent": "a", "position": [0,1,0]}]})",
           "position");
-    fails(R"({"joints": [ )", "invalid JSON");
+    fails(R"({"joints": [ )", "not valid JSON at line 1, column");
     // An index of 2^64 - 1 is out of range, not -1 (the root) after a wrap.
     fails(R"({"joints": [{"name": "a", "parent": null, "position": [0,0,0]},
                          {"name": "b", "parent": 18446744073709551615, "position": [0,1,0]}]})",

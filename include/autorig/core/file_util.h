@@ -36,4 +36,9 @@ std::uint64_t fnv1a64(const std::string& bytes);
 /// Strings are skipped; the text need not be valid JSON.
 void check_json_nesting(const std::string& source, const char* text, std::size_t size, int max_depth = 256);
 
+/// "SOURCE: not valid JSON at line L, column C: PROBLEM" from a JSON parser's message. The
+/// parser's own tag ("[json.exception.parse_error.101] parse error") is dropped: a user
+/// needs the file and the line, in the one-line form every error has.
+std::string json_error_message(const std::string& source, const std::string& parser_message);
+
 } // namespace autorig
