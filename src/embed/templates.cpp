@@ -4,6 +4,9 @@
 #include "autorig/core/skeleton.h"
 #include "autorig/io/skeleton_io.h"
 
+#include <filesystem>
+#include <system_error>
+
 namespace autorig {
 
 namespace {
@@ -148,17 +151,32 @@ const std::vector<std::string>& template_names() {
     return names;
 }
 
+namespace {
+
+std::string template_list() {
+    std::string list;
+    for (const std::string& n : template_names()) list += (list.empty() ? "" : ", ") + n;
+    return list;
+}
+
+} // namespace
+
 Skeleton template_skeleton(const std::string& name) {
     if (name == "human") return human();
     if (name == "quadruped") return quadruped();
     if (name == "horse") return horse();
     if (name == "centaur") return centaur();
-    throw InputError("unknown skeleton template '" + name + "' (expected human, quadruped, horse or centaur)");
+    throw InputError("unknown skeleton template '" + name + "' (templates: " + template_list() + ")");
 }
 
 Skeleton skeleton_from_argument(const std::string& name_or_path) {
     for (const std::string& n : template_names())
         if (n == name_or_path) return template_skeleton(n);
+    // A bare word that names no file is a mistyped template name ("biped"), not a missing file.
+    std::error_code ec;
+    if (name_or_path.find_first_of("./\\") == std::string::npos && !std::filesystem::exists(name_or_path, ec))
+        throw InputError("'" + name_or_path + "': no such skeleton template or file (templates: " + template_list() +
+                         ")");
     return load_skeleton(name_or_path);
 }
 

@@ -36,6 +36,18 @@ std::optional<PenaltyWeights> read_penalty_weights(const RigOptions& options) {
     return load_penalty_weights(options.penalty_weights);
 }
 
+// Every pinned joint is one of the skeleton's; the message lists them all, since a pin's
+// name has to match the template's spelling exactly (leftHand, not lefthand).
+void check_pins(const Skeleton& templ, const std::vector<Pin>& pins) {
+    for (const Pin& p : pins) {
+        if (templ.find(p.joint) >= 0) continue;
+        std::string names;
+        for (const Joint& j : templ.joints) names += (names.empty() ? "" : ", ") + j.name;
+        throw InputError("--pin " + p.joint + ": no such joint in skeleton '" + templ.name + "' (joints: " + names +
+                         ")");
+    }
+}
+
 } // namespace
 
 void check_penalty_weights(const RigOptions& options) { (void)read_penalty_weights(options); }
@@ -65,6 +77,7 @@ Points embed_and_refine(const Points& U, const Triangles& F, const Discretizatio
 EmbedResult embed_repaired(const RepairedMesh& rm, const Frame& frame, const Skeleton& templ,
                            const std::vector<Pin>& pins, int threads, const Progress* progress, StageTimes* times,
                            const std::string& source, const PenaltyWeights* weights) {
+    check_pins(templ, pins);
     const Points U = frame.to_unit(rm.V);
     DiscretizeOptions dopt;
     dopt.threads = threads;
@@ -79,11 +92,7 @@ EmbedResult embed_repaired(const RepairedMesh& rm, const Frame& frame, const Ske
         weights->apply(eopt);
         weights->apply(ropt);
     }
-    for (const Pin& p : pins) {
-        if (templ.find(p.joint) < 0)
-            throw InputError("--pin " + p.joint + ": no such joint in skeleton '" + templ.name + "'");
-        eopt.pins.push_back({p.joint, frame.to_unit(p.position)});
-    }
+    for (const Pin& p : pins) eopt.pins.push_back({p.joint, frame.to_unit(p.position)});
     // The template's heights moved to where this shape's crotch and neck are (big-headed
     // figures otherwise squeeze an adult's proportions); unchanged when unsure.
     ShapeProportions sp;
@@ -186,6 +195,7 @@ Rig rig_mesh(const Mesh& mesh, const RigOptions& options, const Progress* caller
     } else if (!automatic && options.skeleton != "detect") {
         templ = skeleton_from_argument(options.skeleton);
         st.templ.name = options.skeleton;
+        check_pins(templ, options.pins);
     }
     const std::optional<PenaltyWeights> weights = read_penalty_weights(options);
     MotionClip motion;
@@ -286,6 +296,7 @@ EmbedStats embed_file(const std::string& input, const std::string& output, const
     if (!detect) {
         templ = skeleton_from_argument(options.skeleton);
         st.templ.name = options.skeleton;
+        check_pins(templ, options.pins);
     }
     const std::optional<PenaltyWeights> weights = read_penalty_weights(options);
     if (templ.space == SkeletonSpace::Mesh)

@@ -21,6 +21,7 @@ const std::vector<std::string>& template_names();
 Skeleton template_skeleton(const std::string& name);
 
 /// A built-in template name (template_names()) or else a skeleton file path (skeleton_io.h).
+/// A bare word (no '.', no '/') naming no file is InputError listing the templates.
 Skeleton skeleton_from_argument(const std::string& name_or_path);
 
 } // namespace autorig
