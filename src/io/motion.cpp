@@ -4,6 +4,7 @@
 
 #include "autorig/core/errors.h"
 #include "autorig/core/file_util.h"
+#include "autorig/io/mesh_io.h"
 
 #include <algorithm>
 #include <cctype>
@@ -514,17 +515,23 @@ MotionClip load_pinocchio_motion(const std::string& path) {
 }
 
 MotionClip load_motion(const std::string& path) {
+    std::string ext = std::filesystem::path(path).extension().string();
+    for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
+    // A mesh given as the motion (an easy slip on a command line full of file names) is said
+    // to be one, before its lines could be read as a Pinocchio motion's.
+    const auto& meshes = mesh_extensions();
+    if (ext.size() > 1 && std::find(meshes.begin(), meshes.end(), ext.substr(1)) != meshes.end())
+        throw InputError(path +
+                         ": a mesh file, not a motion file (motions are BVH .bvh or Pinocchio's motion text .txt)");
     const std::string head = read_file(path, kMaxMotionBytes);
     std::size_t i = bom_length(head);
     while (i < head.size() && std::isspace(static_cast<unsigned char>(head[i]))) ++i;
     if (head.compare(i, 9, "HIERARCHY") == 0) return bvh_from_text(path, head);
     // Pinocchio's format: a .txt file, or text starting with a number or a comment.
-    std::string ext = std::filesystem::path(path).extension().string();
-    for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
     if (ext == ".txt" || (i < head.size() && (std::isdigit(static_cast<unsigned char>(head[i])) || head[i] == '-' ||
                                               head[i] == '+' || head[i] == '.' || head[i] == '#')))
         return pinocchio_from_text(path, head);
-    throw InputError(path + ": not a motion file (expected BVH or Pinocchio's motion text format)");
+    throw InputError(path + ": not a motion file (motions are BVH .bvh or Pinocchio's motion text .txt)");
 }
 
 } // namespace autorig

@@ -49,7 +49,8 @@ MotionClip load_bvh(const std::string& path);
 MotionClip load_pinocchio_motion(const std::string& path);
 
 /// BVH when the file starts with "HIERARCHY" (after white space), Pinocchio's format
-/// otherwise (extension .txt). Throws InputError when it is neither.
+/// otherwise (extension .txt). Throws InputError when it is neither, and for a mesh's
+/// extension (mesh_extensions()) before reading the file.
 MotionClip load_motion(const std::string& path);
 
 } // namespace autorig
