@@ -63,6 +63,19 @@ int main(int argc, char** argv) {
     CLI::App app{"autorig: automatic rigging of 3D characters (mesh + skeleton template -> rigged glTF)"};
     app.set_version_flag("--version", std::string("autorig ") + AUTORIG_VERSION);
     app.require_subcommand(1);
+    // Usage errors in the one-line form every other error has, with the help of the
+    // subcommand that was being parsed; the exit code stays 1 (docs/cli.md).
+    app.failure_message([](const CLI::App* root, const CLI::Error& e) {
+        std::string help = "autorig";
+        for (const CLI::App* a = root; a && !a->get_subcommands().empty();) {
+            a = a->get_subcommands().back();
+            help += " " + a->get_name();
+        }
+        std::string what = e.what();
+        for (char& c : what)
+            if (c == '\n') c = ' ';
+        return "autorig: error: " + what + " (see '" + help + " --help')\n";
+    });
     std::vector<Command> commands;
     commands.push_back(add_info_command(app));
     commands.push_back(add_embed_command(app));
@@ -76,6 +89,19 @@ int main(int argc, char** argv) {
     commands.push_back(add_eval_command(app));
     commands.push_back(add_example_command(app));
 
+    // CLI11 says only "A subcommand is required" for a mistyped one ("autorig rgi ..."): name it and the real ones.
+    if (argc > 1 && argv[1][0] != '-') {
+        std::string names;
+        bool known = false;
+        for (const CLI::App* sub : app.get_subcommands([](const CLI::App*) { return true; })) {
+            known = known || sub->get_name() == argv[1];
+            names += (names.empty() ? "" : ", ") + sub->get_name();
+        }
+        if (!known) {
+            std::fprintf(stderr, "autorig: error: unknown subcommand '%s' (subcommands: %s)\n", argv[1], names.c_str());
+            return 1;
+        }
+    }
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
