@@ -22,10 +22,10 @@ Command add_preview_command(CLI::App& app) {
         CommonFlags common;
     };
     auto opts = std::make_shared<Opts>();
-    CLI::App* sub =
-        app.add_subcommand("preview", "Render a rigged glTF/GLB to PNG: shaded mesh, skeleton, weights, test pose");
+    CLI::App* sub = app.add_subcommand(
+        "preview", "Render a rigged glTF/GLB to PNG or JPEG: shaded mesh, skeleton, weights, test pose");
     sub->add_option("rig", opts->rig, "Rigged file (.glb or .gltf, e.g. written by 'autorig rig')")->required();
-    sub->add_option("-o,--output", opts->output, "PNG file to write")->required();
+    sub->add_option("-o,--output", opts->output, "Picture to write: .png, .jpg or .jpeg")->required();
     sub->add_option("--views", opts->views, "Comma-separated views, tiled left to right: front,side,top")
         ->capture_default_str();
     sub->add_option("--size", opts->size, "Side of each view in pixels (16..8192)")->capture_default_str();
@@ -54,9 +54,10 @@ Command add_preview_command(CLI::App& app) {
         else
             throw InputError("--pose: expected rest or test, got '" + opts->pose + "'");
         check_output_not_input(opts->rig, opts->output);
+        (void)image_format_of(opts->output); // an extension it cannot write fails before the work
         const Rig rig = load_rigged_gltf(opts->rig);
         const Image img = render_preview(rig, po);
-        save_png(opts->output, img);
+        save_image(opts->output, img);
         const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         if (opts->common.json) {
             nlohmann::json j;

@@ -19,7 +19,7 @@ Command add_rig_command(CLI::App& app) {
     CLI::App* sub = app.add_subcommand("rig", "Rig and skin a character: mesh + skeleton -> rigged glTF");
     sub->add_option("mesh", opts->mesh, kMeshFileHelp)->required();
     sub->add_option("-o,--output", opts->output, "Output .glb or .gltf (a folder for --format pinocchio)")->required();
-    sub->add_option("--preview", opts->preview, "Also write a PNG preview of the rig (docs/preview.md)");
+    sub->add_option("--preview", opts->preview, "Also write a picture of the rig, .png or .jpg (docs/preview.md)");
     add_rig_flags(sub, opts->rig, /*batch=*/false);
     add_common_flags(sub, opts->common);
 
@@ -32,6 +32,7 @@ Command add_rig_command(CLI::App& app) {
         check_output_not_input(opts->mesh, opts->output);
         if (!opts->preview.empty() && o.format != OutputFormat::Gltf)
             throw InputError(std::string("--preview needs glTF output (not --format ") + to_string(o.format) + ")");
+        if (!opts->preview.empty()) (void)image_format_of(opts->preview); // refused before the rigging
         RigStats stats = rig_file(opts->mesh, opts->output, o, console.progress());
         if (!opts->preview.empty()) {
             ScopedTimer t(&stats.times, "preview");

@@ -10,6 +10,7 @@
 #include <array>
 #include <cctype>
 #include <cmath>
+#include <filesystem>
 #include <limits>
 #include <map>
 
@@ -571,8 +572,42 @@ void save_png(const std::string& path, const Image& image) {
     write_file_atomically(path, bytes);
 }
 
-void write_preview(const Rig& rig, const std::string& png_path, const PreviewOptions& options) {
-    save_png(png_path, render_preview(rig, options));
+std::string encode_jpeg(const Image& image, int quality) {
+    if (image.width <= 0 || image.height <= 0 ||
+        image.rgba.size() != std::size_t(image.width) * std::size_t(image.height) * 4)
+        throw OutputError("encode_jpeg: image size does not match its pixels");
+    std::string bytes;
+    auto append = [](void* ctx, void* data, int size) {
+        static_cast<std::string*>(ctx)->append(static_cast<const char*>(data), std::size_t(size));
+    };
+    if (!stbi_write_jpg_to_func(append, &bytes, image.width, image.height, 4, image.rgba.data(),
+                                std::min(100, std::max(1, quality))))
+        throw OutputError("encode_jpeg: JPEG encoding failed");
+    return bytes;
+}
+
+ImageFormat image_format_of(const std::string& path) {
+    std::string ext = std::filesystem::path(path).extension().string();
+    for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
+    if (ext == ".png") return ImageFormat::Png;
+    if (ext == ".jpg" || ext == ".jpeg") return ImageFormat::Jpeg;
+    throw InputError(path + ": cannot write " + (ext.empty() ? std::string("a picture without an extension") : ext) +
+                     " (a preview is .png, .jpg or .jpeg)");
+}
+
+void save_image(const std::string& path, const Image& image) {
+    const ImageFormat format = image_format_of(path);
+    std::string bytes;
+    try {
+        bytes = format == ImageFormat::Jpeg ? encode_jpeg(image) : encode_png(image);
+    } catch (const OutputError& e) {
+        throw OutputError(path + ": " + e.what());
+    }
+    write_file_atomically(path, bytes);
+}
+
+void write_preview(const Rig& rig, const std::string& path, const PreviewOptions& options) {
+    save_image(path, render_preview(rig, options));
 }
 
 } // namespace autorig

@@ -83,7 +83,16 @@ Image render_preview(const Rig& rig, const PreviewOptions& options = {});
 std::string encode_png(const Image& image);
 /// Writes encode_png(image) atomically; OutputError on failure.
 void save_png(const std::string& path, const Image& image);
-/// render_preview + save_png: what `autorig rig --preview OUT.png` calls.
-void write_preview(const Rig& rig, const std::string& png_path, const PreviewOptions& options = {});
+/// JPEG bytes of the image (baseline, alpha dropped; stb_image_write), quality 1..100.
+std::string encode_jpeg(const Image& image, int quality = 90);
+
+enum class ImageFormat { Png, Jpeg };
+/// The format a picture's path names by its extension: .png, or .jpg/.jpeg (any case).
+/// InputError naming the path for any other, so a preview is refused before it is rendered.
+ImageFormat image_format_of(const std::string& path);
+/// Writes the image atomically in the format its path names (image_format_of).
+void save_image(const std::string& path, const Image& image);
+/// render_preview + save_image: what `autorig rig --preview OUT.png` calls.
+void write_preview(const Rig& rig, const std::string& path, const PreviewOptions& options = {});
 
 } // namespace autorig
