@@ -69,6 +69,12 @@ Command add_batch_command(CLI::App& app) {
     Command cmd;
     cmd.app = sub;
     cmd.run = [opts]() -> int {
+        // -o names the folder of rigged files; a report's name there is a report meant for --report.
+        const std::string oe = ends_lower(opts->output_dir);
+        if ((oe == ".html" || oe == ".htm" || oe == ".json" || oe == ".csv") && !fs::is_directory(opts->output_dir))
+            throw InputError("-o " + opts->output_dir +
+                             ": batch writes its rigged files into the folder -o names; write a report with --report " +
+                             opts->output_dir);
         BatchOptions bo;
         bo.output_dir = opts->output_dir;
         bo.defaults = rig_options_from_flags(opts->rig);
@@ -196,15 +202,30 @@ Command add_report_command(CLI::App& app) {
     sub->require_subcommand(1);
     CLI::App* merge = sub->add_subcommand("merge", "Merge the JSON reports of batch shards into one");
     merge->add_option("reports", opts->reports, "Shard reports (JSON)")->required();
-    merge->add_option("-o,--output", opts->output, "Merged report (JSON); stdout when absent");
+    merge->add_option("-o,--output", opts->output,
+                      "Merged report: FILE.json, FILE.csv or FILE.html (page with thumbnails); JSON on stdout when "
+                      "absent");
     Command cmd;
     cmd.app = sub;
     cmd.run = [opts]() -> int {
+        const std::string e = ends_lower(opts->output);
+        if (!opts->output.empty() && e != ".json" && e != ".csv" && e != ".html")
+            throw InputError("-o " + opts->output + ": a merged report is .json, .csv or .html");
         const std::string merged = merge_batch_reports(opts->reports);
+        std::string text = merged;
+        if (e == ".csv" || e == ".html") {
+            double wall = 0;
+            const std::vector<BatchResult> results = batch_results_from_report(merged, "merged report", &wall);
+            if (e == ".csv") {
+                text = batch_report_csv(results);
+            } else {
+                text = batch_report_html(results, wall);
+            }
+        }
         if (opts->output.empty())
-            std::fwrite(merged.data(), 1, merged.size(), stdout);
+            std::fwrite(text.data(), 1, text.size(), stdout);
         else
-            write_file_atomically(opts->output, merged);
+            write_file_atomically(opts->output, text);
         return 0;
     };
     return cmd;

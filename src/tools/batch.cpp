@@ -467,6 +467,17 @@ std::string batch_report_csv(const std::vector<BatchResult>& results) {
 }
 
 std::string merge_batch_reports(const std::vector<std::string>& report_paths) {
+    // The same report twice would count each of its files twice; a shell glob and a
+    // name typed again, or two spellings of one path, are the usual ways to get there.
+    for (std::size_t i = 0; i < report_paths.size(); ++i)
+        for (std::size_t k = 0; k < i; ++k) {
+            std::error_code ec;
+            const bool same =
+                report_paths[i] == report_paths[k] || fs::equivalent(report_paths[i], report_paths[k], ec);
+            if (same)
+                throw InputError(report_paths[i] + ": given twice (as argument " + std::to_string(k + 1) + " and " +
+                                 std::to_string(i + 1) + "); each report is merged once");
+        }
     json files = json::array();
     double wall = 0;
     for (const auto& p : report_paths) {
@@ -495,6 +506,69 @@ std::string merge_batch_reports(const std::vector<std::string>& report_paths) {
     j["summary"]["merged_reports"] = report_paths.size();
     j["files"] = files;
     return j.dump(2) + "\n";
+}
+
+std::vector<BatchResult> batch_results_from_report(const std::string& json_text, const std::string& source,
+                                                   double* wall_seconds) {
+    json j;
+    try {
+        j = json::parse(json_text);
+    } catch (const std::exception& e) {
+        throw InputError(json_error_message(source, e.what()));
+    }
+    if (!j.is_object() || !j.contains("files") || !j["files"].is_array())
+        throw InputError(source + ": not a batch report (no \"files\" array)");
+    auto text = [](const json& f, const char* key) {
+        const auto it = f.find(key);
+        return it != f.end() && it->is_string() ? it->get<std::string>() : std::string();
+    };
+    auto count = [](const json& f, const char* key) -> std::size_t {
+        const auto it = f.find("counts");
+        if (it == f.end() || !it->is_object() || !it->contains(key) || !(*it)[key].is_number_unsigned()) return 0;
+        return (*it)[key].get<std::size_t>();
+    };
+    std::vector<BatchResult> results;
+    for (const json& f : j["files"]) {
+        if (!f.is_object() || !f.contains("input") || !f["input"].is_string())
+            throw InputError(source + ": a file entry lacks its input");
+        BatchResult r;
+        r.item.input = f["input"].get<std::string>();
+        r.item.output = text(f, "output");
+        r.item.options_source = text(f, "options_source");
+        r.item.options.skeleton = text(f, "skeleton");
+        const std::string status = text(f, "status");
+        bool known = false;
+        for (BatchStatus s : {BatchStatus::Ok, BatchStatus::Failed, BatchStatus::Skipped, BatchStatus::Cancelled})
+            if (status == to_string(s)) {
+                r.status = s;
+                known = true;
+            }
+        if (!known) throw InputError(source + ": " + r.item.input + ": unknown status '" + status + "'");
+        if (f.contains("exit_code") && f["exit_code"].is_number_integer()) r.exit_code = f["exit_code"].get<int>();
+        r.error = text(f, "error");
+        if (f.contains("seconds") && f["seconds"].is_number()) r.seconds = f["seconds"].get<double>();
+        r.stats.templ.name = text(f, "template");
+        r.stats.vertices = count(f, "vertices");
+        r.stats.triangles = count(f, "triangles");
+        r.stats.components = count(f, "components");
+        r.stats.joints = count(f, "joints");
+        r.stats.spheres = count(f, "spheres");
+        r.stats.frames = count(f, "frames");
+        if (f.contains("times") && f["times"].is_object())
+            for (const auto& [name, s] : f["times"].items())
+                if (s.is_number()) r.stats.times.entries.emplace_back(name, s.get<double>());
+        if (f.contains("warnings") && f["warnings"].is_array())
+            for (const json& w : f["warnings"])
+                if (w.is_string()) r.stats.warnings.push_back(w.get<std::string>());
+        results.push_back(std::move(r));
+    }
+    if (wall_seconds) {
+        *wall_seconds = 0;
+        if (j.contains("summary") && j["summary"].is_object() && j["summary"].contains("wall_seconds") &&
+            j["summary"]["wall_seconds"].is_number())
+            *wall_seconds = j["summary"]["wall_seconds"].get<double>();
+    }
+    return results;
 }
 
 } // namespace autorig

@@ -70,7 +70,14 @@ std::string batch_report_json(const std::vector<BatchResult>& results, double wa
 std::string batch_report_csv(const std::vector<BatchResult>& results);
 
 /// Merges JSON reports of shards into one (files concatenated and sorted by input,
-/// summary recomputed). Throws InputError naming a report that is not one.
+/// summary recomputed). Throws InputError naming a report that is not one. A report given twice (the same path, or two
+/// names of one file) is an InputError too.
 std::string merge_batch_reports(const std::vector<std::string>& report_paths);
+
+/// The results a JSON report (batch_report_json, merge_batch_reports) holds, so a merged
+/// report can be written as CSV or as the HTML page too; *wall_seconds gets its summary's.
+/// Throws InputError naming `source` for text that is not a batch report.
+std::vector<BatchResult> batch_results_from_report(const std::string& json_text, const std::string& source,
+                                                   double* wall_seconds = nullptr);
 
 } // namespace autorig
