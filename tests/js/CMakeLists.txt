@@ -7,6 +7,20 @@ if(NOT AUTORIG_NODE OR NOT AUTORIG_NPM)
   message(STATUS "node/npm not found: skipping the glTF JavaScript checks")
   return()
 endif()
+# A registry that cannot be reached makes js:npm_install a skip that names the registry, and
+# every check that needs its packages skips with that line (npm_install.cmake); proved here
+# against a local port where nothing listens.
+set(AUTORIG_JS_UNREACHABLE ${CMAKE_CURRENT_BINARY_DIR}/npm_unreachable)
+configure_file(package.json ${AUTORIG_JS_UNREACHABLE}/package.json COPYONLY)
+configure_file(package-lock.json ${AUTORIG_JS_UNREACHABLE}/package-lock.json COPYONLY)
+add_test(NAME js:npm_unreachable_registry_skips
+  COMMAND ${CMAKE_COMMAND} -DNPM=${AUTORIG_NPM} -DPREFIX=${AUTORIG_JS_UNREACHABLE}
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/npm_install.cmake)
+set_tests_properties(js:npm_unreachable_registry_skips PROPERTIES
+  ENVIRONMENT "npm_config_registry=http://127.0.0.1:9/"
+  PASS_REGULAR_EXPRESSION "skipped: npm registry http://127.0.0.1:9/ cannot be reached \\(npm ping: [^)]+\\)"
+  TIMEOUT 120)
+
 # Every check here reads third-party files (characters, Pinocchio meshes, motions).
 foreach(folder characters pinocchio anim motion)
   if(NOT IS_DIRECTORY ${AUTORIG_SHARED_DATA_DIR}/${folder})
@@ -25,12 +39,15 @@ target_link_libraries(make_gltf_test_files PRIVATE autorig::autorig nlohmann_jso
 target_compile_definitions(make_gltf_test_files PRIVATE AUTORIG_SHARED_DATA_DIR="${AUTORIG_JS_DATA}")
 
 # Fixtures: npm packages, then the files; each check requires both. `npm ci --prefix`
-# reads the lock file from the prefix, so both manifests are copied there.
+# reads the lock file from the prefix, so both manifests are copied there. Without the
+# registry, js:npm_install and the checks needing it are skipped (npm_install.cmake).
 configure_file(package.json ${AUTORIG_JS_PREFIX}/package.json COPYONLY)
 configure_file(package-lock.json ${AUTORIG_JS_PREFIX}/package-lock.json COPYONLY)
 add_test(NAME js:npm_install
-  COMMAND ${AUTORIG_NPM} ci --prefix ${AUTORIG_JS_PREFIX} --ignore-scripts --no-audit --no-fund)
-set_tests_properties(js:npm_install PROPERTIES FIXTURES_SETUP autorig_npm TIMEOUT 600)
+  COMMAND ${CMAKE_COMMAND} -DNPM=${AUTORIG_NPM} -DPREFIX=${AUTORIG_JS_PREFIX}
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/npm_install.cmake)
+set_tests_properties(js:npm_install PROPERTIES FIXTURES_SETUP autorig_npm TIMEOUT 600
+                     SKIP_REGULAR_EXPRESSION "skipped: npm registry")
 
 add_test(NAME js:make_files COMMAND make_gltf_test_files ${AUTORIG_JS_OUT})
 set_tests_properties(js:make_files PROPERTIES FIXTURES_SETUP autorig_gltf_files TIMEOUT 300)
@@ -48,6 +65,7 @@ add_test(NAME js:skin_check
   COMMAND ${AUTORIG_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/skin_check.mjs ${AUTORIG_JS_FILES} ${AUTORIG_JS_OUT}/riggedfigure.gltf)
 set_tests_properties(js:validate js:skin_check PROPERTIES
   FIXTURES_REQUIRED "autorig_npm;autorig_gltf_files"
+  SKIP_REGULAR_EXPRESSION "skipped: npm registry"
   ENVIRONMENT "AUTORIG_NODE_PREFIX=${AUTORIG_JS_PREFIX}"
   TIMEOUT 600)
 
@@ -62,6 +80,7 @@ add_test(NAME js:cli_rig_walk
           -P ${CMAKE_CURRENT_SOURCE_DIR}/cli_rig_walk.cmake)
 set_tests_properties(js:cli_rig_walk PROPERTIES
   FIXTURES_REQUIRED autorig_npm
+  SKIP_REGULAR_EXPRESSION "skipped: npm registry"
   ENVIRONMENT "AUTORIG_NODE_PREFIX=${AUTORIG_JS_PREFIX}"
   TIMEOUT 900)
 
@@ -83,6 +102,7 @@ add_test(NAME js:cli_rig_all
           -P ${CMAKE_CURRENT_SOURCE_DIR}/cli_rig_all.cmake)
 set_tests_properties(js:cli_rig_all PROPERTIES
   FIXTURES_REQUIRED autorig_npm
+  SKIP_REGULAR_EXPRESSION "skipped: npm registry"
   ENVIRONMENT "AUTORIG_NODE_PREFIX=${AUTORIG_JS_PREFIX}"
   LABELS slow
   TIMEOUT 900)
@@ -110,6 +130,7 @@ add_test(NAME js:cli_rig_originals
           -P ${CMAKE_CURRENT_SOURCE_DIR}/cli_rig_all.cmake)
 set_tests_properties(js:cli_rig_originals PROPERTIES
   FIXTURES_REQUIRED autorig_npm
+  SKIP_REGULAR_EXPRESSION "skipped: npm registry"
   ENVIRONMENT "AUTORIG_NODE_PREFIX=${AUTORIG_JS_PREFIX}"
   LABELS slow
   TIMEOUT 900)
@@ -124,6 +145,7 @@ add_test(NAME js:cli_rig_auto
           -P ${CMAKE_CURRENT_SOURCE_DIR}/cli_rig_auto.cmake)
 set_tests_properties(js:cli_rig_auto PROPERTIES
   FIXTURES_REQUIRED autorig_npm
+  SKIP_REGULAR_EXPRESSION "skipped: npm registry"
   ENVIRONMENT "AUTORIG_NODE_PREFIX=${AUTORIG_JS_PREFIX}"
   TIMEOUT 900)
 

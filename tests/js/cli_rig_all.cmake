@@ -3,6 +3,7 @@
 # the validator and the three.js check over all the files written (issues 6 and 9).
 # MESHES: |-separated mesh paths, FRAMES: a frame pattern (optional), OUTDIR: where files go.
 include(${CMAKE_CURRENT_LIST_DIR}/run_checked.cmake)
+require_npm_packages()
 file(MAKE_DIRECTORY ${OUTDIR})
 string(REPLACE "|" ";" MESHES "${MESHES}")
 set(outputs)

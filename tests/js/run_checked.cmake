@@ -20,3 +20,15 @@ function(check_gltf)
   run_checked("validator failed on ${files}" ${NODE} ${SCRIPTS}/validate.mjs ${files})
   run_checked("three.js check failed on ${files}" ${NODE} ${SCRIPTS}/skin_check.mjs ${flags} ${files})
 endfunction()
+
+# Ends the calling script with js:npm_install's "skipped: npm registry ..." line when it
+# found the registry unreachable (its marker in $ENV{AUTORIG_NODE_PREFIX}), before any
+# rigging is done for checks that cannot run. A macro, so that return() leaves the script.
+macro(require_npm_packages)
+  if(EXISTS "$ENV{AUTORIG_NODE_PREFIX}/npm-unavailable.txt")
+    file(READ "$ENV{AUTORIG_NODE_PREFIX}/npm-unavailable.txt" npm_unavailable)
+    string(STRIP "${npm_unavailable}" npm_unavailable)
+    message(STATUS "${npm_unavailable}")
+    return()
+  endif()
+endmacro()

@@ -9,6 +9,7 @@
 import fs from 'fs';
 import path from 'path';
 import { pathToFileURL } from 'url';
+import { exitUnlessNpmPackages } from './npm_ready.mjs';
 
 // The two browser globals GLTFLoader's FileLoader touches when it fetches data: URIs.
 globalThis.self ??= globalThis;
@@ -17,6 +18,7 @@ globalThis.ProgressEvent ??= class ProgressEvent extends Event {
 };
 
 const prefix = process.env.AUTORIG_NODE_PREFIX || process.cwd();
+exitUnlessNpmPackages(prefix);
 const mod = (p) => pathToFileURL(path.join(prefix, 'node_modules', p)).href;
 const THREE = await import(mod('three/build/three.module.js'));
 const { GLTFLoader } = await import(mod('three/examples/jsm/loaders/GLTFLoader.js'));

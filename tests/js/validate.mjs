@@ -5,8 +5,11 @@
 import { createRequire } from 'module';
 import fs from 'fs';
 import path from 'path';
+import { exitUnlessNpmPackages } from './npm_ready.mjs';
 
-const require = createRequire(path.join(process.env.AUTORIG_NODE_PREFIX || process.cwd(), 'node_modules', 'x.js'));
+const prefix = process.env.AUTORIG_NODE_PREFIX || process.cwd();
+exitUnlessNpmPackages(prefix);
+const require = createRequire(path.join(prefix, 'node_modules', 'x.js'));
 const validator = require('gltf-validator');
 
 // The infos we accept: all primitives share one vertex buffer (the mesh's vertex
