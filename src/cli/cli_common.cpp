@@ -1,6 +1,7 @@
 #include "cli_common.h"
 
 #include "autorig/core/errors.h"
+#include "autorig/core/parallel.h"
 
 #include <cstdio>
 #include <iostream>
@@ -36,6 +37,9 @@ Console::Console(const CommonFlags& flags) : flags_(flags), tty_(::isatty(STDERR
         finish_bar();
         std::fprintf(stderr, "%s%s\n", level == LogLevel::Warning ? "warning: " : "", msg.c_str());
     };
+    if (flags_.threads > kMaxThreads)
+        progress_.on_log(LogLevel::Warning, "-j " + std::to_string(flags_.threads) + ": at most " +
+                                                std::to_string(kMaxThreads) + " threads are used");
 }
 
 Console::~Console() { finish_bar(); }

@@ -28,7 +28,8 @@ std::string temp_name_for(const std::string& path) {
     return (p.parent_path() / name.str()).string();
 }
 
-// The destination's folder must exist and the path must not be a folder.
+// The destination's folder must exist and the path must not be a folder, nor any other
+// node than a regular file (renaming over /dev/null would replace the device).
 void check_destination(const std::string& path) {
     const fs::path p(path);
     const fs::path dir = p.parent_path().empty() ? fs::path(".") : p.parent_path();
@@ -36,12 +37,27 @@ void check_destination(const std::string& path) {
     if (!fs::is_directory(dir, ec))
         throw OutputError(path + ": cannot write: folder '" + dir.string() + "' does not exist");
     if (fs::is_directory(p, ec)) throw OutputError(path + ": cannot write: it is a folder");
+    if (fs::exists(fs::symlink_status(p, ec)) && !fs::is_regular_file(fs::status(p, ec)))
+        throw OutputError(path + ": cannot write: not a regular file (a device, a FIFO or a link to one)");
+}
+
+// Where the bytes go: a symbolic link is written through to the file it names (so the link
+// keeps working, and a link to a device or a pipe is refused), anything else as it is.
+std::string destination(const std::string& path) {
+    std::error_code ec;
+    if (!fs::is_symlink(fs::symlink_status(path, ec))) return path;
+    const fs::path target = fs::canonical(path, ec);
+    if (ec) throw OutputError(path + ": cannot write: a link to nothing that can be written");
+    if (!fs::is_regular_file(fs::status(target, ec)))
+        throw OutputError(path + ": cannot write: not a regular file (a device, a FIFO or a link to one)");
+    return target.string();
 }
 
 } // namespace
 
-void write_atomically(const std::string& path, const std::function<void(const std::string&)>& writer) {
-    check_destination(path);
+void write_atomically(const std::string& given, const std::function<void(const std::string&)>& writer) {
+    check_destination(given);
+    const std::string path = destination(given);
     std::error_code ec;
     const std::string tmp = temp_name_for(path);
     try {
@@ -58,8 +74,9 @@ void write_atomically(const std::string& path, const std::function<void(const st
     }
 }
 
-void check_output_writable(const std::string& path) {
-    check_destination(path);
+void check_output_writable(const std::string& given) {
+    check_destination(given);
+    const std::string path = destination(given);
     const std::string tmp = temp_name_for(path);
     std::FILE* f = std::fopen(tmp.c_str(), "wb");
     if (!f) throw OutputError(path + ": cannot write: " + std::strerror(errno));
@@ -84,16 +101,26 @@ void check_output_not_input(const std::string& input, const std::string& output)
     if (same) throw OutputError(output + ": refusing to overwrite the input file");
 }
 
-std::string read_file(const std::string& path, std::size_t max_bytes) {
+void check_regular_file(const std::string& path) {
     std::error_code ec;
-    if (!fs::exists(path, ec)) throw InputError(path + ": no such file");
-    if (fs::is_directory(path, ec)) throw InputError(path + ": is a folder, not a file");
+    const fs::file_status st = fs::status(path, ec);
+    if (!fs::exists(st)) throw InputError(path + ": no such file");
+    if (fs::is_directory(st)) throw InputError(path + ": is a folder, not a file");
+    if (!fs::is_regular_file(st))
+        throw InputError(path + ": not a regular file (a device, a FIFO or a socket); give a file");
+}
+
+std::string read_file(const std::string& path, std::size_t max_bytes) {
+    check_regular_file(path);
+    std::error_code ec;
     std::ifstream in(path, std::ios::binary);
     if (!in) throw InputError(path + ": cannot open: " + std::strerror(errno));
     const auto size = fs::file_size(path, ec);
-    if (!ec && max_bytes && size > max_bytes)
-        throw InputError(path + ": file too large (" + std::to_string(size) + " bytes, limit " +
-                         std::to_string(max_bytes) + ")");
+    const auto too_large = [&](std::uintmax_t n) {
+        return InputError(path + ": file too large (" + std::to_string(n) + " bytes or more, limit " +
+                          std::to_string(max_bytes) + ")");
+    };
+    if (!ec && max_bytes && size > max_bytes) throw too_large(size);
     std::string data;
     if (!ec) {
         // One read of the known size (assigning from stream iterators builds the string by
@@ -103,7 +130,13 @@ std::string read_file(const std::string& path, std::size_t max_bytes) {
         data.resize(static_cast<std::size_t>(in.gcount()));
         if (!in) return data; // shorter than its size said (truncated while reading): what there was
     }
-    data.append(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()); // the rest, or all for a pipe
+    // The rest (a file that grew while being read): in bounded chunks, so the limit counts
+    // the bytes read rather than the size reported.
+    char buf[1 << 16];
+    while (in.read(buf, sizeof buf) || in.gcount() > 0) {
+        data.append(buf, static_cast<std::size_t>(in.gcount()));
+        if (max_bytes && data.size() > max_bytes) throw too_large(data.size());
+    }
     return data;
 }
 

@@ -1,8 +1,10 @@
 #include "autorig/core/parallel.h"
 
+#include <algorithm>
 #include <atomic>
 #include <exception>
 #include <mutex>
+#include <system_error>
 #include <thread>
 #include <vector>
 
@@ -13,7 +15,7 @@ int resolve_threads(int threads) {
         const unsigned hw = std::thread::hardware_concurrency();
         return hw == 0 ? 1 : static_cast<int>(hw);
     }
-    return threads < 0 ? 1 : threads;
+    return threads < 1 ? 1 : std::min(threads, kMaxThreads);
 }
 
 void parallel_for(std::size_t n, int threads, const std::function<void(std::size_t)>& fn) {
@@ -44,7 +46,13 @@ void parallel_for(std::size_t n, int threads, const std::function<void(std::size
     };
     std::vector<std::thread> pool;
     pool.reserve(t - 1);
-    for (std::size_t k = 0; k + 1 < t; ++k) pool.emplace_back(worker);
+    for (std::size_t k = 0; k + 1 < t; ++k) {
+        try {
+            pool.emplace_back(worker);
+        } catch (const std::system_error&) {
+            break; // the system gives no more threads: those started (and this one) do the work
+        }
+    }
     worker();
     for (auto& th : pool) th.join();
     if (error) std::rethrow_exception(error);

@@ -74,8 +74,11 @@ public:
 private:
     bool allowed(const char* file) const {
         if (!file) return false;
-        if (anywhere_) return true;
         const fs::path p(file);
+        // A side file that is a device or FIFO would read forever or block in open().
+        std::error_code ec;
+        if (fs::exists(fs::symlink_status(p, ec)) && !fs::is_regular_file(fs::status(p, ec))) return false;
+        if (anywhere_) return true;
         return io_detail::inside_folder(base_, p.is_relative() ? fs::current_path() / p : p);
     }
     fs::path base_;

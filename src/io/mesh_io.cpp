@@ -1132,8 +1132,7 @@ Mesh load_mesh(const std::string& path, const LoadOptions& options) {
         fail(path, (ext.empty() ? std::string("no file extension") : "unknown extension '." + ext + "'") +
                        " (expected one of " + list + ")");
     }
-    std::error_code ec;
-    if (!fs::exists(path, ec)) fail(path, "no such file");
+    check_regular_file(path); // a device or FIFO is never handed to a reader
     const bool by_assimp =
         std::find(assimp_extensions().begin(), assimp_extensions().end(), ext) != assimp_extensions().end();
     Mesh mesh = by_assimp                         ? load_with_assimp(path, options)

@@ -4,6 +4,8 @@
 #include "autorig/io/mesh_io.h"
 #include "autorig/prep/normalize.h"
 
+#include <algorithm>
+
 namespace autorig {
 
 Mesh load_input_mesh(const std::string& path, const PrepareOptions& options, StageTimes* times) {
@@ -32,7 +34,18 @@ PreparedMesh prepare_mesh(Mesh mesh, const PrepareOptions& options, int threads,
         ScopedTimer t(times, "repair");
         p.repaired = repair(p.mesh, {}, &progress);
     }
-    if (p.repaired.F.rows() == 0) throw InputError(p.mesh.source + ": no usable faces after repair (all degenerate)");
+    if (p.repaired.F.rows() == 0) {
+        // Far from the origin, positions stored as 32-bit floats (OBJ, PLY, STL, glTF) keep
+        // about seven digits: a small mesh there collapses onto a coarse grid.
+        const Vec3 lo = p.mesh.V.colwise().minCoeff().transpose(), hi = p.mesh.V.colwise().maxCoeff().transpose();
+        const double far = std::max(lo.cwiseAbs().maxCoeff(), hi.cwiseAbs().maxCoeff());
+        const double size = (hi - lo).maxCoeff();
+        throw InputError(p.mesh.source + ": no usable faces after repair (all degenerate)" +
+                         (far > 1e5 * size ? std::string("; its coordinates lie far from the origin for its size, "
+                                                         "where 32-bit positions lose its detail: move it near the "
+                                                         "origin")
+                                           : std::string()));
+    }
     {
         ScopedTimer t(times, "orientation");
         p.orientation = orient_mesh(p.repaired, options.up, options.forward, &progress, threads, p.mesh.source);

@@ -33,7 +33,10 @@ struct CellKey {
 };
 struct CellHash {
     std::size_t operator()(const CellKey& k) const {
-        return static_cast<std::size_t>(k.x * 73856093LL ^ k.y * 19349663LL ^ k.z * 83492791LL);
+        // Unsigned arithmetic: wrapping is the point of a hash, and signed overflow is undefined.
+        return static_cast<std::size_t>(static_cast<std::uint64_t>(k.x) * 73856093ULL ^
+                                        static_cast<std::uint64_t>(k.y) * 19349663ULL ^
+                                        static_cast<std::uint64_t>(k.z) * 83492791ULL);
     }
 };
 
@@ -60,10 +63,17 @@ std::vector<int> weld(const Points& V, double tol) {
     std::unordered_map<CellKey, std::vector<int>, CellHash> grid;
     grid.reserve(static_cast<std::size_t>(n));
     const double inv = 1.0 / tol, tol2 = tol * tol;
+    // Cells counted from the box's corner: far from the origin (georeferenced or CAD data at
+    // 1e9 and beyond) the absolute cell index would leave the int64 range; from the corner
+    // it stays within the box's size over the tolerance, clamped for a tolerance that
+    // small against the box.
+    const Vec3 lo = V.colwise().minCoeff().transpose();
+    const auto cell = [&](int v, int k) {
+        const double c = std::floor((V(v, k) - lo[k]) * inv);
+        return static_cast<std::int64_t>(std::min(c, 9.0e18));
+    };
     for (int v = 0; v < n; ++v) {
-        const CellKey c{static_cast<std::int64_t>(std::floor(V(v, 0) * inv)),
-                        static_cast<std::int64_t>(std::floor(V(v, 1) * inv)),
-                        static_cast<std::int64_t>(std::floor(V(v, 2) * inv))};
+        const CellKey c{cell(v, 0), cell(v, 1), cell(v, 2)};
         int found = -1;
         for (int dx = -1; dx <= 1 && found < 0; ++dx)
             for (int dy = -1; dy <= 1 && found < 0; ++dy)
@@ -95,7 +105,7 @@ RepairedMesh repair(const Mesh& mesh, const RepairOptions& options, const Progre
     if (nv_in == 0) return out;
 
     const Vec3 lo = mesh.V.colwise().minCoeff().transpose(), hi = mesh.V.colwise().maxCoeff().transpose();
-    const double diag = (hi - lo).norm();
+    const double diag = (hi - lo).stableNorm(); // the plain norm overflows for boxes past 1e154
     report_progress(progress, "repair", 0.0);
 
     const std::vector<int> rep = weld(mesh.V, options.weld_tolerance * diag);
@@ -103,7 +113,9 @@ RepairedMesh repair(const Mesh& mesh, const RepairOptions& options, const Progre
         if (rep[static_cast<std::size_t>(v)] != v) ++r.welded_vertices;
 
     // Faces on representatives; drop degenerate and duplicate ones (first occurrence kept).
-    const double area_eps = 1e-14 * diag * diag;
+    // Area against the box's diagonal squared, measured on edges divided by the diagonal so
+    // that neither side overflows or underflows at extreme scales.
+    const double area_eps = 1e-14, inv_diag = diag > 0 ? 1.0 / diag : 0.0;
     std::vector<std::array<int, 3>> faces;
     std::vector<int> face_src;
     faces.reserve(static_cast<std::size_t>(nf_in));
@@ -117,7 +129,7 @@ RepairedMesh repair(const Mesh& mesh, const RepairOptions& options, const Progre
             continue;
         }
         const Vec3 a = mesh.V.row(t[0]), b = mesh.V.row(t[1]), c = mesh.V.row(t[2]);
-        if ((b - a).cross(c - a).norm() <= area_eps) {
+        if (((b - a) * inv_diag).cross((c - a) * inv_diag).norm() <= area_eps) {
             ++r.degenerate_faces;
             continue;
         }

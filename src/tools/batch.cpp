@@ -127,7 +127,9 @@ void walk(const fs::path& root, std::vector<Found>& out, const std::function<boo
     for (fs::recursive_directory_iterator it(root, fs::directory_options::skip_permission_denied, ec), end; it != end;
          it.increment(ec)) {
         if (ec) break;
-        if (it->is_regular_file(ec)) files.push_back(it->path());
+        // Not only regular files: a device or FIFO with a mesh's name is listed, and fails as
+        // not a regular file, rather than vanishing from the report.
+        if (!it->is_directory(ec)) files.push_back(it->path());
     }
     std::sort(files.begin(), files.end());
     for (const auto& f : files) {

@@ -78,6 +78,29 @@ TEST_CASE("degenerate, duplicate and unreferenced elements are dropped, the rest
     CHECK_FALSE(r.report.closed);
 }
 
+TEST_CASE("welding far from the origin and at huge scales gives the same topology as near it") {
+    // The same welded tetrahedron corner as above, moved to georeferenced offsets and scaled
+    // to CAD extremes: cell indices must not overflow (UBSan checks it in the sanitizer build).
+    Mesh base;
+    base.V.resize(6, 3);
+    base.V << 0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1, 2, 2, 2, 1, 0, 0;
+    base.F.resize(5, 3);
+    base.F << 0, 1, 2, 0, 2, 3, 0, 3, 5, 2, 1, 0, 1, 5, 3;
+    const RepairedMesh ref = repair(base);
+    for (const auto& [offset, scale] :
+         {std::pair<double, double>{1e9, 1.0}, {-3e12, 1e3}, {1e18, 1e10}, {0.0, 1e39}, {1e300, 1e295}, {0.0, 1e-30}}) {
+        INFO("offset " << offset << " scale " << scale);
+        Mesh m = base;
+        m.V = (base.V * scale).array() + offset;
+        REQUIRE(m.V.allFinite());
+        const RepairedMesh r = repair(m);
+        CHECK(r.report.welded_vertices == ref.report.welded_vertices);
+        CHECK(r.F.rows() == ref.F.rows());
+        CHECK(r.V.rows() == ref.V.rows());
+        CHECK(r.report.boundary_edges == ref.report.boundary_edges);
+    }
+}
+
 TEST_CASE("normalization maps the bounding box into the unit box and back") {
     if (!require_shared("characters")) return;
     const RepairedMesh r = repair(load_mesh(shared_data("characters/fox.obj")));

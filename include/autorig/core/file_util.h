@@ -8,7 +8,9 @@
 namespace autorig {
 
 /// Calls writer(tmp) with a temporary path in the same folder as `path`, then
-/// renames tmp to path. When writer throws or the rename fails, tmp is removed and
+/// renames tmp to path. A `path` that exists and is not a regular file (symbolic links
+/// followed: a device, a FIFO, a link to /proc/self/fd/N or to nothing) is OutputError:
+/// the rename would replace the node itself. When writer throws or the rename fails, tmp is removed and
 /// OutputError (or the writer's exception) propagates; `path` is left as it was.
 void write_atomically(const std::string& path, const std::function<void(const std::string& tmp_path)>& writer);
 
@@ -23,9 +25,15 @@ void check_output_writable(const std::string& path);
 /// normalization, or the same existing inode).
 void check_output_not_input(const std::string& input, const std::string& output);
 
-/// Whole file as bytes; InputError naming the file when it cannot be read.
-/// max_bytes guards memory (0 = no limit).
+/// Whole file as bytes; InputError naming the file when it cannot be read or is not a
+/// regular file (check_regular_file). max_bytes guards memory (0 = no limit): it bounds the
+/// bytes read, not the size the file system reports.
 std::string read_file(const std::string& path, std::size_t max_bytes = 0);
+
+/// Throws InputError naming `path` unless it names a regular file (symbolic links
+/// followed): a device such as /dev/zero reads forever and a FIFO blocks in open(), so
+/// neither is opened. A missing path is "no such file", a folder "is a folder".
+void check_regular_file(const std::string& path);
 
 /// 64-bit FNV-1a of bytes: a cheap, stable fingerprint (not a cryptographic hash).
 std::uint64_t fnv1a64(const std::string& bytes);

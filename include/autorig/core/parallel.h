@@ -6,7 +6,12 @@
 
 namespace autorig {
 
-/// 0 means all hardware threads; negative values are treated as 1.
+/// More threads than this are never started: past the cores, threads only cost memory
+/// (a stack each), and thousands can exhaust the process's limit.
+constexpr int kMaxThreads = 256;
+
+/// 0 means all hardware threads; negative values are treated as 1, values above
+/// kMaxThreads as kMaxThreads.
 int resolve_threads(int threads);
 
 /// Calls fn(i) for every i in [0, n) on up to `threads` threads (0 = all cores).

@@ -1,0 +1,125 @@
+// Hostile paths (issue 33): devices, FIFOs and links to them as any input or output, an absurd
+// thread count. Each is one error line and its exit code, quickly, or a clearly capped run; a
+// device is never read and never replaced.
+#include "test_util.h"
+
+#include <catch2/catch.hpp>
+#include <nlohmann/json.hpp>
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <sys/stat.h>
+
+namespace fs = std::filesystem;
+using namespace autorig::test;
+
+namespace {
+
+std::string fresh_dir(const std::string& name) {
+    const std::string d = out("hostile/" + name);
+    fs::remove_all(d);
+    fs::create_directories(d);
+    return d;
+}
+
+std::string example_mesh(const std::string& dir) {
+    const std::string mesh = dir + "/humanoid.obj";
+    REQUIRE(run_cli("example -o " + quote(mesh) + " -q").exit_code == 0);
+    return mesh;
+}
+
+// Exit code and one line naming the path and saying it is not a regular file, within a few
+// seconds (a device would read forever, a FIFO block in open()).
+void check_refused(const std::string& args, const std::string& path, int code) {
+    INFO(args);
+    const auto start = std::chrono::steady_clock::now();
+    const CliResult r = run_cli(args, 30);
+    const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    CHECK(r.exit_code == code);
+    CHECK(secs < 20);
+    CHECK(r.err.find(path) != std::string::npos);
+    CHECK(r.err.find("not a regular file") != std::string::npos);
+}
+
+} // namespace
+
+TEST_CASE("hostile files: devices, FIFOs and links to them are refused as inputs") {
+    const std::string d = fresh_dir("inputs");
+    const std::string mesh = example_mesh(d);
+    const std::string zero = d + "/zero.obj", random = d + "/random.json", fifo = d + "/fifo.obj",
+                      fifo_bvh = d + "/walk.bvh";
+    fs::create_symlink("/dev/zero", zero);
+    fs::create_symlink("/dev/urandom", random);
+    REQUIRE(::mkfifo(fifo.c_str(), 0600) == 0);
+    REQUIRE(::mkfifo(fifo_bvh.c_str(), 0600) == 0);
+    const std::string o = " -o " + quote(d + "/out.glb") + " -q";
+    check_refused("rig " + quote(zero) + o, zero, 2);
+    check_refused("rig " + quote(fifo) + o, fifo, 2);
+    check_refused("info " + quote(fifo), fifo, 2);
+    check_refused("rig " + quote(mesh) + " --skeleton " + quote(random) + o, random, 2);
+    check_refused("rig " + quote(mesh) + " --joints " + quote(random) + o, random, 2);
+    check_refused("rig " + quote(mesh) + " --motion " + quote(fifo_bvh) + o, fifo_bvh, 2);
+    check_refused("rig " + quote(mesh) + " --penalty-weights " + quote(random) + o, random, 2);
+    CHECK_FALSE(fs::exists(d + "/out.glb"));
+}
+
+TEST_CASE("hostile files: outputs onto devices and links to them are refused, links to files written through") {
+    const std::string d = fresh_dir("outputs");
+    const std::string mesh = example_mesh(d);
+    const std::string null_link = d + "/null.glb", fifo = d + "/fifo.json", dangling = d + "/dangling.glb";
+    fs::create_symlink("/dev/null", null_link);
+    REQUIRE(::mkfifo(fifo.c_str(), 0600) == 0);
+    fs::create_symlink(d + "/no/such/place.glb", dangling);
+    check_refused("rig " + quote(mesh) + " -o " + quote(null_link) + " -q", null_link, 4);
+    check_refused("embed " + quote(mesh) + " -o " + quote(fifo) + " -q", fifo, 4);
+    check_refused("rig " + quote(mesh) + " -o " + quote(dangling) + " -q", dangling, 4);
+    // The device and the FIFO are still what they were.
+    struct stat st {};
+    REQUIRE(::stat("/dev/null", &st) == 0);
+    CHECK(S_ISCHR(st.st_mode));
+    CHECK(fs::is_symlink(null_link));
+    REQUIRE(::stat(fifo.c_str(), &st) == 0);
+    CHECK(S_ISFIFO(st.st_mode));
+    // A link to a regular file: the file gets the rig, the link stays a link.
+    const std::string target = d + "/target.glb", link = d + "/link.glb";
+    std::ofstream(target) << "old";
+    fs::create_symlink(target, link);
+    REQUIRE(run_cli("rig " + quote(mesh) + " -o " + quote(link) + " -q").exit_code == 0);
+    CHECK(fs::is_symlink(link));
+    CHECK(fs::file_size(target) > 1000);
+}
+
+TEST_CASE("hostile files: a batch reports a FIFO among its inputs as failed and rigs the rest") {
+    const std::string d = fresh_dir("batch");
+    const std::string in = d + "/in";
+    fs::create_directories(in);
+    const std::string mesh = example_mesh(d);
+    fs::copy_file(mesh, in + "/good.obj");
+    REQUIRE(::mkfifo((in + "/stuck.obj").c_str(), 0600) == 0);
+    const std::string report = d + "/report.json";
+    const CliResult r =
+        run_cli("batch " + quote(in) + " -o " + quote(d + "/out") + " -q --report " + quote(report), 120);
+    CHECK(r.exit_code == 3);
+    std::ifstream rs(report);
+    const auto j = nlohmann::json::parse(rs);
+    CHECK(j["summary"]["ok"] == 1);
+    CHECK(j["summary"]["failed"] == 1);
+    for (const auto& f : j["files"])
+        if (f["input"].get<std::string>().find("stuck.obj") != std::string::npos) {
+            CHECK(f["exit_code"] == 2);
+            CHECK(f["error"].get<std::string>().find("not a regular file") != std::string::npos);
+        }
+}
+
+TEST_CASE("hostile files: an absurd thread count is capped, said, and gives the same rig") {
+    const std::string d = fresh_dir("threads");
+    const std::string mesh = example_mesh(d);
+    const CliResult capped = run_cli("rig " + quote(mesh) + " -o " + quote(d + "/many.glb") + " -j 100000");
+    CHECK(capped.exit_code == 0);
+    CHECK(capped.err.find("at most 256 threads") != std::string::npos);
+    REQUIRE(run_cli("rig " + quote(mesh) + " -o " + quote(d + "/one.glb") + " -j 1 -q").exit_code == 0);
+    std::ifstream a(d + "/many.glb", std::ios::binary), b(d + "/one.glb", std::ios::binary);
+    const std::string sa((std::istreambuf_iterator<char>(a)), {}), sb((std::istreambuf_iterator<char>(b)), {});
+    CHECK(sa == sb);
+}
