@@ -2,9 +2,11 @@
 
 #include "autorig/core/errors.h"
 #include "autorig/core/file_util.h"
+#include "autorig/embed/templates.h"
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <filesystem>
 #include <type_traits>
 
@@ -39,6 +41,12 @@ bool is_empty(const std::string& v) { return v.empty(); }
 template <class T>
 bool is_empty(const T&) {
     return false;
+}
+
+// A --skeleton value that names a file, not a built-in template or mode.
+bool names_a_file(const std::string& skeleton) {
+    const auto& t = template_names();
+    return skeleton != "detect" && skeleton != "auto" && std::find(t.begin(), t.end(), skeleton) == t.end();
 }
 
 // One JSON value into its member; `base_dir` is the sidecar's or config's folder.
@@ -142,6 +150,28 @@ RigOptions rig_options_from_json(const std::string& text, const RigOptions& base
     for_each_rig_option(o, [&](const RigOptionInfo& info, auto& member) {
         if (j.contains(info.key)) reader.read(j[info.key], info, member);
     });
+    // A sidecar or config comes with the files it configures and is no more trusted than
+    // they are: the files it names stay inside its folder, as a glTF's URIs stay inside
+    // the glTF's (docs/security.md), unless the level above it (the command line, or for a
+    // sidecar the config) allowed external files; a file cannot lift its own confinement.
+    if (!base.prepare.allow_external_uris) {
+        std::error_code ec;
+        const fs::path dir = fs::path(source).parent_path();
+        const fs::path folder = fs::weakly_canonical(dir.empty() ? fs::current_path(ec) : fs::absolute(dir, ec), ec);
+        for_each_rig_option(o, [&](const RigOptionInfo& info, const auto& member) {
+            if constexpr (std::is_same_v<std::decay_t<decltype(member)>, std::string>) {
+                if (!(info.traits & RigOptionInfo::kPath) || !j.contains(info.key) || member.empty()) return;
+                if (info.key == std::string("skeleton") && !names_a_file(member)) return;
+                if (info.key == std::string("joints") && member == "input") return;
+                const fs::path p = fs::path(member).is_relative() ? folder / member : fs::path(member);
+                const fs::path real = fs::weakly_canonical(p, ec).lexically_normal();
+                const auto rel = real.lexically_relative(folder);
+                if (rel.empty() || *rel.begin() == "..")
+                    throw InputError(source + ": \"" + info.key + "\": '" + member +
+                                     "' is outside the folder of this file (refused; use --allow-external-uris)");
+            }
+        });
+    }
     validate_rig_options(o, source);
     return o;
 }

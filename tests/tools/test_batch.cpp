@@ -378,3 +378,50 @@ TEST_CASE("batch: rigs that need review are said so in the lines, reports and su
     CHECK(j["summary"]["skipped"] == 1); // the figure, done
     CHECK(j["summary"]["failed"] == 1);  // the fox, rigged and flagged again
 }
+
+TEST_CASE("batch: sidecars and configs name files inside their own folder only, unless the command line allows") {
+    const fs::path root = fs::path(out("batch_confined"));
+    fs::remove_all(root);
+    fs::create_directories(root / "in");
+    REQUIRE(run_cli("example -o " + quote((root / "in" / "a.obj").string()) + " -q").exit_code == 0);
+    fs::copy_file(root / "in" / "a.obj", root / "in" / "b.obj");
+    std::ofstream(root / "outside.json") << "{}";
+    // A sidecar that reaches out of its folder, by a relative and by an absolute path.
+    std::ofstream(root / "in" / "a.rig.json") << R"({"joints": "../../../../../../etc/passwd"})";
+    std::ofstream(root / "in" / "b.rig.json")
+        << nlohmann::json{{"penalty_weights", (root / "outside.json").string()}}.dump();
+    const std::string report = (root / "report.json").string();
+    const std::string base = "batch " + quote((root / "in").string()) + " -o " + quote((root / "out").string()) +
+                             " -q -j1 --report " + quote(report);
+    auto r = run_cli(base, 300);
+    CHECK(r.exit_code == 3);
+    auto j = nlohmann::json::parse(slurp(report));
+    CHECK(j["summary"]["failed"] == 2);
+    for (const auto& f : j["files"]) {
+        CHECK(f["exit_code"] == 2);
+        CHECK(f["error"].get<std::string>().find("outside the folder") != std::string::npos);
+        CHECK(f["error"].get<std::string>().find(".rig.json") != std::string::npos);
+    }
+    // The command line can lift it: the file is then read (and is no skeleton).
+    r = run_cli(base + " --allow-external-uris", 300);
+    j = nlohmann::json::parse(slurp(report));
+    for (const auto& f : j["files"])
+        CHECK(f["error"].get<std::string>().find("outside the folder") == std::string::npos);
+    // A sidecar cannot lift its own confinement.
+    std::ofstream(root / "in" / "a.rig.json") << R"({"joints": "/etc/passwd", "allow_external_uris": true})";
+    r = run_cli(base, 300);
+    j = nlohmann::json::parse(slurp(report));
+    for (const auto& f : j["files"])
+        CHECK(f["error"].get<std::string>().find("outside the folder") != std::string::npos);
+    // A file inside the folder is fine; a config is held to its own folder the same way.
+    std::ofstream(root / "in" / "a.rig.json") << R"({"max_influences": 3})";
+    fs::remove(root / "in" / "b.rig.json");
+    std::ofstream(root / "in" / "cfg.json")
+        << R"({"rules": [{"match": "*.obj", "options": {"motion": "../../../../../../etc/hostname"}}]})";
+    r = run_cli(base + " --config " + quote((root / "in" / "cfg.json").string()), 300);
+    CHECK(r.exit_code == 2);
+    CHECK(r.err.find("cfg.json") != std::string::npos);
+    CHECK(r.err.find("outside the folder") != std::string::npos);
+    r = run_cli(base, 300);
+    CHECK(r.exit_code == 0);
+}
