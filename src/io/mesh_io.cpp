@@ -253,6 +253,28 @@ HeaderCounts check_counts_against_size(const std::string& path, const std::strin
         auto is_type = [&](const std::string& t) {
             return std::any_of(std::begin(types), std::end(types), [&](const char* k) { return t == k; });
         };
+        // Elements as declared, for the walk of a binary body below.
+        struct PlyProperty {
+            int size = 0;       // scalar's or list item's bytes
+            int count_size = 0; // list count's bytes (0: a scalar)
+            bool count_signed = false;
+        };
+        struct PlyElement {
+            std::string kind;
+            std::uint64_t count = 0;
+            std::vector<PlyProperty> props;
+        };
+        std::vector<PlyElement> elements;
+        auto type_size = [](const std::string& t) {
+            if (t == "char" || t == "uchar" || t == "int8" || t == "uint8") return 1;
+            if (t == "short" || t == "ushort" || t == "int16" || t == "uint16") return 2;
+            if (t == "double" || t == "float64") return 8;
+            return 4;
+        };
+        auto is_integral = [](const std::string& t) {
+            return t != "float" && t != "double" && t.rfind("float", 0) != 0;
+        };
+        bool big_endian = false;
         std::size_t pos = 0, line_no = 0, body = std::string::npos;
         bool binary = false, have_format = false, in_element = false;
         while (pos < size && body == std::string::npos) {
@@ -283,6 +305,7 @@ HeaderCounts check_counts_against_size(const std::string& path, const std::strin
                     (w[1] != "ascii" && w[1] != "binary_little_endian" && w[1] != "binary_big_endian"))
                     bad();
                 binary = w[1] != "ascii";
+                big_endian = w[1] == "binary_big_endian";
                 have_format = true;
             } else if (w[0] == "element") {
                 if (w.size() != 3 || !have_format) bad();
@@ -298,17 +321,65 @@ HeaderCounts check_counts_against_size(const std::string& path, const std::strin
                     fail(path, "PLY header claims " + n + " " + kind + " elements, more than the file can hold");
                 if (kind == "vertex") counts.vertices = static_cast<long long>(count);
                 if (kind == "face") counts.faces = static_cast<long long>(count);
+                elements.push_back({kind, static_cast<std::uint64_t>(count), {}});
                 in_element = true;
             } else if (w[0] == "property") {
                 const bool scalar = w.size() == 3 && is_type(w[1]);
                 const bool list = w.size() == 5 && w[1] == "list" && is_type(w[2]) && is_type(w[3]);
                 if (!in_element || !(scalar || list)) bad();
+                // A list counted by a float, or face corners given as floats, sends the reader
+                // into an endless run of warnings.
+                if (list && (!is_integral(w[2]) || (elements.back().kind == "face" && !is_integral(w[3]))))
+                    fail(path, "PLY header line " + std::to_string(line_no) + ": list '" + w[4] + "' of " +
+                                   elements.back().kind + " must be counted and indexed by integers, not '" + w[2] +
+                                   " " + w[3] + "'");
+                PlyProperty prop;
+                prop.size = type_size(list ? w[3] : w[1]);
+                if (list) {
+                    prop.count_size = type_size(w[2]);
+                    prop.count_signed = w[2][0] != 'u';
+                }
+                elements.back().props.push_back(prop);
             } else {
                 bad();
             }
         }
         if (body == std::string::npos) fail(path, "PLY header has no end_header");
         if (!binary) check_ascii_finite(path, data, body);
+        if (binary) {
+            // Walk the body record by record before the reader sees it: a negative or huge list
+            // count would have it allocate gigabytes and read for minutes.
+            std::size_t p = body;
+            for (const PlyElement& e : elements) {
+                for (std::uint64_t r = 0; r < e.count; ++r) {
+                    for (const PlyProperty& prop : e.props) {
+                        std::uint64_t items = 1;
+                        if (prop.count_size) {
+                            if (p + static_cast<std::size_t>(prop.count_size) > size)
+                                fail(path, "PLY body is shorter than its header and counts say (" + e.kind + " " +
+                                               std::to_string(r) + " of " + std::to_string(e.count) + ")");
+                            unsigned char b[8] = {};
+                            std::memcpy(b, data.data() + p, static_cast<std::size_t>(prop.count_size));
+                            if (big_endian) std::reverse(b, b + prop.count_size);
+                            std::uint64_t u = 0;
+                            for (int k = prop.count_size - 1; k >= 0; --k) u = u << 8 | b[k];
+                            if (prop.count_signed && (b[prop.count_size - 1] & 0x80))
+                                fail(path, "PLY " + e.kind + " " + std::to_string(r) + " has a negative list count");
+                            items = u;
+                            p += static_cast<std::size_t>(prop.count_size);
+                        }
+                        if (items > (size - std::min(p, size)) / static_cast<std::uint64_t>(prop.size) + 1 ||
+                            p + items * static_cast<std::uint64_t>(prop.size) > size)
+                            fail(path, "PLY body is shorter than its header and counts say (" + e.kind + " " +
+                                           std::to_string(r) + " of " + std::to_string(e.count) + ")");
+                        p += static_cast<std::size_t>(items * static_cast<std::uint64_t>(prop.size));
+                    }
+                    if (p > size)
+                        fail(path, "PLY body is shorter than its header and counts say (" + e.kind + " " +
+                                       std::to_string(r) + " of " + std::to_string(e.count) + ")");
+                }
+            }
+        }
     } else if (ext == "obj") {
         // OpenMesh silently skips vertices it cannot parse (nan, inf) and wraps huge face
         // indices; check both here so the message names the real problem and line.

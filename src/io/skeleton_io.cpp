@@ -260,7 +260,7 @@ std::string skeleton_to_json(const Skeleton& sk) {
         joints.push_back(o);
     }
     doc["joints"] = joints;
-    return doc.dump(2) + "\n";
+    return doc.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n";
 }
 
 void save_skeleton(const std::string& path, const Skeleton& sk) { write_file_atomically(path, skeleton_to_json(sk)); }

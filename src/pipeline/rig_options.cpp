@@ -128,7 +128,7 @@ std::string rig_options_to_json(const RigOptions& options) {
     for_each_rig_option(options, [&](const RigOptionInfo& info, const auto& value) {
         if (!((info.traits & RigOptionInfo::kOmitEmpty) && is_empty(value))) j[info.key] = to_json_value(value);
     });
-    return j.dump();
+    return j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
 }
 
 RigOptions rig_options_from_json(const std::string& text, const RigOptions& base, const std::string& source) {

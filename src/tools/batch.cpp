@@ -180,7 +180,7 @@ std::string stamp_text(const BatchItem& item) {
                                      {"penalty_weights", o.penalty_weights}})
         if (!path.empty() && !(path == "input" && std::string(name) == "joints")) files[name] = content_hash(path);
     j["files"] = files;
-    return j.dump();
+    return j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
 }
 
 } // namespace
@@ -462,7 +462,7 @@ std::string batch_report_json(const std::vector<BatchResult>& results, double wa
     j["version"] = AUTORIG_VERSION;
     j["summary"] = summary_json(files, wall_seconds);
     j["files"] = files;
-    return j.dump(2) + "\n";
+    return j.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n";
 }
 
 std::string batch_report_csv(const std::vector<BatchResult>& results) {
@@ -536,7 +536,7 @@ std::string merge_batch_reports(const std::vector<std::string>& report_paths) {
     j["summary"] = summary_json(files, wall);
     j["summary"]["merged_reports"] = report_paths.size();
     j["files"] = files;
-    return j.dump(2) + "\n";
+    return j.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n";
 }
 
 std::vector<BatchResult> batch_results_from_report(const std::string& json_text, const std::string& source,

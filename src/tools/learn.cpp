@@ -619,7 +619,7 @@ std::string learn_run_to_json(const LearnRun& run) {
                       {"searches_bad", d.collect.searches_bad}});
     }
     j["examples"] = ex;
-    return j.dump(2) + "\n";
+    return j.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n";
 }
 
 } // namespace autorig

@@ -139,3 +139,10 @@ w('motion_wrong_columns.txt', frame + '\n' + ' '.join(['0'] * 113) + '\n')
 w('motion_not_numbers.txt', frame + '\n' + frame.replace('0', 'x', 1) + '\n')
 w('motion_nan.txt', frame + '\n' + 'nan ' + ' '.join(['0'] * 113) + '\n')
 w('motion_no_frames.txt', '# nothing but a comment\n\n')
+ply_tri = b'ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n'
+w('ply_negative_list_count.ply', ply_tri + b'element face 1\nproperty list int int vertex_indices\nend_header\n' +
+  struct.pack('<9f', 0, 0, 0, 1, 0, 0, 0, 1, 0) + struct.pack('<i', -3) + struct.pack('<3i', 0, 1, 2))
+w('ply_list_double_indices.ply', b'ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n'
+  b'property float z\nelement face 1\nproperty list int double vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n')
+w('ply_list_count_past_end.ply', ply_tri + b'element face 1\nproperty list uint int vertex_indices\nend_header\n' +
+  struct.pack('<9f', 0, 0, 0, 1, 0, 0, 0, 1, 0) + struct.pack('<I', 400000000) + struct.pack('<3i', 0, 1, 2))
