@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <map>
 #include <queue>
 #include <set>
@@ -14,12 +15,21 @@ Skeleton build_skeleton(const std::string& name, const std::vector<JointSpec>& s
                         const std::string& source) {
     const int n = static_cast<int>(specs.size());
     if (n < 2) throw InputError(source + ": a skeleton needs at least two joints (found " + std::to_string(n) + ")");
+    if (n > kMaxSkeletonJoints)
+        throw InputError(source + ": " + std::to_string(n) + " joints, more than the " +
+                         std::to_string(kMaxSkeletonJoints) + " a skeleton may have (refused)");
     std::map<std::string, int> by_name;
     for (int i = 0; i < n; ++i) {
         const JointSpec& s = specs[i];
         if (s.name.empty()) throw InputError(source + ": joint " + std::to_string(i) + " has no name");
         if (!by_name.emplace(s.name, i).second) throw InputError(source + ": duplicate joint name '" + s.name + "'");
         if (!s.position.allFinite()) throw InputError(source + ": joint '" + s.name + "' has a non-finite position");
+        if (s.position.cwiseAbs().maxCoeff() > kMaxJointCoordinate) {
+            char at[96];
+            std::snprintf(at, sizeof at, "%g, %g, %g", s.position.x(), s.position.y(), s.position.z());
+            throw InputError(source + ": joint '" + s.name + "' is at " + at + ": out of range (coordinates up to " +
+                             "1e15)");
+        }
     }
     std::vector<int> parent(n, -1);
     int root = -1;
@@ -97,6 +107,9 @@ Skeleton build_skeleton(const std::string& name, const std::vector<JointSpec>& s
 void validate_skeleton(const Skeleton& sk, const std::string& source) {
     const int n = static_cast<int>(sk.joints.size());
     if (n < 2) throw InputError(source + ": a skeleton needs at least two joints (found " + std::to_string(n) + ")");
+    if (n > kMaxSkeletonJoints)
+        throw InputError(source + ": " + std::to_string(n) + " joints, more than the " +
+                         std::to_string(kMaxSkeletonJoints) + " a skeleton may have (refused)");
     std::set<std::string> names;
     for (int i = 0; i < n; ++i) {
         const Joint& j = sk.joints[i];

@@ -180,7 +180,12 @@ Skeleton skeleton_from_argument(const std::string& name_or_path) {
     if (name_or_path.find_first_of("./\\") == std::string::npos && !std::filesystem::exists(name_or_path, ec))
         throw InputError("'" + name_or_path + "': no such skeleton template or file (templates: " + template_list() +
                          ")");
-    return load_skeleton(name_or_path);
+    Skeleton sk = load_skeleton(name_or_path);
+    if (static_cast<int>(sk.joints.size()) > kMaxTemplateJoints)
+        throw InputError(name_or_path + ": " + std::to_string(sk.joints.size()) + " joints, more than the " +
+                         std::to_string(kMaxTemplateJoints) +
+                         " a template to embed may have (joints already placed can be skinned with --joints)");
+    return sk;
 }
 
 } // namespace autorig

@@ -360,6 +360,17 @@ Image render_preview(const Rig& rig, const PreviewOptions& options) {
     if (options.views.empty()) throw InputError("preview: no views given");
     if (options.size < 16 || options.size > 8192)
         throw InputError("preview: size " + std::to_string(options.size) + " is outside 16..8192");
+    // Each view at most once, and all of them together no more pixels than one 8192 tile: the
+    // image and its depth buffer take about 16 bytes a pixel.
+    for (std::size_t a = 0; a < options.views.size(); ++a)
+        for (std::size_t b = 0; b < a; ++b)
+            if (options.views[a] == options.views[b]) throw InputError("preview: a view is given twice in --views");
+    const long long pixels =
+        static_cast<long long>(options.size) * options.size * static_cast<long long>(options.views.size());
+    if (pixels > kMaxPreviewPixels)
+        throw InputError("preview: " + std::to_string(options.views.size()) + " views of " +
+                         std::to_string(options.size) + " pixels are more than " +
+                         std::to_string(kMaxPreviewPixels / 1000000) + " million pixels; choose a smaller --size");
     if (!(options.margin >= 0 && options.margin < 0.45)) throw InputError("preview: margin must be in [0, 0.45)");
 
     const Points P = preview_positions(rig, options.pose);

@@ -123,3 +123,40 @@ TEST_CASE("hostile files: an absurd thread count is capped, said, and gives the 
     const std::string sa((std::istreambuf_iterator<char>(a)), {}), sb((std::istreambuf_iterator<char>(b)), {});
     CHECK(sa == sb);
 }
+
+TEST_CASE("hostile files: huge skeletons, far joints and oversized previews are refused up front") {
+    const std::string d = fresh_dir("bounds");
+    const std::string mesh = example_mesh(d);
+    auto chain = [&](const std::string& name, int n, double step) {
+        std::ofstream f(d + "/" + name);
+        f << "root 0 0 0 -1\n";
+        for (int i = 1; i < n; ++i)
+            f << "j" << i << " 0 " << i * step << " 0 " << (i == 1 ? "root" : "j" + std::to_string(i - 1)) << "\n";
+        return d + "/" + name;
+    };
+    const std::string o = " -o " + quote(d + "/out.glb") + " -q";
+    struct Case {
+        std::string args, words;
+    };
+    const std::string huge = chain("huge.txt", 100000, 1e-5), big = chain("big.txt", 300, 1e-3);
+    std::ofstream(d + "/far.txt") << "root 0 0 0 -1\nj1 0 1e308 0 root\n";
+    for (const Case& c : {Case{"rig " + quote(mesh) + " -s " + quote(huge) + o, "more than the 4096"},
+                          Case{"rig " + quote(mesh) + " -s " + quote(big) + o, "more than the 256"},
+                          Case{"rig " + quote(mesh) + " -s " + quote(d + "/far.txt") + o, "out of range"}}) {
+        INFO(c.args);
+        const auto start = std::chrono::steady_clock::now();
+        const CliResult r = run_cli(c.args, 60);
+        CHECK(r.exit_code == 2);
+        CHECK(r.err.find(c.words) != std::string::npos);
+        CHECK(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() < 10);
+    }
+    REQUIRE(run_cli("rig " + quote(mesh) + " -o " + quote(d + "/rig.glb") + " -q").exit_code == 0);
+    const std::string p = "preview " + quote(d + "/rig.glb") + " -o " + quote(d + "/p.png") + " -q";
+    CliResult r = run_cli(p + " --views front,front");
+    CHECK(r.exit_code == 2);
+    CHECK(r.err.find("twice") != std::string::npos);
+    r = run_cli(p + " --views front,side,top --size 8192");
+    CHECK(r.exit_code == 2);
+    CHECK(r.err.find("million pixels") != std::string::npos);
+    CHECK_FALSE(fs::exists(d + "/p.png"));
+}

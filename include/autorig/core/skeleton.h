@@ -17,10 +17,18 @@ struct JointSpec {
     int tip = -1; ///< 1 / 0, or -1: a joint without children is a tip
 };
 
+/// Skeletons larger than this are refused: rigs with face and finger bones stay in the
+/// hundreds, and every joint costs a heat solve.
+constexpr int kMaxSkeletonJoints = 4096;
+/// Joint coordinates beyond this are refused: no character needs them, and the skin's
+/// matrices built from them overflow the 32-bit floats a glTF stores.
+constexpr double kMaxJointCoordinate = 1e15;
+
 /// Resolves names into a Skeleton with joints parents first. Joints keep their given
 /// order where it is already parents-first (a stable topological order otherwise).
 /// Symmetry is made mutual (naming one side is enough).
-/// Throws InputError (message starting with `source`) for fewer than two joints, an
+/// Throws InputError (message starting with `source`) for fewer than two joints or more
+/// than kMaxSkeletonJoints, a position beyond kMaxJointCoordinate, an
 /// empty or duplicate name, a missing parent or partner, no root or several roots,
 /// a cycle, or a non-finite position.
 Skeleton build_skeleton(const std::string& name, const std::vector<JointSpec>& joints, SkeletonSpace space,

@@ -20,8 +20,13 @@ const std::vector<std::string>& template_names();
 /// Throws InputError for an unknown name.
 Skeleton template_skeleton(const std::string& name);
 
+/// Templates to embed larger than this are refused: the search's work grows with the
+/// template's chains, and templates of this method have tens of joints, not hundreds.
+constexpr int kMaxTemplateJoints = 256;
+
 /// A built-in template name (template_names()) or else a skeleton file path (skeleton_io.h).
-/// A bare word (no '.', no '/') naming no file is InputError listing the templates.
+/// A bare word (no '.', no '/') naming no file is InputError listing the templates; a file
+/// of more than kMaxTemplateJoints joints is InputError.
 Skeleton skeleton_from_argument(const std::string& name_or_path);
 
 } // namespace autorig

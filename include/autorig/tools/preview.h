@@ -10,6 +10,9 @@
 namespace autorig {
 
 /// Orthographic views in canonical space (+Y up, character faces +Z, its left at +X).
+/// The most pixels a preview renders, all views together (one 8192-pixel square tile).
+constexpr long long kMaxPreviewPixels = 8192LL * 8192LL;
+
 enum class PreviewView {
     Front, ///< camera on +Z looking toward -Z (at the face): image right = +X, up = +Y
     Side,  ///< camera on +X (the character's left) looking toward -X: image right = -Z, up = +Y
