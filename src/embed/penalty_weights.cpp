@@ -19,6 +19,9 @@ double number(const json& v, const std::string& what, const std::string& source)
     if (!v.is_number()) throw InputError(source + ": " + what + " must be a number");
     const double d = v.get<double>();
     if (!std::isfinite(d) || d < 0) throw InputError(source + ": " + what + " must be finite and >= 0");
+    // Far above any tuned weight (the built-in ones are below 1, refinement's a few thousand);
+    // beyond it the weighted sums overflow and every candidate looks alike.
+    if (d > 1e6) throw InputError(source + ": " + what + " is " + v.dump() + ", more than 1e6 (refused)");
     return d;
 }
 

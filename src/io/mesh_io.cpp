@@ -20,6 +20,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
+#include <limits>
 #include <map>
 #include <mutex>
 #include <sstream>
@@ -50,6 +51,8 @@ std::string lower_extension(const std::string& path) {
 
 // Limit for untrusted input (docs/security.md), the same as for glTF (gltf_document.cpp).
 constexpr std::size_t kMaxMeshBytes = (std::size_t(1) << 31) - 1;
+// Coordinates a rig can be written with: a glTF stores 32-bit floats (to about 3.4e38).
+constexpr double kMaxCoordinate = 1e30;
 
 // ---------------------------------------------------------------------------------------------
 // OpenMesh readers, with an importer that records raw arrays. OpenMesh's own mesh kernel
@@ -399,6 +402,11 @@ HeaderCounts check_counts_against_size(const std::string& path, const std::strin
                     if (e == s) fail(path, "line " + std::to_string(line_no) + ": vertex with fewer than 3 numbers");
                     if (!std::isfinite(v))
                         fail(path, "line " + std::to_string(line_no) + ": vertex has a non-finite coordinate");
+                    // Positions are stored as 32-bit floats (as OpenMesh reads them): past their
+                    // range a coordinate would be dropped with its vertex, shifting every index.
+                    if (std::abs(v) > std::numeric_limits<float>::max())
+                        fail(path, "line " + std::to_string(line_no) + ": vertex '" + line.substr(0, 40) +
+                                       "' has a coordinate beyond the range of 32-bit floats (about 3.4e38)");
                     s = e;
                 }
                 ++nv;
@@ -585,6 +593,21 @@ bool read_obj(const std::string& data, RawImporter& importer) {
     importer.texcoords.reserve(n_v);
     importer.has_normal.reserve(n_v);
     importer.has_texcoord.reserve(n_v);
+    // A normal's or texture coordinate's "nan" or "inf" is read as NaN: such attributes are
+    // dropped after reading (load_mesh), where OpenMesh would refuse the whole file.
+    const auto attribute = [](const char*& p, const char* end, float* out) {
+        if (obj::number(p, end, out)) return true;
+        const char* q = p;
+        if (q < end && (*q == '+' || *q == '-')) ++q;
+        const char* w = q;
+        while (w < end && std::isalpha(static_cast<unsigned char>(*w))) ++w;
+        std::string word(q, w);
+        for (char& c : word) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+        if (word != "nan" && word != "inf" && word != "infinity") return false;
+        *out = std::numeric_limits<float>::quiet_NaN();
+        p = w;
+        return true;
+    };
     // Pass 1: vertex data.
     for (const obj::Line& line : text) {
         const char* p = line.begin;
@@ -593,7 +616,7 @@ bool read_obj(const std::string& data, RawImporter& importer) {
             OpenMesh::Vec3f v;
             for (int k = 0; k < 3; ++k) {
                 obj::skip_spaces(p, line.end);
-                if (!obj::number(p, line.end, &v[k])) return false;
+                if (!(key == obj::kV ? obj::number(p, line.end, &v[k]) : attribute(p, line.end, &v[k]))) return false;
             }
             if (key == obj::kV)
                 importer.add_vertex(v); // further numbers (colours) are not read
@@ -603,12 +626,12 @@ bool read_obj(const std::string& data, RawImporter& importer) {
             OpenMesh::Vec3f t;
             for (int k = 0; k < 2; ++k) {
                 obj::skip_spaces(p, line.end);
-                if (!obj::number(p, line.end, &t[k])) return false;
+                if (!attribute(p, line.end, &t[k])) return false;
             }
             texcoords.push_back(OpenMesh::Vec2f(t[0], t[1]));
             obj::skip_spaces(p, line.end);
             if (p < line.end) {
-                if (!obj::number(p, line.end, &t[2])) return false;
+                if (!attribute(p, line.end, &t[2])) return false;
                 texcoords3d.push_back(t);
             }
         }
@@ -1182,9 +1205,17 @@ void validate(const std::string& path, const Mesh& mesh) {
     if (mesh.V.rows() == 0) fail(path, "mesh has no vertices");
     for (Eigen::Index i = 0; i < mesh.V.rows(); ++i)
         for (int k = 0; k < 3; ++k)
-            if (!std::isfinite(mesh.V(i, k)))
+            if (!std::isfinite(mesh.V(i, k))) {
                 fail(path, "vertex " + std::to_string(i) + " has a non-finite coordinate (" +
                                (std::isnan(mesh.V(i, k)) ? std::string("nan") : std::string("inf")) + ")");
+            } else if (std::abs(mesh.V(i, k)) > kMaxCoordinate) {
+                // After the file's own transforms (a node scaled by 1e38): the rig's positions
+                // and matrices would not fit the 32-bit floats a glTF stores.
+                char v[32];
+                std::snprintf(v, sizeof v, "%g", mesh.V(i, k));
+                fail(path, "vertex " + std::to_string(i) + " has a coordinate of " + v +
+                               " (after the file's transforms), out of range (at most 1e30)");
+            }
     const int nv = static_cast<int>(mesh.V.rows());
     for (Eigen::Index f = 0; f < mesh.F.rows(); ++f)
         for (int k = 0; k < 3; ++k)

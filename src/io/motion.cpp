@@ -248,8 +248,10 @@ private:
             fail(path_, l, "bad frame count '" + std::string(t[1]) + "'");
         t = next_line();
         if (t.size() != 3 || t[0] != "Frame" || t[1] != "Time:") fail(path_, l, "expected 'Frame Time: SECONDS'");
-        if (!parse_number(t[2], clip.frame_time) || !(clip.frame_time > 0))
-            fail(path_, l, "bad frame time '" + std::string(t[2]) + "'");
+        // A microsecond to an hour: outside it the clip's times (and a player's frame rate)
+        // are not numbers a glTF animation can carry.
+        if (!parse_number(t[2], clip.frame_time) || !(clip.frame_time >= 1e-6 && clip.frame_time <= 3600))
+            fail(path_, l, "bad frame time '" + std::string(t[2]) + "' (expected seconds between 1e-6 and 3600)");
         const std::size_t frames = std::size_t(nf);
         // The declared count is untrusted: reserve no more than the lines that are left.
         clip.rotations.reserve(std::min(frames, lines_.size() - std::min(l, lines_.size())));
@@ -264,9 +266,13 @@ private:
                 fail(path_, l + 1,
                      "frame has " + std::to_string(toks.size()) + " values, the hierarchy has " +
                          std::to_string(nchannels) + " channels");
-            for (std::size_t i = 0; i < nchannels; ++i)
+            for (std::size_t i = 0; i < nchannels; ++i) {
                 if (!parse_number(toks[i], values[i]))
                     fail(path_, l + 1, "'" + std::string(toks[i]) + "' is not a finite number");
+                // Far beyond any capture's positions or angles; past it, poses overflow.
+                if (std::abs(values[i]) > 1e9)
+                    fail(path_, l + 1, "value '" + std::string(toks[i]) + "' is out of range (at most 1e9)");
+            }
             std::vector<Eigen::Quaterniond> rot(clip.joints.size(), Eigen::Quaterniond::Identity());
             std::vector<Vec3> tr(clip.joints.size());
             std::size_t k = 0;

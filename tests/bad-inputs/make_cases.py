@@ -146,3 +146,12 @@ w('ply_list_double_indices.ply', b'ply\nformat ascii 1.0\nelement vertex 3\nprop
   b'property float z\nelement face 1\nproperty list int double vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n')
 w('ply_list_count_past_end.ply', ply_tri + b'element face 1\nproperty list uint int vertex_indices\nend_header\n' +
   struct.pack('<9f', 0, 0, 0, 1, 0, 0, 0, 1, 0) + struct.pack('<I', 400000000) + struct.pack('<3i', 0, 1, 2))
+w('obj_coordinate_past_float.obj', 'v 0 0 0\nv 1e39 0 0\nv 0 1 0\nv 0 0 1\nf 1 2 3\nf 1 3 4\nf 1 4 2\nf 2 4 3\n')
+w('gltf_scale_1e38.gltf', gltf(nodes=[{"mesh": 0, "scale": [1e38, 1e38, 1e38]}]))
+w('bvh_frame_time_denormal.bvh', bvh_head + 'MOTION\nFrames: 1\nFrame Time: 1e-320\n0 0 0 0 0 0 0 0 0\n')
+w('bvh_angle_huge.bvh', bvh_head + 'MOTION\nFrames: 1\nFrame Time: 0.033333\n0 0 0 0 1e308 0 0 0 0\n')
+w('skel_joint_far.json', json.dumps({"name": "far", "space": "mesh", "joints": [
+    {"name": "hips", "parent": None, "position": [0, 1, 0]},
+    {"name": "head", "parent": "hips", "position": [0, 1e308, 0]}]}))
+w('penalty_weight_huge.json', json.dumps({"format": "autorig-penalty-weights", "version": 1,
+    "weights": [1e308, 0.23, 0.07, 0.46, 0.14, 0.12, 0.72, 0.05, 0.33]}))

@@ -160,3 +160,19 @@ TEST_CASE("hostile files: huge skeletons, far joints and oversized previews are 
     CHECK(r.err.find("million pixels") != std::string::npos);
     CHECK_FALSE(fs::exists(d + "/p.png"));
 }
+
+TEST_CASE("hostile files: NaN normals and texture coordinates are dropped, not the file") {
+    const std::string d = fresh_dir("nan_attributes");
+    const std::string mesh = example_mesh(d), with_nan = d + "/nan_attributes.obj";
+    {
+        std::ifstream in(mesh);
+        std::ofstream f(with_nan);
+        f << "vn nan 0 0\nvt inf 0\nvn 0 -inf 1\n" << in.rdbuf();
+    }
+    const CliResult r = run_cli("info " + quote(with_nan) + " --json");
+    REQUIRE(r.exit_code == 0);
+    const auto j = nlohmann::json::parse(r.out);
+    CHECK_FALSE(j["has_normals"].get<bool>());
+    CHECK_FALSE(j["has_uvs"].get<bool>());
+    CHECK(j["vertices"].get<int>() > 100);
+}

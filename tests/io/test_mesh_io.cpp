@@ -139,7 +139,7 @@ TEST_CASE("OBJ: autorig's reader gives exactly OpenMesh's mesh, on real files an
         {"vt_after", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\nvt 0 0\nvt 1 1\nvt 0 1\nf 3/1 2/2 1/3\n"},
         {"nonl", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3"},
         {"keywords", "v 0 0 0\nv 1 0 0\nv 0 1 0\nF 1 2 3\nf 1 2 3\nfo 1 2 3\n"},
-        {"precision", "v 0.1234567890123456789 0.3 0.7\nv 1e38 0 0\nv 0 1 0\nf 1 2 3\n"},
+        {"precision", "v 0.1234567890123456789 0.3 0.7\nv 1e29 0 0\nv 0 1 0\nf 1 2 3\n"},
         {"vn_again", "v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 1 0 0\nvn 0 1 0\nf 1//1 2//1 3//1\nf 1//2 3//2 2//2\n"},
         // Handed to OpenMesh: a four-field corner, a lone CR, a bad normal, a vertical tab.
         {"fourfield", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1/1/1/1 2 3\n"},
