@@ -147,7 +147,8 @@ struct Tree {
 const char* const kSided[] = {"UpperLeg", "LowerLeg", "Foot", "Toes", "Shoulder", "UpperArm", "LowerArm", "Hand"};
 
 // role name ("hips", "leftUpperArm", ...) -> joint index
-std::map<std::string, int> find_roles(const Tree& t) {
+// Without `root_fallback`, hips are only found from names (so that structure can decide).
+std::map<std::string, int> find_roles(const Tree& t, bool root_fallback = true) {
     std::map<std::string, int> roles;
     const int n = int(t.names.size());
     std::vector<NameInfo> info(static_cast<std::size_t>(n));
@@ -192,7 +193,7 @@ std::map<std::string, int> find_roles(const Tree& t) {
     if (role("leftUpperLeg") >= 0 && role("rightUpperLeg") >= 0)
         hips = t.lca(role("leftUpperLeg"), role("rightUpperLeg"));
     if (hips < 0) hips = named({"hips", "hip", "pelvis"});
-    if (hips < 0 && n > 0) hips = 0;
+    if (hips < 0 && n > 0 && root_fallback) hips = 0;
     if (hips >= 0) roles["hips"] = hips;
     int chest = -1;
     if (role("leftUpperArm") >= 0 && role("rightUpperArm") >= 0)
@@ -221,6 +222,194 @@ std::map<std::string, int> find_roles(const Tree& t) {
             const int sh = t.step_towards(chest, ua);
             if (sh >= 0 && sh != ua) roles[std::string(s) + "Shoulder"] = sh;
         }
+    }
+    return roles;
+}
+
+Vec3 snap_to_axis(const Vec3& v);
+
+// Roles from the hierarchy and the captured poses alone, for captures whose names say
+// nothing. Which chains are legs, spine and arms comes from the tree: the hips are the
+// first joint with three or more children, and at a branch two children with the most
+// alike subtrees are a left/right pair (legs at the hips, arms or eyes higher up) while
+// the remaining one continues the spine. Positions in the first frames give up, forward
+// (the toes point forward), the sides and each chain's joints.
+std::map<std::string, int> structural_roles(const Tree& t, const MotionClip& m) {
+    std::map<std::string, int> roles;
+    const int n = int(t.names.size());
+    if (n == 0) return roles;
+    std::vector<int> size(std::size_t(n), 1);
+    for (int j = n - 1; j > 0; --j)
+        if (t.parent[std::size_t(j)] >= 0) size[std::size_t(t.parent[std::size_t(j)])] += size[std::size_t(j)];
+    auto kids = [&](int j) {
+        std::vector<int> k;
+        for (int c : t.children(j))
+            if (!t.end[std::size_t(c)]) k.push_back(c);
+        return k;
+    };
+    // Mean world positions over a few early frames: one frame may be mid-jump, and some
+    // exporters' rest poses are degenerate (every offset along one axis).
+    std::vector<Vec3> P(std::size_t(n), Vec3::Zero());
+    {
+        std::vector<Quat> wr;
+        std::vector<Vec3> wp;
+        const std::size_t frames = std::max<std::size_t>(1, std::min<std::size_t>(m.frame_count(), 8));
+        for (std::size_t f = 0; f < frames; ++f) {
+            m.world_pose(m.frame_count() ? long(f) : -1, wr, wp);
+            for (int j = 0; j < n; ++j) P[std::size_t(j)] += wp[std::size_t(j)] / double(frames);
+        }
+    }
+    // A branch: the pair of children with the most alike subtree sizes (larger first on ties).
+    auto pair_of = [&](const std::vector<int>& k, int* a, int* b) {
+        int best = -1;
+        for (std::size_t i = 0; i < k.size(); ++i)
+            for (std::size_t l = i + 1; l < k.size(); ++l) {
+                const int d = std::abs(size[std::size_t(k[i])] - size[std::size_t(k[l])]);
+                const int s = size[std::size_t(k[i])] + size[std::size_t(k[l])];
+                if (best < 0 || d < best || (d == best && s > size[std::size_t(*a)] + size[std::size_t(*b)])) {
+                    best = d;
+                    *a = k[i];
+                    *b = k[l];
+                }
+            }
+        return best >= 0;
+    };
+    int hips = 0;
+    while (kids(hips).size() == 1) hips = kids(hips)[0];
+    std::vector<int> hk = kids(hips);
+    if (hk.size() < 3) return roles;
+    roles["hips"] = hips;
+    int leg_a = -1, leg_b = -1;
+    pair_of(hk, &leg_a, &leg_b);
+    int spine_child = -1;
+    for (int c : hk)
+        if (c != leg_a && c != leg_b && (spine_child < 0 || size[std::size_t(c)] > size[std::size_t(spine_child)]))
+            spine_child = c;
+    // The spine path: through the unpaired child at each branch; a branch of pairs only
+    // (the eyes) ends it at the head.
+    std::vector<int> path{spine_child};
+    int arm_a = -1, arm_b = -1, chest_branch = -1;
+    for (;;) {
+        const std::vector<int> k = kids(path.back());
+        if (k.empty()) break;
+        if (k.size() == 1) {
+            path.push_back(k[0]);
+            continue;
+        }
+        int a = -1, b = -1;
+        pair_of(k, &a, &b);
+        int next = -1;
+        for (int c : k)
+            if (c != a && c != b && (next < 0 || size[std::size_t(c)] > size[std::size_t(next)])) next = c;
+        if (arm_a < 0 && kids(a).size() + kids(b).size() >= 2 && size[std::size_t(a)] >= 3 &&
+            size[std::size_t(b)] >= 3) {
+            arm_a = a;
+            arm_b = b;
+            chest_branch = path.back();
+        }
+        if (next < 0) break;
+        path.push_back(next);
+    }
+    // Follows the largest subtree down a limb: the limb's joints in order, chain ends included.
+    auto chain_from = [&](int c) {
+        std::vector<int> ch{c};
+        for (;;) {
+            const auto all = t.children(ch.back());
+            if (all.empty()) break;
+            int best = all[0];
+            for (int x : all)
+                if (size[std::size_t(x)] > size[std::size_t(best)]) best = x;
+            ch.push_back(best);
+        }
+        return ch;
+    };
+    const int head = path.back();
+    const Vec3 up = snap_to_axis(P[std::size_t(head)] - P[std::size_t(hips)]);
+    std::vector<int> leg[2] = {chain_from(leg_a), chain_from(leg_b)};
+    // Legs: the two longest consecutive bones are the thigh and the shin.
+    auto longest_pair = [&](const std::vector<int>& ch) {
+        int best = -1;
+        double len = -1;
+        for (std::size_t i = 0; i + 2 < ch.size(); ++i) {
+            const double l = (P[std::size_t(ch[i + 1])] - P[std::size_t(ch[i])]).norm() +
+                             (P[std::size_t(ch[i + 2])] - P[std::size_t(ch[i + 1])]).norm();
+            if (l > len + 1e-9) {
+                len = l;
+                best = int(i);
+            }
+        }
+        return best;
+    };
+    const int li[2] = {longest_pair(leg[0]), longest_pair(leg[1])};
+    // Forward: from the ankles to the chain ends beyond them (toes), across the up axis.
+    Vec3 fwd = Vec3::Zero();
+    for (int s = 0; s < 2; ++s)
+        if (li[s] >= 0 && std::size_t(li[s] + 2) + 1 < leg[s].size()) {
+            const Vec3 d = P[std::size_t(leg[s].back())] - P[std::size_t(leg[s][std::size_t(li[s] + 2)])];
+            fwd += d - d.dot(up) * up;
+        }
+    const Vec3 across = P[std::size_t(leg_a)] - P[std::size_t(leg_b)];
+    if (fwd.norm() < 1e-9) fwd = snap_to_axis(across - across.dot(up) * up).cwiseAbs().cross(up);
+    const Vec3 left = up.cross(fwd.normalized());
+    const bool a_left = (P[std::size_t(leg[0][std::size_t(std::max(li[0], 0))])] - P[std::size_t(hips)]).dot(left) >
+                        (P[std::size_t(leg[1][std::size_t(std::max(li[1], 0))])] - P[std::size_t(hips)]).dot(left);
+    auto put = [&](const std::string& role, const std::vector<int>& ch, int i) {
+        if (i >= 0 && std::size_t(i) < ch.size() && !t.end[std::size_t(ch[std::size_t(i)])])
+            roles[role] = ch[std::size_t(i)];
+    };
+    for (int s = 0; s < 2; ++s) {
+        if (li[s] < 0) continue;
+        const std::string side = (s == 0) == a_left ? "left" : "right";
+        put(side + "UpperLeg", leg[s], li[s]);
+        put(side + "LowerLeg", leg[s], li[s] + 1);
+        put(side + "Foot", leg[s], li[s] + 2);
+        put(side + "Toes", leg[s], li[s] + 3);
+    }
+    if (arm_a >= 0) {
+        std::vector<int> arm[2] = {chain_from(arm_a), chain_from(arm_b)};
+        int hand[2];
+        for (int s = 0; s < 2; ++s) {
+            // The hand is where the fingers branch; without fingers, the two longest bones
+            // are the upper arm and the forearm.
+            hand[s] = -1;
+            for (std::size_t i = 2; i < arm[s].size() && hand[s] < 0; ++i)
+                if (kids(arm[s][i]).size() >= 2) hand[s] = int(i);
+            if (hand[s] < 0 && longest_pair(arm[s]) >= 0) hand[s] = longest_pair(arm[s]) + 2;
+        }
+        const Vec3 c = P[std::size_t(chest_branch)];
+        const bool arm_a_left = (P[std::size_t(arm[0].back())] - c).dot(left) + (P[std::size_t(arm_a)] - c).dot(left) >
+                                (P[std::size_t(arm[1].back())] - c).dot(left) + (P[std::size_t(arm_b)] - c).dot(left);
+        for (int s = 0; s < 2; ++s) {
+            if (hand[s] < 2) continue;
+            const std::string side = (s == 0) == arm_a_left ? "left" : "right";
+            put(side + "Hand", arm[s], hand[s]);
+            put(side + "LowerArm", arm[s], hand[s] - 1);
+            put(side + "UpperArm", arm[s], hand[s] - 2);
+            if (hand[s] > 2) put(side + "Shoulder", arm[s], 0);
+        }
+    }
+    if (!t.end[std::size_t(head)] && head != spine_child) roles["head"] = head;
+    auto role = [&](const char* r) {
+        const auto it = roles.find(r);
+        return it == roles.end() ? -1 : it->second;
+    };
+    int chest = -1;
+    if (role("leftUpperArm") >= 0 && role("rightUpperArm") >= 0)
+        chest = t.lca(role("leftUpperArm"), role("rightUpperArm"));
+    if (chest >= 0 && chest != hips && t.is_ancestor(hips, chest)) {
+        const int spine = t.step_towards(hips, chest);
+        if (spine >= 0 && spine != chest) {
+            roles["spine"] = spine;
+            roles["chest"] = chest;
+        } else {
+            roles["spine"] = chest;
+        }
+        if (role("head") >= 0 && t.is_ancestor(chest, role("head"))) {
+            const int neck = t.step_towards(chest, role("head"));
+            if (neck >= 0 && neck != role("head")) roles["neck"] = neck;
+        }
+    } else if (path.size() > 1) {
+        roles["spine"] = path[0];
     }
     return roles;
 }
@@ -279,11 +468,24 @@ Vec3 snap_to_axis(const Vec3& v) {
 
 } // namespace
 
-std::vector<int> map_joints(const MotionClip& motion, const Skeleton& rig, const RetargetOptions& options) {
+std::vector<int> map_joints(const MotionClip& motion, const Skeleton& rig, const RetargetOptions& options,
+                            RetargetReport* report) {
+    if (report) *report = {};
     const int nr = int(rig.joints.size());
     std::vector<int> map(static_cast<std::size_t>(nr), -1);
     const Tree mt = motion_tree(motion), rt = rig_tree(rig);
-    const auto mroles = find_roles(mt);
+    // Names first; roles the names leave open come from the skeleton's structure.
+    auto mroles = find_roles(mt, false);
+    {
+        std::set<int> named;
+        for (const auto& [r, j] : mroles) named.insert(j);
+        for (const auto& [r, j] : structural_roles(mt, motion))
+            if (!mroles.count(r) && !named.count(j)) {
+                mroles[r] = j;
+                if (report) report->by_structure.push_back(r);
+            }
+        if (!mroles.count("hips") && !motion.joints.empty()) mroles["hips"] = 0;
+    }
     // Rig side: template names first (case-insensitive), then the same role finder.
     std::map<std::string, int> rroles;
     std::map<std::string, int> by_lower;
@@ -316,20 +518,29 @@ std::vector<int> map_joints(const MotionClip& motion, const Skeleton& rig, const
         const int mj = motion.find(mname);
         if (mj < 0)
             throw InputError(motion.source + ": joint map names motion joint '" + mname + "', which the motion lacks");
+        // The user's choice wins: no other rig joint keeps that motion joint automatically.
+        for (int& other : map)
+            if (other == mj && options.joint_map.count(rig.joints[std::size_t(&other - map.data())].name) == 0)
+                other = -1;
         map[std::size_t(rj)] = mj;
     }
     if (nr > 0 && std::none_of(map.begin(), map.end(), [](int m) { return m >= 0; }))
         throw InputError(motion.source + ": no joint of the motion matches the rig's skeleton (use a joint map)");
+    if (report)
+        for (int j = 0; j < nr; ++j)
+            if (map[std::size_t(j)] < 0 && !rig.joints[std::size_t(j)].tip)
+                report->unmapped.push_back(rig.joints[std::size_t(j)].name);
     return map;
 }
 
-AnimationClip retarget(const MotionClip& motion, const Skeleton& rig, const RetargetOptions& options) {
+AnimationClip retarget(const MotionClip& motion, const Skeleton& rig, const RetargetOptions& options,
+                       RetargetReport* report) {
     const std::size_t nf = motion.frame_count();
     if (nf == 0) throw InputError(motion.source + ": motion has no frames");
     if (!(motion.frame_time > 0)) throw InputError(motion.source + ": frame time must be positive");
     const int nr = int(rig.joints.size());
     const int nm = int(motion.joints.size());
-    const std::vector<int> map = map_joints(motion, rig, options);
+    const std::vector<int> map = map_joints(motion, rig, options, report);
     const Tree mt = motion_tree(motion), rt = rig_tree(rig);
 
     std::vector<Quat> mrest_r;
@@ -526,10 +737,11 @@ AnimationClip retarget(const MotionClip& motion, const Skeleton& rig, const Reta
     return clip;
 }
 
-AnimationClip retarget_to_rig(const MotionClip& motion, const Rig& rig, const RetargetOptions& options) {
+AnimationClip retarget_to_rig(const MotionClip& motion, const Rig& rig, const RetargetOptions& options,
+                              RetargetReport* report) {
     Skeleton canonical = rig.skeleton;
     for (Joint& j : canonical.joints) j.position = rig.frame.rotation * j.position;
-    return retarget(motion, canonical, options);
+    return retarget(motion, canonical, options, report);
 }
 
 } // namespace autorig

@@ -383,3 +383,70 @@ TEST_CASE("Captures that travel move the rig the way it faces", "[retarget]") {
         CHECK(d.z() > 3 * std::abs(d.x()));
     }
 }
+
+namespace {
+
+// The BVH with every joint renamed J0, J1, ... (End Sites stay End Sites): names that say nothing.
+std::string write_renamed_bvh(const std::string& src, const std::string& dst) {
+    std::istringstream in(slurp(src));
+    std::ostringstream out;
+    std::string line;
+    int k = 0;
+    const std::regex joint(R"(^(\s*)(ROOT|JOINT)\s+.*?(\r?)$)");
+    while (std::getline(in, line)) {
+        std::smatch mm;
+        if (std::regex_match(line, mm, joint))
+            out << mm[1] << mm[2] << " J" << k++ << mm[3] << "\n";
+        else
+            out << line << "\n";
+    }
+    return write_temp(dst, out.str());
+}
+
+} // namespace
+
+TEST_CASE("Joints whose names say nothing are mapped by structure as their names map them", "[retarget]") {
+    if (!autorig::test::require_shared("motion")) return;
+    const Skeleton human = template_skeleton("human");
+    for (const auto& b : kBvhs) {
+        INFO(b);
+        const MotionClip named = load_motion(kData + "/motion/" + b + ".bvh");
+        const MotionClip blind = load_motion(write_renamed_bvh(kData + "/motion/" + b + ".bvh", b + "_renamed.bvh"));
+        REQUIRE(blind.joints.size() == named.joints.size());
+        REQUIRE(blind.find("Hips") < 0);
+        RetargetReport named_report, blind_report;
+        const auto named_map = map_joints(named, human, {}, &named_report);
+        const auto blind_map = map_joints(blind, human, {}, &blind_report);
+        CHECK_FALSE(blind_report.by_structure.empty());
+        for (std::size_t j = 0; j < human.joints.size(); ++j) {
+            INFO(human.joints[j].name);
+            CHECK(blind_map[j] == named_map[j]);
+        }
+        CHECK(blind_report.unmapped == named_report.unmapped);
+        // The same joints move the same way.
+        const AnimationClip a = retarget(named, human), c = retarget(blind, human);
+        REQUIRE(a.times.size() == c.times.size());
+        double worst = 0;
+        for (std::size_t f = 0; f < a.times.size(); f += 5)
+            for (std::size_t j = 0; j < human.joints.size(); ++j) {
+                worst = std::max(worst, a.rotations[f][j].angularDistance(c.rotations[f][j]));
+                worst = std::max(worst, (a.translations[f][j] - c.translations[f][j]).norm());
+            }
+        CHECK(worst < 1e-9);
+    }
+}
+
+TEST_CASE("Rig joints no motion joint drives are reported", "[retarget]") {
+    // A three-joint chain: hips only; the rest of the rig stays still and is named.
+    const std::string path = write_temp("chain_only.bvh", "HIERARCHY\nROOT A\n{\n OFFSET 0 0 0\n CHANNELS 3 Zrotation "
+                                                          "Xrotation Yrotation\n JOINT B\n {\n  OFFSET 0 1 0\n  "
+                                                          "CHANNELS 3 Zrotation Xrotation Yrotation\n  End Site\n  {\n "
+                                                          "  OFFSET 0 1 0\n  }\n }\n}\nMOTION\nFrames: 2\nFrame Time: "
+                                                          "0.033333\n0 0 0 0 0 0\n10 0 0 0 0 0\n");
+    const Skeleton human = template_skeleton("human");
+    RetargetReport report;
+    (void)map_joints(load_motion(path), human, {}, &report);
+    CHECK(std::find(report.unmapped.begin(), report.unmapped.end(), "leftUpperArm") != report.unmapped.end());
+    CHECK(std::find(report.unmapped.begin(), report.unmapped.end(), "hips") == report.unmapped.end());
+    CHECK(std::find(report.unmapped.begin(), report.unmapped.end(), "headTop") == report.unmapped.end()); // a tip
+}

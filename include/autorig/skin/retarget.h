@@ -22,11 +22,19 @@ struct RetargetOptions {
     std::string name;
 };
 
+/// How the correspondence was found, for the caller to report.
+struct RetargetReport {
+    std::vector<std::string> by_structure; ///< motion roles found from the skeleton's shape, not its names
+    std::vector<std::string> unmapped;     ///< rig joints (not tips) no motion joint drives; they follow their parent
+};
+
 /// Which motion joint drives each rig joint (-1: none; the joint follows its parent).
-/// Roles are found on both sides by name tables and skeleton structure (docs/motion.md);
+/// Roles are found on both sides by name tables and skeleton structure; motion roles the
+/// names leave open come from the hierarchy and the captured poses (docs/motion.md);
 /// `options.joint_map` overrides them. Throws InputError (naming the motion file) when
 /// a mapped name does not exist, or when not even the hips can be matched.
-std::vector<int> map_joints(const MotionClip& motion, const Skeleton& rig, const RetargetOptions& options = {});
+std::vector<int> map_joints(const MotionClip& motion, const Skeleton& rig, const RetargetOptions& options = {},
+                            RetargetReport* report = nullptr);
 
 /// Retargets `motion` onto `rig` (joints in canonical space: +Y up, facing +Z, in the
 /// rig's units). Each mapped rig bone follows its motion bone's world-space rotation
@@ -37,10 +45,12 @@ std::vector<int> map_joints(const MotionClip& motion, const Skeleton& rig, const
 /// (unit quaternions) and translations of every rig joint, relative to the parent,
 /// for joint nodes whose rest rotation is the identity (as save_gltf writes them).
 /// Throws InputError as map_joints, and for a motion without frames.
-AnimationClip retarget(const MotionClip& motion, const Skeleton& rig, const RetargetOptions& options = {});
+AnimationClip retarget(const MotionClip& motion, const Skeleton& rig, const RetargetOptions& options = {},
+                       RetargetReport* report = nullptr);
 
 /// retarget() onto rig.skeleton after rotating its joints into canonical space by
 /// rig.frame.rotation; the result is what Rig::clips holds and save_gltf writes.
-AnimationClip retarget_to_rig(const MotionClip& motion, const Rig& rig, const RetargetOptions& options = {});
+AnimationClip retarget_to_rig(const MotionClip& motion, const Rig& rig, const RetargetOptions& options = {},
+                              RetargetReport* report = nullptr);
 
 } // namespace autorig
