@@ -565,6 +565,62 @@ Skeleton skeletonize_mesh(const RepairedMesh& mesh, const Frame& frame, const Sk
     return skeleton_to_input(skeletonize(disc, options, progress, report), frame);
 }
 
+namespace {
+
+// Joints placed afresh where old joints were lost take those joints' names, so a template
+// rig keeps `head` rather than an automatic `branch4_1`: closest pairs first, one to one, tips
+// with tips. A new joint farther from the old one than the old one was from its nearest kept
+// ancestor lies beyond the part the edit changed and stands for something else.
+// New joints are out.joints[first_new..].
+void inherit_old_names(const Skeleton& old, const std::vector<char>& kept, Skeleton& out, int first_new) {
+    struct Pair {
+        double d;
+        int fresh, old;
+    };
+    std::vector<Pair> pairs;
+    for (int j = 0; j < static_cast<int>(old.joints.size()); ++j) {
+        if (kept[j]) continue;
+        int a = old.joints[j].parent;
+        while (a >= 0 && !kept[a]) a = old.joints[a].parent;
+        if (a < 0) continue;
+        const double reach = (old.joints[j].position - old.joints[a].position).norm();
+        for (int k = first_new; k < static_cast<int>(out.joints.size()); ++k) {
+            const double d = (out.joints[k].position - old.joints[j].position).norm();
+            if (out.joints[k].tip == old.joints[j].tip && d <= reach) pairs.push_back({d, k, j});
+        }
+    }
+    std::sort(pairs.begin(), pairs.end(), [](const Pair& a, const Pair& b) {
+        if (a.d != b.d) return a.d < b.d;
+        return a.fresh != b.fresh ? a.fresh < b.fresh : a.old < b.old;
+    });
+    std::vector<char> named(out.joints.size(), 0), used(old.joints.size(), 0);
+    std::vector<std::string> names(out.joints.size());
+    for (const Pair& p : pairs)
+        if (!named[p.fresh] && !used[p.old]) {
+            named[p.fresh] = used[p.old] = 1;
+            names[p.fresh] = old.joints[p.old].name;
+        }
+    // A fresh name equal to an inherited one moves aside (old names are unique among themselves).
+    std::set<std::string> taken;
+    for (std::size_t k = 0; k < out.joints.size(); ++k) taken.insert(named[k] ? names[k] : out.joints[k].name);
+    for (std::size_t k = 0; k < out.joints.size(); ++k) {
+        if (named[k]) {
+            out.joints[k].name = names[k];
+            continue;
+        }
+        const std::string base = out.joints[k].name;
+        bool clash = false;
+        for (std::size_t o = 0; o < out.joints.size(); ++o) clash = clash || (named[o] && names[o] == base);
+        if (!clash) continue;
+        std::string name = base;
+        for (int s = 2; taken.count(name); ++s) name = base + "_" + std::to_string(s);
+        out.joints[k].name = name;
+        taken.insert(name);
+    }
+}
+
+} // namespace
+
 Skeleton reuse_skeleton(const Rig& old_rig, const Points& V, const Triangles& F, const Skeleton& fresh,
                         const ReuseOptions& options, ReuseReport* report) {
     ReuseReport rep;
@@ -610,6 +666,7 @@ Skeleton reuse_skeleton(const Rig& old_rig, const Points& V, const Triangles& F,
         kept[j] = same && (old.joints[j].parent < 0 || kept[old.joints[j].parent]);
     }
     if (!kept[0]) {
+        // Nothing is kept, so no joint re-places one: a whole new tree keeps its own names.
         rep.recomputed = fresh.joints.size();
         for (const Joint& j : fresh.joints) rep.new_names.push_back(j.name);
         if (report) *report = rep;
@@ -714,8 +771,11 @@ Skeleton reuse_skeleton(const Rig& old_rig, const Points& V, const Triangles& F,
             taken.insert(name);
             from_fresh[x] = static_cast<int>(out.joints.size());
             out.joints.push_back(jt);
-            rep.new_names.push_back(name);
         }
+    }
+    {
+        inherit_old_names(old, kept, out, static_cast<int>(rep.kept));
+        for (std::size_t j = rep.kept; j < out.joints.size(); ++j) rep.new_names.push_back(out.joints[j].name);
     }
     rep.recomputed = out.joints.size() - rep.kept;
     // A kept joint left without children ends its chain.

@@ -18,6 +18,7 @@
 #include <cmath>
 #include <fstream>
 #include <map>
+#include <set>
 
 using namespace autorig;
 using autorig::test::Shape;
@@ -390,6 +391,47 @@ TEST_CASE("reuse: unchanged mesh gives the old joints, a moved limb changes only
         CHECK(fresh_on_leg >= 2);
         CHECK(rep.kept + rep.recomputed == out.joints.size());
     }
+}
+
+TEST_CASE("reuse: joints placed afresh for lost old joints keep the old rig's names") {
+    // An old rig with names of its own (as a template's), then one limb bent.
+    const Shape s = star();
+    Rig old_rig;
+    old_rig.mesh = to_mesh(s);
+    old_rig.skeleton = auto_skeleton(old_rig.mesh);
+    for (std::size_t j = 0; j < old_rig.skeleton.joints.size(); ++j)
+        old_rig.skeleton.joints[j].name = "named" + std::to_string(j);
+    const Skeleton& old = old_rig.skeleton;
+    Shape e = s;
+    const Vec3 dir = rot_z(4 * M_PI / 3) * Vec3::UnitX();
+    const Vec3 pivot = 0.6 * dir;
+    const Eigen::Matrix3d R = rot_z(40.0 * M_PI / 180.0);
+    for (Eigen::Index i = 0; i < e.V.rows(); ++i) {
+        const Vec3 p = e.V.row(i).transpose();
+        if ((p - pivot).dot(dir) > 0 && segment_distance(p, Vec3::Zero(), 1.3 * dir) < 0.25)
+            e.V.row(i) = (pivot + R * (p - pivot)).transpose();
+    }
+    ReuseReport rep;
+    const Skeleton out = reuse_skeleton(old_rig, e.V, e.F, auto_skeleton(to_mesh(e)), {}, &rep);
+    INFO(skeleton_to_json(old) << "\n" << skeleton_to_json(out));
+    REQUIRE(rep.recomputed > 0);
+    // The bent leg's tip is the old tip's name, at its new place.
+    int old_tip = -1;
+    for (int j = 0; j < static_cast<int>(old.joints.size()); ++j)
+        if (old.joints[j].tip && (old.joints[j].position - 1.3 * dir).norm() < 0.3) old_tip = j;
+    REQUIRE(old_tip >= 0);
+    const int now = out.find(old.joints[old_tip].name);
+    REQUIRE(now >= 0);
+    CHECK((out.joints[now].position - (pivot + R * (0.7 * dir))).norm() < 0.3);
+    // Names stay unique, and every old name that was lost went to a fresh joint when the
+    // fresh skeleton had as many joints there.
+    std::set<std::string> names;
+    for (const Joint& j : out.joints) CHECK(names.insert(j.name).second);
+    int fresh_named_old = 0;
+    for (std::size_t j = rep.kept; j < out.joints.size(); ++j)
+        fresh_named_old += out.joints[j].name.rfind("named", 0) == 0 ? 1 : 0;
+    CHECK(fresh_named_old >=
+          std::min<int>(static_cast<int>(rep.recomputed), static_cast<int>(old.joints.size() - rep.kept)));
 }
 
 TEST_CASE("cli: skeletonize writes a skeleton file, rig --skeleton auto and --reuse") {

@@ -98,10 +98,12 @@ struct ReuseReport {
 /// fresh joints are paired with nearby kept joints (closest first, one to one, tips with
 /// tips); each fresh branch hanging from a paired joint is grafted, from its first joint
 /// in changed surroundings, onto the nearest of that joint's old counterpart and the kept
-/// joints that lost children. Grafted joints keep their fresh names unless an old joint
-/// had the name (then `_2`, `_3`, ...). Kept joints left without children become tips.
-/// When the old root changed, the result is `fresh`. An unchanged mesh gives back the old
-/// skeleton exactly. Throws InputError when the old rig has no mesh or an invalid skeleton.
+/// joints that lost children. A grafted joint standing for a lost old joint (closest first,
+/// one to one, tips with tips, no farther from it than it was from its nearest kept
+/// ancestor) takes the old name; other grafted joints keep their fresh names unless an old
+/// joint had the name (then `_2`, `_3`, ...). Kept joints left without children become tips. When the old root changed,
+/// the result is `fresh`. An unchanged mesh gives back the old skeleton exactly. Throws
+/// InputError when the old rig has no mesh or an invalid skeleton.
 Skeleton reuse_skeleton(const Rig& old_rig, const Points& V, const Triangles& F, const Skeleton& fresh,
                         const ReuseOptions& options = {}, ReuseReport* report = nullptr);
 
