@@ -21,6 +21,7 @@ Command add_learn_command(CLI::App& app) {
         int rounds = LearnRunOptions{}.rounds;
         int searches = CollectOptions{}.random_searches;
         std::string margin = "best";
+        bool force = false;
         CommonFlags common;
     };
     auto opts = std::make_shared<Opts>();
@@ -44,6 +45,8 @@ Command add_learn_command(CLI::App& app) {
     sub->add_option("--margin", opts->margin, "Margin against the best good embedding, or the worst (Pinocchio's)")
         ->check(CLI::IsMember({"best", "worst"}))
         ->capture_default_str();
+    sub->add_flag("--force", opts->force,
+                  "Write the learned weights even when they cannot separate good from bad embeddings");
     sub->add_option("--up", opts->up, "Up axis of the examples: auto|x|y|z|-x|-y|-z")->capture_default_str();
     sub->add_option("--forward", opts->forward, "Facing direction of the examples: auto|x|y|z|-x|-y|-z")
         ->capture_default_str();
@@ -84,6 +87,21 @@ Command add_learn_command(CLI::App& app) {
             run = learn_from_examples(ptrs, lo, console.progress());
         }
         console.finish_bar();
+        if (learn_cannot_separate(run)) {
+            char b[96];
+            std::snprintf(b, sizeof b, "margin %.4f", run.result.margin);
+            if (opts->force) {
+                log_warning(console.progress(), opts->output +
+                                                    ": the examples cannot separate good from bad embeddings (" + b +
+                                                    "); writing the learned weights anyway (--force)");
+            } else {
+                log_warning(console.progress(),
+                            opts->output + ": the examples cannot separate good from bad embeddings (" + b +
+                                "); writing the built-in weights instead (more or other examples help; --force "
+                                "writes the learned ones)");
+                keep_default_weights(run);
+            }
+        }
         {
             ScopedTimer t(&times, "write");
             write_file_atomically(opts->output, learn_run_to_json(run));

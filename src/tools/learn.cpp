@@ -588,6 +588,32 @@ LearnRun learn_from_examples(const std::vector<const PreparedExample*>& examples
     return run;
 }
 
+bool learn_cannot_separate(const LearnRun& run) {
+    // A margin this small is the optimizer's noise, not a separation.
+    constexpr double kMarginEpsilon = 1e-4;
+    // All weight on one term: the others, which every embedding has, no longer count.
+    constexpr double kCollapsed = 0.999;
+    if (!std::isfinite(run.result.margin) || run.result.margin <= kMarginEpsilon) return true;
+    double sum = 0, top = 0;
+    for (int k = 0; k < kPenaltyTermCount; ++k) {
+        if (!std::isfinite(run.result.weights[k])) return true;
+        sum += run.result.weights[k];
+        top = std::max(top, run.result.weights[k]);
+    }
+    return !(sum > 0) || top >= kCollapsed * sum;
+}
+
+void keep_default_weights(LearnRun& run) {
+    run.weights = EmbeddingOptions{}.weights;
+    run.result.margin = run.result.default_margin;
+    run.result.example_margins = run.result.default_example_margins;
+    for (ExampleDiagnostics& d : run.diagnostics) {
+        d.margin = d.default_margin;
+        d.learned_error = d.default_error;
+    }
+    run.kept_defaults = true;
+}
+
 std::string learn_run_to_json(const LearnRun& run) {
     auto num = [](double v) { return std::isfinite(v) ? json(v) : json(nullptr); };
     json j;
@@ -599,6 +625,7 @@ std::string learn_run_to_json(const LearnRun& run) {
     j["margin_against"] = run.worst_good ? "worst good" : "best good";
     j["margin"] = num(run.result.margin);
     j["default_margin"] = num(run.result.default_margin);
+    if (run.kept_defaults) j["kept_defaults"] = true;
     j["rounds"] = run.rounds;
     j["seed"] = run.seed;
     j["evaluations"] = run.result.evaluations;

@@ -253,3 +253,35 @@ TEST_CASE("learn and --penalty-weights through the CLI") {
     CHECK(std::abs(expect - builtin) > 1e-6 * expect);
     CHECK(jp["penalty"].get<double>() > 0);
 }
+
+TEST_CASE("learn: examples that cannot separate keep the built-in weights") {
+    // Good and bad embeddings with the same penalties: no weights rank one above the other.
+    std::mt19937_64 rng(5);
+    auto u = [&] { return static_cast<double>(rng() >> 11) * 0x1.0p-53; };
+    std::vector<LearningExample> ex(2);
+    for (auto& e : ex)
+        for (int i = 0; i < 40; ++i) {
+            PenaltyVector p;
+            for (double& v : p) v = u();
+            e.good.push_back(p);
+            e.bad.push_back(p);
+        }
+    LearnRun run;
+    run.result = learn_weights(ex);
+    run.weights = scale_like_defaults(run.result.weights);
+    INFO("margin " << run.result.margin);
+    CHECK(learn_cannot_separate(run));
+    keep_default_weights(run);
+    CHECK(run.kept_defaults);
+    CHECK(run.weights == EmbeddingOptions{}.weights);
+    const auto j = nlohmann::json::parse(learn_run_to_json(run));
+    CHECK(j["kept_defaults"] == true);
+    CHECK(j["margin"] == Approx(run.result.default_margin));
+
+    // A problem that separates is left alone.
+    const PenaltyVector truth{0.04, 0.16, 0.08, 0.12, 0.06, 0.14, 0.10, 0.18, 0.12};
+    LearnRun good;
+    good.result = learn_weights(separable(truth, 2, 400, 0.01, 7));
+    good.weights = scale_like_defaults(good.result.weights);
+    CHECK_FALSE(learn_cannot_separate(good));
+}

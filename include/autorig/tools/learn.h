@@ -162,7 +162,8 @@ struct LearnRun {
     std::vector<ExampleDiagnostics> diagnostics;
     int rounds = 0; ///< rounds run
     std::uint64_t seed = 0;
-    bool worst_good = false; ///< which margin (LearnOptions::worst_good)
+    bool worst_good = false;    ///< which margin (LearnOptions::worst_good)
+    bool kept_defaults = false; ///< the examples could not separate: the file holds the built-in weights
 };
 
 /// Collect, learn, mine hard negatives, learn again (options.rounds), then measure each
@@ -172,6 +173,15 @@ LearnRun learn_from_examples(const std::vector<const PreparedExample*>& examples
                              const Progress* progress = nullptr,
                              const std::vector<LearningExample>* collected = nullptr,
                              const std::vector<CollectReport>* collected_reports = nullptr);
+
+/// True when the learned weights do not separate good from bad embeddings: the margin is
+/// at most a rounding error above zero (or not finite), or the weights collapsed onto one
+/// term. Such weights rank embeddings no better than chance; `learn` keeps the defaults.
+bool learn_cannot_separate(const LearnRun& run);
+
+/// Puts the built-in weights (and their margins) in place of the learned ones and sets
+/// kept_defaults.
+void keep_default_weights(LearnRun& run);
 
 /// The penalty-weights file of a run: "weights" (by term name), "margin", "examples" (diagnostics).
 std::string learn_run_to_json(const LearnRun& run);
