@@ -4,6 +4,7 @@
 #include "autorig/core/file_util.h"
 #include "autorig/core/skeleton.h"
 #include "autorig/embed/embedding.h"
+#include "autorig/embed/joint_names.h"
 #include "autorig/embed/limb_roots.h"
 #include "autorig/embed/penalty_weights.h"
 #include "autorig/embed/refinement.h"
@@ -19,10 +20,14 @@
 #include "autorig/skin/heat_weights.h"
 #include "autorig/skin/retarget.h"
 
+#include <nlohmann/json.hpp>
+
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <optional>
+#include <sstream>
 
 namespace fs = std::filesystem;
 
@@ -46,6 +51,72 @@ void check_pins(const Skeleton& templ, const std::vector<Pin>& pins) {
         throw InputError("--pin " + p.joint + ": no such joint in skeleton '" + templ.name + "' (joints: " + names +
                          ")");
     }
+}
+
+// Pins far outside the mesh cannot be honoured: the embedding would quietly place the joint
+// elsewhere. The margin lets a pin sit on a surface point the repairs or a rounding moved,
+// or a joint just beyond a thin tip, without admitting points off the character.
+constexpr double kPinBoxMargin = 0.1; // fraction of the box diagonal
+
+void check_pins_inside(const Points& V, const std::vector<Pin>& pins, const std::string& source) {
+    if (pins.empty() || V.rows() == 0) return;
+    const Vec3 lo = V.colwise().minCoeff().transpose(), hi = V.colwise().maxCoeff().transpose();
+    const double margin = kPinBoxMargin * (hi - lo).norm();
+    for (const Pin& p : pins) {
+        if (((p.position - lo).array() >= -margin).all() && ((hi - p.position).array() >= -margin).all()) continue;
+        char b[400];
+        std::snprintf(b, sizeof b, "pin %s=%g,%g,%g is outside the mesh (box x %g..%g, y %g..%g, z %g..%g)",
+                      p.joint.c_str(), p.position.x(), p.position.y(), p.position.z(), lo.x(), hi.x(), lo.y(), hi.y(),
+                      lo.z(), hi.z());
+        throw InputError((source.empty() ? "" : source + ": ") + b);
+    }
+}
+
+// `--joint-map FILE`: {"motion joint": "rig joint", ...}, as RetargetOptions::joint_map has
+// it the other way round. Both sides are checked here so that the message names the file.
+std::map<std::string, std::string> read_joint_map(const std::string& path, const MotionClip& motion) {
+    std::ifstream in(path, std::ios::binary);
+    if (!in) throw InputError(path + ": cannot read the joint map");
+    std::stringstream ss;
+    ss << in.rdbuf();
+    nlohmann::json j;
+    try {
+        j = nlohmann::json::parse(ss.str());
+    } catch (const std::exception& e) {
+        throw InputError(json_error_message(path, e.what()));
+    }
+    if (!j.is_object())
+        throw InputError(path + ": a joint map is a JSON object {\"motion joint\": \"rig joint\", ...}");
+    std::map<std::string, std::string> rig_to_motion;
+    for (auto it = j.begin(); it != j.end(); ++it) {
+        if (!it.value().is_string() || it.value().get<std::string>().empty())
+            throw InputError(path + ": \"" + it.key() + "\" must map to a rig joint's name");
+        if (motion.find(it.key()) < 0)
+            throw InputError(path + ": no joint '" + it.key() + "' in the motion " + motion.source);
+        const std::string rig = it.value().get<std::string>();
+        if (rig_to_motion.count(rig)) throw InputError(path + ": rig joint '" + rig + "' is given two motion joints");
+        rig_to_motion[rig] = it.key();
+    }
+    return rig_to_motion;
+}
+
+void check_joint_map_targets(const std::map<std::string, std::string>& rig_to_motion, const Skeleton& skeleton,
+                             const std::string& path) {
+    for (const auto& [rig, motion_joint] : rig_to_motion) {
+        if (skeleton.find(rig) >= 0) continue;
+        std::string names;
+        for (const Joint& j : skeleton.joints) names += (names.empty() ? "" : ", ") + j.name;
+        throw InputError(path + ": '" + rig + "' is not a joint of the rig (joints: " + names + ")");
+    }
+}
+
+// `--names`: only the human template has counterparts in those conventions.
+void check_names_option(const RigOptions& options) {
+    if (options.names.empty()) return;
+    (void)convention_name(options.names, "");
+    const auto& t = template_names();
+    if (options.skeleton != "human" && std::find(t.begin(), t.end(), options.skeleton) != t.end())
+        throw InputError("--names " + options.names + " needs the human template, not --skeleton " + options.skeleton);
 }
 
 } // namespace
@@ -78,6 +149,7 @@ EmbedResult embed_repaired(const RepairedMesh& rm, const Frame& frame, const Ske
                            const std::vector<Pin>& pins, int threads, const Progress* progress, StageTimes* times,
                            const std::string& source, const PenaltyWeights* weights) {
     check_pins(templ, pins);
+    check_pins_inside(rm.V, pins, source);
     const Points U = frame.to_unit(rm.V);
     DiscretizeOptions dopt;
     dopt.threads = threads;
@@ -208,10 +280,17 @@ Rig rig_mesh(const Mesh& mesh, const RigOptions& options, const Progress* caller
         check_pins(templ, options.pins);
     }
     const std::optional<PenaltyWeights> weights = read_penalty_weights(options);
+    check_names_option(options);
     MotionClip motion;
+    RetargetOptions retarget_options;
     if (!options.motion.empty()) {
         ScopedTimer t(&st.times, "motion");
         motion = load_motion(options.motion);
+    }
+    if (!options.joint_map.empty()) {
+        if (options.motion.empty()) throw InputError("--joint-map " + options.joint_map + " needs --motion");
+        retarget_options.joint_map = read_joint_map(options.joint_map, motion);
+        if (!templ.joints.empty()) check_joint_map_targets(retarget_options.joint_map, templ, options.joint_map);
     }
     PreparedMesh prep = prepare_mesh(mesh, options.prepare, options.threads, progress, &st.times);
     const RepairedMesh& rm = prep.repaired;
@@ -262,8 +341,36 @@ Rig rig_mesh(const Mesh& mesh, const RigOptions& options, const Progress* caller
     rig.mesh = std::move(prep.mesh);
     if (!motion.joints.empty()) {
         ScopedTimer t(&st.times, "motion");
-        rig.clips.push_back(retarget_to_rig(motion, rig));
+        check_joint_map_targets(retarget_options.joint_map, rig.skeleton, options.joint_map);
+        RetargetReport rr;
+        rig.clips.push_back(retarget_to_rig(motion, rig, retarget_options, &rr));
         st.frames = rig.clips.back().times.size();
+        if (!rr.by_structure.empty()) {
+            std::string roles;
+            for (const auto& r : rr.by_structure) roles += (roles.empty() ? "" : ", ") + r;
+            log_info(progress, options.motion + ": joints found by the skeleton's structure, not by name: " + roles);
+        }
+        if (!rr.unmapped.empty()) {
+            std::string names;
+            for (const auto& n : rr.unmapped) names += (names.empty() ? "" : ", ") + n;
+            log_warning(progress, options.motion + ": no motion joint drives " + names +
+                                      " (they follow their parents; --joint-map FILE names them)");
+        }
+    }
+    if (!options.names.empty()) {
+        // After retargeting, which finds roles by the template's names.
+        std::vector<std::string> kept = rename_joints(rig.skeleton, options.names);
+        std::string tips, others;
+        for (const auto& n : kept) {
+            const int j = rig.skeleton.find(n);
+            std::string& list = j >= 0 && rig.skeleton.joints[std::size_t(j)].tip ? tips : others;
+            list += (list.empty() ? "" : ", ") + n;
+        }
+        if (!others.empty())
+            log_warning(progress, "--names " + options.names + ": no counterpart, names kept: " + others);
+        if (!tips.empty())
+            log_info(progress,
+                     "--names " + options.names + ": chain tips without a counterpart keep their names: " + tips);
     }
     return rig;
 }

@@ -175,6 +175,7 @@ std::string stamp_text(const BatchItem& item) {
     for (const auto& [name, path] : {std::pair<const char*, const std::string&>{"joints", o.joints},
                                      {"reuse", o.reuse},
                                      {"motion", o.motion},
+                                     {"joint_map", o.joint_map},
                                      {"penalty_weights", o.penalty_weights}})
         if (!path.empty() && !(path == "input" && std::string(name) == "joints")) files[name] = content_hash(path);
     j["files"] = files;

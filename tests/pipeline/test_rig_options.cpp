@@ -18,6 +18,8 @@ TEST_CASE("every rig option set away from its default survives JSON and back") {
     o.reuse = "old.glb";
     o.pins = {{"head", Vec3(0.1, 1.7, -0.25)}, {"leftHand", Vec3(0.6, 1.0 / 3.0, 1e-9)}}; // JSON keeps them by name
     o.motion = "walk.bvh";
+    o.joint_map = "map.json";
+    o.names = "mixamo";
     o.prepare.up = Axis::NegZ;
     o.prepare.forward = Axis::PosX;
     o.prepare.allow_external_uris = true;
@@ -47,6 +49,8 @@ TEST_CASE("every rig option set away from its default survives JSON and back") {
         CHECK(back.pins[k].position == o.pins[k].position);
     }
     CHECK(back.motion == o.motion);
+    CHECK(back.joint_map == o.joint_map);
+    CHECK(back.names == o.names);
     CHECK(back.prepare.up == o.prepare.up);
     CHECK(back.prepare.forward == o.prepare.forward);
     CHECK(back.prepare.allow_external_uris == o.prepare.allow_external_uris);

@@ -31,6 +31,8 @@ struct RigOptions {
     std::string reuse;  ///< old rig (.glb/.gltf) to keep unchanged joints from; implies "auto"
     std::vector<Pin> pins;
     std::string motion;     ///< BVH or Pinocchio motion file, empty for none
+    std::string joint_map;  ///< JSON {"motion joint": "rig joint"} overriding the automatic correspondence
+    std::string names;      ///< joint names written: empty (the template's), "mixamo", "unity" or "vrm"
     PrepareOptions prepare; ///< up, forward (empty: detected), allow_external_uris
     int max_influences = 4; ///< joints per vertex (validate_rig_options: 1..8)
     OutputFormat format = OutputFormat::Gltf;
@@ -75,6 +77,13 @@ void for_each_rig_option(Options& o, Visit&& visit) {
     visit(I{"pins", "--pin", "JOINT=x,y,z: fix a joint (input units and frame); repeatable"}, o.pins);
     visit(I{"motion", "--motion", "BVH or Pinocchio motion file to retarget and write as an animation", I::kPath},
           o.motion);
+    visit(I{"joint_map", "--joint-map",
+            "JSON object {\"motion joint\": \"rig joint\", ...} for --motion, where names and structure fail",
+            I::kPath | I::kOmitEmpty},
+          o.joint_map);
+    visit(I{"names", "--names", "Write the joints with another convention's names: mixamo|unity|vrm (human rigs)",
+            I::kOmitEmpty},
+          o.names);
     visit(I{"up", "--up", "Up axis of the input: auto|x|y|z|-x|-y|-z"}, o.prepare.up);
     visit(I{"forward", "--forward", "Facing direction of the input: auto|x|y|z|-x|-y|-z"}, o.prepare.forward);
     visit(I{"max_influences", "--max-influences", "Joints per vertex, 1..8", 0, 1, 8}, o.max_influences);
