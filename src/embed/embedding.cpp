@@ -588,8 +588,8 @@ std::vector<int> EmbeddingProblem::search(std::size_t* expansions_out, bool* exh
     }
     if (exhaustive) {
         throw RigError("skeleton '" + m.skeleton.name +
-                       "' does not fit the character: every embedding was pruned (wrong template, or "
-                       "the character's parts are not where the template expects them)");
+                       "' does not fit the character: no placement of its limbs fits inside the shape (a template "
+                       "of another kind, or parts not where the template expects them; pick another with -s)");
     }
     // Budget exhausted: nothing, or the best partial embedding completed greedily.
     if (exhaustive_out) *exhaustive_out = false;
@@ -655,15 +655,22 @@ Embedding embed_skeleton(const Discretization& disc, const Skeleton& skeleton, c
         e.expansions += n;
         if (e.spheres.empty()) continue;
         e.bound_weight = reached ? w : 0.0;
-        const std::string budget =
-            "embedding search stopped after " + std::to_string(options.max_expansions) + " expansions";
+        // What happened and what to do first; the search's own terms last, for a bug report.
+        const std::string budget = "search stopped after " + std::to_string(options.max_expansions) + " expansions";
         if (!reached)
-            log_warning(progress, budget + ", and so did the searches with its lower bound weighted by 2 and 4; "
-                                           "completing the best partial embedding greedily");
+            log_warning(progress, "the search for where the skeleton fits gave up, and the rig was finished from its "
+                                  "best partial fit: check the limbs, and pin a hand or foot with --pin JOINT=x,y,z "
+                                  "to narrow the search (" +
+                                      budget +
+                                      ", and so did those with the lower bound weighted by 2 and 4; the "
+                                      "best partial embedding was completed greedily)");
         else if (w > 1.0)
-            log_warning(progress, budget + "; with its lower bound weighted by " + std::to_string(int(w)) +
+            log_warning(progress, "the search for where the skeleton fits gave up before the best fit, and the rig "
+                                  "uses a close one: check the limbs; pinning a hand or foot with --pin narrows the "
+                                  "search (" +
+                                      budget + "; with the lower bound weighted by " + std::to_string(int(w)) +
                                       " it found an embedding within " + std::to_string(int(w)) +
-                                      " times the optimal penalty");
+                                      " times the optimal penalty)");
         break;
     }
     e.reduced = problem.reduced();

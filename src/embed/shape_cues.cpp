@@ -286,15 +286,17 @@ std::optional<Points> pinned_search(const Discretization& disc, const ShapeCues&
                 if (std::none_of(again.pins.begin(), again.pins.end(),
                                  [&](const JointPin& q) { return q.joint == p.joint; }))
                     left += (left.empty() ? "" : ", ") + p.joint;
-            log_info(progress, "embedding: the search with every joint placed from the shape found no embedding within "
-                               "its budget; " +
-                                   left + " were left to the template");
+            log_info(progress, "joints placed by the template rather than from the shape: " + left +
+                                   " (the search with every joint the shape shows pinned found no embedding within "
+                                   "its budget)");
         }
         ScopedTimer t(times, "refinement");
         return refine_embedding(disc, wide, *embedding, ropt, progress);
     }
-    log_warning(progress, "embedding: the second search, with the limb roots placed from the shape, found no embedding "
-                          "within its budget; the first pass is kept");
+    log_warning(progress, "the shoulders and hips seen in the shape could not be used, so the limbs are where the "
+                          "template alone put them: check the arms and legs, and pin a hand or foot with --pin if one "
+                          "is wrong (the second search, with the limb roots pinned, found no embedding within its "
+                          "budget)");
     *embedding = first;
     return std::nullopt;
 }

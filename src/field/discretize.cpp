@@ -139,9 +139,11 @@ Discretization discretize(const Points& V, const Triangles& F, const DiscretizeO
     if (r.components > 1) {
         std::size_t small = 0;
         for (auto s : r.small_piece_spheres) small += s;
-        log_warning(progress, name + ": " + std::to_string(r.components - 1) + " small piece(s) (" +
+        log_warning(progress, name + ": " + std::to_string(r.components - 1) +
+                                  " small piece(s) do not touch the body, and the skeleton is placed in the body "
+                                  "alone: if a piece is a limb or the head, join it to the body (" +
                                   std::to_string(small) + " of " + std::to_string(r.spheres) +
-                                  " spheres) are not connected to the main body; the skeleton uses the main body");
+                                  " medial spheres are in the pieces)");
     }
     return d;
 }

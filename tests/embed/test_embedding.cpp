@@ -796,6 +796,8 @@ TEST_CASE("a search that runs out of budget: weighted searches within their boun
             for (int s : e.spheres) CHECK(s >= 0);
             REQUIRE(warnings.size() == 1);
             CHECK(warnings[0].find("stopped after " + std::to_string(budget) + " expansions") != std::string::npos);
+            // What to do comes first, in the user's words; the search's own terms last.
+            CHECK(warnings[0].find("--pin") < warnings[0].find("expansions"));
             if (e.bound_weight > 1.0) {
                 ++weighted;
                 CHECK(e.penalty <= e.bound_weight * opt.penalty + 1e-12);
