@@ -2,11 +2,21 @@
 
 #include "autorig/core/errors.h"
 
+#include <atomic>
+#include <csignal>
 #include <cstdio>
 #include <iostream>
 #include <unistd.h>
 
 namespace autorig::cli {
+
+namespace {
+
+std::atomic<bool> g_interrupted{false};
+
+extern "C" void on_interrupt(int) { g_interrupted.store(true); }
+
+} // namespace
 
 void add_common_flags(CLI::App* app, CommonFlags& flags) {
     app->add_flag("--json", flags.json, "Print one JSON object on stdout");
@@ -39,6 +49,16 @@ Console::Console(const CommonFlags& flags) : flags_(flags), tty_(::isatty(STDERR
 }
 
 Console::~Console() { finish_bar(); }
+
+void Console::cancel_on_interrupt() {
+    struct sigaction sa {};
+    sa.sa_handler = on_interrupt;
+    sa.sa_flags = SA_RESETHAND; // the second Ctrl-C is the default: the program ends
+    sigemptyset(&sa.sa_mask);
+    sigaction(SIGINT, &sa, nullptr);
+    sigaction(SIGTERM, &sa, nullptr);
+    progress_.cancel = &g_interrupted;
+}
 
 void Console::finish_bar() {
     if (bar_open_) {

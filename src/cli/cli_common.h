@@ -78,6 +78,9 @@ public:
     void info(const std::string& line) const; ///< a plain line to stderr unless quiet/json
     void finish_bar();
     int threads() const { return flags_.threads; } ///< -j
+    /// SIGINT and SIGTERM cancel the work at its next check (exit 130, nothing half-written);
+    /// a second one ends the program at once. For subcommands whose stages poll Progress::cancel.
+    void cancel_on_interrupt();
 
 private:
     CommonFlags flags_;

@@ -36,6 +36,7 @@ Command add_embed_command(CLI::App& app) {
     cmd.app = sub;
     cmd.run = [opts]() -> int {
         Console console(opts->common);
+        console.cancel_on_interrupt();
         RigOptions o = rig_options_from_flags(opts->rig);
         o.threads = opts->common.threads;
         const EmbedStats st = embed_file(opts->mesh, opts->output, o, console.progress());

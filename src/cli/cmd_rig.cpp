@@ -32,6 +32,7 @@ Command add_rig_command(CLI::App& app) {
     cmd.app = sub;
     cmd.run = [opts]() -> int {
         Console console(opts->common);
+        console.cancel_on_interrupt();
         RigOptions o = rig_options_from_flags(opts->rig);
         o.threads = opts->common.threads;
         check_output_not_input(opts->mesh, opts->output);

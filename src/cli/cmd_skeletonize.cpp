@@ -40,6 +40,7 @@ Command add_skeletonize_command(CLI::App& app) {
     cmd.app = sub;
     cmd.run = [opts]() -> int {
         Console console(opts->common);
+        console.cancel_on_interrupt();
         const PrepareOptions prepare = rig_options_from_flags(opts->rig).prepare;
         if (opts->sk.max_joints == 1) throw InputError("--max-joints must be 0 (no limit) or at least 2");
         const SkeletonizeStats st =

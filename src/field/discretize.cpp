@@ -68,7 +68,9 @@ Discretization discretize(const Points& V, const Triangles& F, const DiscretizeO
         const WindingNumber coarse(V, F, 1.25);
         const double eps = 1e-4;
         std::vector<char> keep(F.rows(), 1);
+        // Seconds on a large mesh of many pieces: polls the cancel flag as it goes.
         parallel_for(static_cast<std::size_t>(F.rows()), options.threads, [&](std::size_t f) {
+            if ((f & 1023) == 0) check_cancel(progress);
             if (!overlapping[piece[f]]) return;
             const Vec3 a = V.row(F(f, 0)), b = V.row(F(f, 1)), c = V.row(F(f, 2));
             const Vec3 n = (b - a).cross(c - a);

@@ -222,7 +222,10 @@ DistanceField build_distance_field(const TriangleBVH& bvh, const WindingNumber& 
         }
         // Cells of at most 4 finest steps: short segments are cheap and safe sign carriers.
         const bool short_segments = (n >> depth) <= 4;
+        // The deepest levels take a good part of a second on a large mesh: poll the cancel
+        // flag within them, not only between levels.
         parallel_for(asker.size(), options.threads, [&](std::size_t t) {
+            if ((t & 4095) == 0) check_cancel(progress);
             const int id = first_new + static_cast<int>(t);
             b.value[id] = b.evaluate(id, frontier_corners[asker[t]].data(), 8, short_segments);
         });
@@ -247,7 +250,10 @@ DistanceField build_distance_field(const TriangleBVH& bvh, const WindingNumber& 
                         if (added) asker.push_back(static_cast<int>(c));
                     }
         }
+        // The deepest levels take a good part of a second on a large mesh: poll the cancel
+        // flag within them, not only between levels.
         parallel_for(asker.size(), options.threads, [&](std::size_t t) {
+            if ((t & 4095) == 0) check_cancel(progress);
             const int id = first_new + static_cast<int>(t);
             b.value[id] = b.evaluate(id, frontier_corners[asker[t]].data(), 8, short_segments);
         });

@@ -22,6 +22,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
+#include <memory>
 #include <optional>
 
 namespace fs = std::filesystem;
@@ -48,6 +49,27 @@ void check_pins(const Skeleton& templ, const std::vector<Pin>& pins) {
     }
 }
 
+// The progress of one pass of embed_and_refine: its "embedding" fractions mapped into
+// [lo, hi] and never going back (each pinned search starts from 0 again), its "refinement"
+// shown or not, so that the two passes show one bar per stage.
+Progress embedding_pass(const Progress* progress, double lo, double hi, bool refinement,
+                        const std::shared_ptr<double>& shown) {
+    Progress p;
+    if (!progress) return p;
+    p.on_log = progress->on_log;
+    p.cancel = progress->cancel;
+    if (progress->on_progress)
+        p.on_progress = [=, report = progress->on_progress](const std::string& stage, double f) {
+            if (stage == "embedding") {
+                *shown = std::max(*shown, lo + f * (hi - lo));
+                report(stage, *shown);
+            } else if (stage != "refinement" || refinement) {
+                report(stage, f);
+            }
+        };
+    return p;
+}
+
 } // namespace
 
 void check_penalty_weights(const RigOptions& options) { (void)read_penalty_weights(options); }
@@ -56,21 +78,35 @@ Points embed_and_refine(const Points& U, const Triangles& F, const Discretizatio
                         const Eigen::AlignedBox3d& bounds, const EmbeddingOptions& eopt, const RefinementOptions& ropt,
                         Embedding* embedding, const Progress* progress, StageTimes* times,
                         const ShapeProportions* shape) {
+    // The first pass fills the first half of the embedding bar, its refinement unshown; the
+    // second (pinned) pass the rest, and the refinement bar is the kept pass's.
+    const auto shown = std::make_shared<double>(0.0);
+    const Progress first = embedding_pass(progress, 0.0, 0.5, false, shown);
+    auto finish_bars = [&] {
+        report_progress(progress, "embedding", 1.0);
+        report_progress(progress, "refinement", 1.0);
+    };
     {
         ScopedTimer t(times, "embedding");
-        *embedding = embed_skeleton(disc, templ, bounds, eopt, progress);
+        *embedding = embed_skeleton(disc, templ, bounds, eopt, &first);
     }
     check_cancel(progress);
     Points joints;
     {
         ScopedTimer t(times, "refinement");
-        joints = refine_embedding(disc, templ, *embedding, ropt, progress);
+        joints = refine_embedding(disc, templ, *embedding, ropt, &first);
     }
+    check_cancel(progress);
     // The second pass: what the shape shows of those joints pinned (shape_cues.h).
     const ShapeCues cues = find_shape_cues(U, F, disc.field, templ, joints, *embedding, bounds, eopt, shape, times);
-    if (!cues.found) return joints;
-    if (std::optional<Points> again = pinned_search(disc, cues, bounds, eopt, ropt, embedding, progress, times))
+    if (!cues.found) {
+        finish_bars();
+        return joints;
+    }
+    const Progress second = embedding_pass(progress, 0.5, 1.0, true, shown);
+    if (std::optional<Points> again = pinned_search(disc, cues, bounds, eopt, ropt, embedding, &second, times))
         return *again;
+    finish_bars();
     return joints;
 }
 
@@ -281,6 +317,7 @@ RigStats rig_file(const std::string& input, const std::string& output, const Rig
         check_output_writable(output);
     }
     const Mesh mesh = load_input_mesh(input, options.prepare, &st.times);
+    check_cancel(progress);
     Rig rig = rig_mesh(mesh, options, progress, &st);
     check_cancel(progress);
     {

@@ -32,6 +32,7 @@ PreparedMesh prepare_mesh(Mesh mesh, const PrepareOptions& options, int threads,
         ScopedTimer t(times, "repair");
         p.repaired = repair(p.mesh, {}, &progress);
     }
+    check_cancel(caller);
     if (p.repaired.F.rows() == 0) throw InputError(p.mesh.source + ": no usable faces after repair (all degenerate)");
     {
         ScopedTimer t(times, "orientation");

@@ -9,6 +9,7 @@ namespace autorig {
 
 OrientationReport resolve_orientation(const Points& V, const Triangles& F, std::optional<Axis> up,
                                       std::optional<Axis> forward, const Progress* progress, int threads) {
+    check_cancel(progress); // orient_mesh may run several detections, a tenth of a second each
     OrientationReport rep;
     if (up && forward) {
         rep.up = *up;
