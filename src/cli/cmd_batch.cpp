@@ -29,6 +29,14 @@ std::string ends_lower(const std::string& s) {
     return e;
 }
 
+// "ok", "ok, 2 warnings", "review, 1 warning": a file's word in its text line.
+std::string status_word(const BatchResult& r) {
+    std::string what = r.status == BatchStatus::Ok && needs_review(r) ? "review" : to_string(r.status);
+    const std::size_t n = r.stats.warnings.size();
+    if (n) what += ", " + std::to_string(n) + " warning" + (n == 1 ? "" : "s");
+    return what;
+}
+
 std::string format_eta(double s) {
     if (!(s >= 0) || s > 1e7) return "--:--";
     const int t = static_cast<int>(s + 0.5);
@@ -157,10 +165,13 @@ Command add_batch_command(CLI::App& app) {
                              failed, skipped, format_eta(eta).c_str());
                 if (done == total) std::fputc('\n', stderr);
             } else if (r.status != BatchStatus::Failed && r.error.empty()) {
-                const char* what = r.status == BatchStatus::Ok && needs_review(r) ? "review" : to_string(r.status);
-                std::fprintf(stderr, "[%zu/%zu] %s %s (%.2f s)\n", done, total, what, r.item.input.c_str(), r.seconds);
+                std::fprintf(stderr, "[%zu/%zu] %s %s (%.2f s)\n", done, total, status_word(r).c_str(),
+                             r.item.input.c_str(), r.seconds);
                 if (r.status == BatchStatus::Ok && needs_review(r))
                     std::fprintf(stderr, "  %s\n", r.stats.review.reasons.front().message.c_str());
+                // A skipped file's warnings are its last run's, already shown then.
+                if (r.status == BatchStatus::Ok)
+                    for (const std::string& w : r.stats.warnings) std::fprintf(stderr, "  warning: %s\n", w.c_str());
             }
             std::fflush(stderr);
         };

@@ -138,8 +138,30 @@ void walk(const fs::path& root, std::vector<Found>& out, const std::function<boo
 
 json options_json(const RigOptions& o) { return json::parse(rig_options_to_json(o)); }
 
+json result_json(const BatchResult& r);
+BatchResult result_from_json(const json& f, const std::string& source);
+
 std::string stamp_path(const BatchItem& item, const std::string& output_dir) {
     return generic(fs::path(output_dir) / ".autorig" / "stamps" / (item.relative + ".json"));
+}
+
+// The file's last result (result_json), kept beside its stamp so that a rerun that skips
+// it reports what the rig was rather than an empty row.
+std::string last_result_path(const BatchItem& item, const std::string& output_dir) {
+    return generic(fs::path(output_dir) / ".autorig" / "results" / (item.relative + ".json"));
+}
+
+// The stats of the last result of a file skipped as up to date; empty when there is none
+// (a stamp written before results were kept) or it cannot be read.
+RigStats last_stats(const BatchItem& item, const std::string& output_dir) {
+    try {
+        const std::string path = last_result_path(item, output_dir);
+        std::error_code ec;
+        if (!fs::exists(path, ec)) return {};
+        return result_from_json(json::parse(read_file(path, 16u << 20)), path).stats;
+    } catch (const std::exception&) {
+        return {};
+    }
 }
 
 std::string output_dir_of(const BatchItem& item) {
@@ -342,6 +364,7 @@ std::vector<BatchResult> run_batch(const std::vector<BatchItem>& items, const Ba
             r.error = items[i].error;
         } else if (!options.force && batch_up_to_date(items[i])) {
             r.status = BatchStatus::Skipped;
+            r.stats = last_stats(items[i], options.output_dir);
         } else {
             Progress progress;
             progress.cancel = cancel;
@@ -363,10 +386,14 @@ std::vector<BatchResult> run_batch(const std::vector<BatchItem>& items, const Ba
                     r.exit_code = 3;
                     r.error = items[i].input + ": review needed (--strict): " + r.stats.review.reasons.front().message;
                 } else {
+                    r.status = BatchStatus::Ok;
+                    const std::string last = last_result_path(items[i], options.output_dir);
+                    fs::create_directories(fs::path(last).parent_path(), ec);
+                    r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+                    write_file_atomically(last, result_json(r).dump(2) + "\n");
                     const std::string stamp = stamp_path(items[i], options.output_dir);
                     fs::create_directories(fs::path(stamp).parent_path(), ec);
                     write_file_atomically(stamp, stamp_text(items[i]));
-                    r.status = BatchStatus::Ok;
                 }
             } catch (const Cancelled&) {
                 r.status = BatchStatus::Cancelled;
@@ -430,6 +457,65 @@ json result_json(const BatchResult& r) {
         j["review"] = nullptr; // not rigged in this run (skipped, failed before the rig)
     }
     return j;
+}
+
+BatchResult result_from_json(const json& f, const std::string& source) {
+    auto text = [](const json& f, const char* key) {
+        const auto it = f.find(key);
+        return it != f.end() && it->is_string() ? it->get<std::string>() : std::string();
+    };
+    auto count = [](const json& f, const char* key) -> std::size_t {
+        const auto it = f.find("counts");
+        if (it == f.end() || !it->is_object() || !it->contains(key) || !(*it)[key].is_number_unsigned()) return 0;
+        return (*it)[key].get<std::size_t>();
+    };
+    if (!f.is_object() || !f.contains("input") || !f["input"].is_string())
+        throw InputError(source + ": a file entry lacks its input");
+    BatchResult r;
+    r.item.input = f["input"].get<std::string>();
+    r.item.output = text(f, "output");
+    r.item.options_source = text(f, "options_source");
+    r.item.options.skeleton = text(f, "skeleton");
+    const std::string status = text(f, "status");
+    bool known = false;
+    for (BatchStatus s : {BatchStatus::Ok, BatchStatus::Failed, BatchStatus::Skipped, BatchStatus::Cancelled})
+        if (status == to_string(s)) {
+            r.status = s;
+            known = true;
+        }
+    if (!known) throw InputError(source + ": " + r.item.input + ": unknown status '" + status + "'");
+    if (f.contains("exit_code") && f["exit_code"].is_number_integer()) r.exit_code = f["exit_code"].get<int>();
+    r.error = text(f, "error");
+    if (f.contains("seconds") && f["seconds"].is_number()) r.seconds = f["seconds"].get<double>();
+    r.stats.templ.name = text(f, "template");
+    r.stats.vertices = count(f, "vertices");
+    r.stats.triangles = count(f, "triangles");
+    r.stats.components = count(f, "components");
+    r.stats.joints = count(f, "joints");
+    r.stats.spheres = count(f, "spheres");
+    r.stats.frames = count(f, "frames");
+    if (f.contains("times") && f["times"].is_object())
+        for (const auto& [name, s] : f["times"].items())
+            if (s.is_number()) r.stats.times.entries.emplace_back(name, s.get<double>());
+    if (f.contains("warnings") && f["warnings"].is_array())
+        for (const json& w : f["warnings"])
+            if (w.is_string()) r.stats.warnings.push_back(w.get<std::string>());
+    const auto rv = f.find("review");
+    if (rv != f.end() && rv->is_object()) {
+        Review& review = r.stats.review;
+        if (rv->contains("needed") && (*rv)["needed"].is_boolean()) review.needed = (*rv)["needed"].get<bool>();
+        if (rv->contains("score") && (*rv)["score"].is_number()) review.score = (*rv)["score"].get<double>();
+        if (rv->contains("reasons") && (*rv)["reasons"].is_array())
+            for (const json& k : (*rv)["reasons"]) {
+                ReviewReason reason;
+                reason.code = text(k, "code");
+                reason.message = text(k, "message");
+                if (k.contains("severity") && k["severity"].is_number()) reason.severity = k["severity"].get<double>();
+                if (!reason.message.empty()) review.reasons.push_back(std::move(reason));
+            }
+        if (review.needed && review.reasons.empty()) review.needed = false; // nothing to say why
+    }
+    return r;
 }
 
 json summary_json(const json& files, double wall) {
@@ -547,50 +633,8 @@ std::vector<BatchResult> batch_results_from_report(const std::string& json_text,
     }
     if (!j.is_object() || !j.contains("files") || !j["files"].is_array())
         throw InputError(source + ": not a batch report (no \"files\" array)");
-    auto text = [](const json& f, const char* key) {
-        const auto it = f.find(key);
-        return it != f.end() && it->is_string() ? it->get<std::string>() : std::string();
-    };
-    auto count = [](const json& f, const char* key) -> std::size_t {
-        const auto it = f.find("counts");
-        if (it == f.end() || !it->is_object() || !it->contains(key) || !(*it)[key].is_number_unsigned()) return 0;
-        return (*it)[key].get<std::size_t>();
-    };
     std::vector<BatchResult> results;
-    for (const json& f : j["files"]) {
-        if (!f.is_object() || !f.contains("input") || !f["input"].is_string())
-            throw InputError(source + ": a file entry lacks its input");
-        BatchResult r;
-        r.item.input = f["input"].get<std::string>();
-        r.item.output = text(f, "output");
-        r.item.options_source = text(f, "options_source");
-        r.item.options.skeleton = text(f, "skeleton");
-        const std::string status = text(f, "status");
-        bool known = false;
-        for (BatchStatus s : {BatchStatus::Ok, BatchStatus::Failed, BatchStatus::Skipped, BatchStatus::Cancelled})
-            if (status == to_string(s)) {
-                r.status = s;
-                known = true;
-            }
-        if (!known) throw InputError(source + ": " + r.item.input + ": unknown status '" + status + "'");
-        if (f.contains("exit_code") && f["exit_code"].is_number_integer()) r.exit_code = f["exit_code"].get<int>();
-        r.error = text(f, "error");
-        if (f.contains("seconds") && f["seconds"].is_number()) r.seconds = f["seconds"].get<double>();
-        r.stats.templ.name = text(f, "template");
-        r.stats.vertices = count(f, "vertices");
-        r.stats.triangles = count(f, "triangles");
-        r.stats.components = count(f, "components");
-        r.stats.joints = count(f, "joints");
-        r.stats.spheres = count(f, "spheres");
-        r.stats.frames = count(f, "frames");
-        if (f.contains("times") && f["times"].is_object())
-            for (const auto& [name, s] : f["times"].items())
-                if (s.is_number()) r.stats.times.entries.emplace_back(name, s.get<double>());
-        if (f.contains("warnings") && f["warnings"].is_array())
-            for (const json& w : f["warnings"])
-                if (w.is_string()) r.stats.warnings.push_back(w.get<std::string>());
-        results.push_back(std::move(r));
-    }
+    for (const json& f : j["files"]) results.push_back(result_from_json(f, source));
     if (wall_seconds) {
         *wall_seconds = 0;
         if (j.contains("summary") && j["summary"].is_object() && j["summary"].contains("wall_seconds") &&

@@ -378,3 +378,92 @@ TEST_CASE("batch: rigs that need review are said so in the lines, reports and su
     CHECK(j["summary"]["skipped"] == 1); // the figure, done
     CHECK(j["summary"]["failed"] == 1);  // the fox, rigged and flagged again
 }
+
+namespace {
+
+// The example humanoid with a small cube beside its head that touches nothing: a file
+// rigged with a warning (the piece is left out of the skeleton's placement).
+void write_humanoid(const fs::path& obj, bool loose_piece) {
+    REQUIRE(run_cli("example -o " + quote(obj.string()) + " -q").exit_code == 0);
+    if (!loose_piece) return;
+    std::size_t vertices = 0;
+    {
+        std::ifstream in(obj);
+        std::string line;
+        while (std::getline(in, line)) vertices += line.rfind("v ", 0) == 0;
+    }
+    std::ofstream o(obj, std::ios::app);
+    const double x0 = 0.45, y0 = 1.55, z0 = 0.0, s = 0.04;
+    for (int k = 0; k < 8; ++k)
+        o << "v " << x0 + s * (k & 1) << ' ' << y0 + s * ((k >> 1) & 1) << ' ' << z0 + s * ((k >> 2) & 1) << '\n';
+    const int quads[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4}, {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
+    for (const auto& q : quads) {
+        const auto v = [&](int i) { return vertices + 1 + static_cast<std::size_t>(q[i]); };
+        o << "f " << v(0) << ' ' << v(1) << ' ' << v(2) << "\nf " << v(0) << ' ' << v(2) << ' ' << v(3) << '\n';
+    }
+}
+
+} // namespace
+
+TEST_CASE("batch: lines count each file's warnings, and a rerun that skips keeps its last result") {
+    const fs::path in = fs::path(out("batch_warn_in"));
+    fs::remove_all(in);
+    fs::create_directories(in);
+    write_humanoid(in / "loose.obj", true);
+    write_humanoid(in / "plain.obj", false);
+    const fs::path outdir = fs::path(out("batch_warn_out"));
+    fs::remove_all(outdir);
+    const std::string report = out("batch_warn.json"), csv = out("batch_warn.csv");
+    const std::string base =
+        "batch " + quote(in.string()) + " -o " + quote(outdir.string()) + " -s human -j1 --report ";
+    auto r = run_cli(base + quote(report), 300);
+    REQUIRE(r.exit_code == 0);
+    const auto first = nlohmann::json::parse(slurp(report));
+    REQUIRE(first["files"].size() == 2);
+    for (const auto& f : first["files"]) {
+        const std::string input = f["input"];
+        const std::size_t n = f["warnings"].size();
+        const std::string word = f["review"]["needed"].get<bool>() ? "review" : "ok";
+        const std::string expected =
+            n ? word + ", " + std::to_string(n) + " warning" + (n == 1 ? "" : "s") + " " + input : word + " " + input;
+        INFO(r.err);
+        CHECK(r.err.find("] " + expected + " (") != std::string::npos);
+        for (const auto& w : f["warnings"])
+            CHECK(r.err.find("  warning: " + w.get<std::string>()) != std::string::npos);
+    }
+    // The loose piece's warning says what happened and what to do, in the user's words.
+    const auto& loose = first["files"][0];
+    REQUIRE(fs::path(loose["input"].get<std::string>()).filename() == "loose.obj");
+    REQUIRE_FALSE(loose["warnings"].empty());
+    const std::string w = loose["warnings"][0];
+    CHECK(w.find("do not touch the body") != std::string::npos);
+    CHECK(w.find("join it to the body") != std::string::npos);
+
+    // A rerun skips both files and reports each one's last result, not an empty row.
+    r = run_cli(base + quote(report), 300);
+    REQUIRE(r.exit_code == 0);
+    const auto again = nlohmann::json::parse(slurp(report));
+    CHECK(again["summary"]["skipped"] == 2);
+    CHECK(again["summary"]["ok"] == 0);
+    CHECK(again["summary"]["review"] == first["summary"]["review"]);
+    for (std::size_t k = 0; k < 2; ++k) {
+        const auto &a = first["files"][k], b = again["files"][k];
+        INFO(a["input"]);
+        CHECK(b["status"] == "skipped");
+        CHECK(b["output"] == a["output"]);
+        CHECK(b["counts"] == a["counts"]);
+        CHECK(b["template"] == a["template"]);
+        CHECK(b["warnings"] == a["warnings"]);
+        CHECK(b["times"] == a["times"]);
+        CHECK(b["review"]["needed"] == a["review"]["needed"]);
+        CHECK(b["review"]["reasons"] == a["review"]["reasons"]);
+    }
+    const std::size_t n = loose["warnings"].size();
+    CHECK(r.err.find("skipped, " + std::to_string(n) + " warning") != std::string::npos);
+    // The CSV of a skipping run has the counts too.
+    r = run_cli(base + quote(csv) + " -q", 300);
+    const std::string c = slurp(csv);
+    CHECK(c.find(",skipped,0,") != std::string::npos);
+    CHECK(c.find(",skipped,0," + (outdir / "loose.glb").generic_string() + ",,") != std::string::npos);
+    CHECK(c.find(",0,0,0,0,") == std::string::npos);
+}
