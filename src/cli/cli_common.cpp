@@ -40,7 +40,10 @@ Console::Console(const CommonFlags& flags) : flags_(flags), tty_(::isatty(STDERR
         bar_open_ = true;
     };
     progress_.on_log = [this](LogLevel level, const std::string& msg) {
-        if (level == LogLevel::Warning) warnings_.push_back(msg);
+        if (level == LogLevel::Warning) {
+            warnings_.push_back(msg);
+            if (flags_.seen_warnings) flags_.seen_warnings->push_back(msg);
+        }
         if (flags_.quiet || flags_.json) return;
         if (level == LogLevel::Debug) return;
         finish_bar();
@@ -70,6 +73,28 @@ void Console::finish_bar() {
 void Console::info(const std::string& line) const {
     if (flags_.quiet || flags_.json) return;
     std::fprintf(stderr, "%s\n", line.c_str());
+}
+
+nlohmann::json json_report(const std::string& input, const std::vector<std::string>& outputs,
+                           const std::vector<std::string>& warnings) {
+    nlohmann::json j;
+    j["version"] = AUTORIG_VERSION;
+    j["input"] = input.empty() ? nlohmann::json(nullptr) : nlohmann::json(input);
+    j["outputs"] = outputs;
+    j["warnings"] = warnings;
+    j["errors"] = nlohmann::json::array();
+    return j;
+}
+
+nlohmann::json json_error(const std::string& message, int exit_code, const char* kind) {
+    if (!kind)
+        kind = exit_code == 1     ? "usage"
+               : exit_code == 2   ? "input"
+               : exit_code == 3   ? "rig"
+               : exit_code == 4   ? "output"
+               : exit_code == 130 ? "cancelled"
+                                  : "internal";
+    return {{"message", message}, {"exit_code", exit_code}, {"kind", kind}};
 }
 
 void print_json(const nlohmann::json& j) { std::cout << j.dump(2) << std::endl; }

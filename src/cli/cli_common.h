@@ -56,16 +56,32 @@ struct CommonFlags {
     bool json = false;  ///< print one JSON object on stdout instead of text
     bool quiet = false; ///< print nothing but errors
     int threads = 0;    ///< -j, 0 = all cores
+    /// Every warning a Console of these flags saw, shared with main so that an error's
+    /// --json object can carry the warnings given before it.
+    std::shared_ptr<std::vector<std::string>> seen_warnings = std::make_shared<std::vector<std::string>>();
 };
 
 void add_common_flags(CLI::App* app, CommonFlags& flags);
 
 /// A subcommand: its CLI11 app and what to run once it parsed. run returns the exit code
-/// and may throw autorig::Error (mapped to its exit code by main).
+/// and may throw autorig::Error (mapped to its exit code by main, which prints the error's
+/// --json object from `common` and `input`).
 struct Command {
     CLI::App* app = nullptr;
     std::function<int()> run;
+    const CommonFlags* common = nullptr; ///< the subcommand's --json, -q, -j
+    std::function<std::string()> input;  ///< the file it works on, "" for none or several
 };
+
+/// The fields every subcommand's --json object starts with (docs/cli.md): `version`,
+/// `input` (null when "": none, or several), `outputs`, `warnings`, `errors` (empty).
+/// Each subcommand adds its own fields beside them.
+nlohmann::json json_report(const std::string& input, const std::vector<std::string>& outputs,
+                           const std::vector<std::string>& warnings);
+
+/// One entry of `errors`: {"message", "exit_code", "kind"}; kind names the exit code's
+/// class (usage, input, rig, output, cancelled) unless given (internal, out_of_memory).
+nlohmann::json json_error(const std::string& message, int exit_code, const char* kind = nullptr);
 
 /// Progress to stderr: a bar per stage on a TTY, nothing when quiet or json.
 /// Warnings are printed (unless quiet) and collected into `warnings`.

@@ -78,6 +78,8 @@ Command add_batch_command(CLI::App& app) {
 
     Command cmd;
     cmd.app = sub;
+    cmd.common = &opts->common;
+    cmd.input = [opts] { return opts->inputs.size() == 1 ? opts->inputs.front() : std::string(); };
     cmd.run = [opts]() -> int {
         // -o names the folder of rigged files; a report's name there is a report meant for --report.
         const std::string oe = ends_lower(opts->output_dir);
@@ -142,9 +144,16 @@ Command add_batch_command(CLI::App& app) {
             else if (r.status == BatchStatus::Skipped)
                 ++skipped;
             if (json_lines) {
-                nlohmann::json j{{"event", "file"},  {"input", r.item.input},   {"status", to_string(r.status)},
-                                 {"error", r.error}, {"seconds", r.seconds},    {"done", done},
-                                 {"total", total},   {"output", r.item.output}, {"review", needs_review(r)}};
+                nlohmann::json j{{"event", "file"},
+                                 {"input", r.item.input},
+                                 {"status", to_string(r.status)},
+                                 {"error", r.error},
+                                 {"seconds", r.seconds},
+                                 {"done", done},
+                                 {"total", total},
+                                 {"output", r.item.output},
+                                 {"review", needs_review(r)},
+                                 {"warnings", r.stats.warnings}};
                 std::printf("%s\n", j.dump().c_str());
                 std::fflush(stdout);
                 return;
@@ -195,9 +204,27 @@ Command add_batch_command(CLI::App& app) {
             write_file_atomically(opts->report, text);
         }
         if (json_lines) {
-            nlohmann::json j{{"event", "summary"}, {"files", results.size()}, {"ok", ok},
-                             {"failed", failed},   {"skipped", skipped},      {"cancelled", cancelled},
-                             {"review", review},   {"wall_seconds", wall}};
+            // The common fields (docs/cli.md): every file's output, warnings and errors.
+            std::vector<std::string> outputs, warnings;
+            for (const auto& r : results)
+                if (r.status == BatchStatus::Ok) outputs.push_back(r.item.output);
+            if (!opts->report.empty()) outputs.push_back(opts->report);
+            for (const auto& r : results)
+                for (const std::string& w : r.stats.warnings) // most name their file already
+                    warnings.push_back(w.rfind(r.item.input + ": ", 0) == 0 ? w : r.item.input + ": " + w);
+            nlohmann::json j =
+                json_report(opts->inputs.size() == 1 ? opts->inputs.front() : std::string(), outputs, warnings);
+            j["inputs"] = opts->inputs;
+            for (const auto& r : results)
+                if (r.status == BatchStatus::Failed) j["errors"].push_back(json_error(r.error, r.exit_code));
+            j.update({{"event", "summary"},
+                      {"files", results.size()},
+                      {"ok", ok},
+                      {"failed", failed},
+                      {"skipped", skipped},
+                      {"cancelled", cancelled},
+                      {"review", review},
+                      {"wall_seconds", wall}});
             std::printf("%s\n", j.dump().c_str());
         } else if (!quiet) {
             std::fprintf(stderr, "%zu files: %zu ok (%zu to review), %zu failed, %zu skipped%s in %.1f s\n",
@@ -214,6 +241,7 @@ Command add_report_command(CLI::App& app) {
     struct Opts {
         std::vector<std::string> reports;
         std::string output;
+        CommonFlags common;
     };
     auto opts = std::make_shared<Opts>();
     CLI::App* sub = app.add_subcommand("report", "Work with batch reports");
@@ -223,8 +251,10 @@ Command add_report_command(CLI::App& app) {
     merge->add_option("-o,--output", opts->output,
                       "Merged report: FILE.json, FILE.csv or FILE.html (page with thumbnails); JSON on stdout when "
                       "absent");
+    add_common_flags(merge, opts->common);
     Command cmd;
     cmd.app = sub;
+    cmd.common = &opts->common;
     cmd.run = [opts]() -> int {
         const std::string e = ends_lower(opts->output);
         if (!opts->output.empty() && e != ".json" && e != ".csv" && e != ".html")
@@ -240,10 +270,19 @@ Command add_report_command(CLI::App& app) {
                 text = batch_report_html(results, wall);
             }
         }
-        if (opts->output.empty())
+        if (!opts->output.empty()) write_file_atomically(opts->output, text);
+        if (opts->common.json) {
+            // The common fields and the merged summary; without -o, the merged report too.
+            const nlohmann::json m = nlohmann::json::parse(merged);
+            nlohmann::json j = json_report(
+                "", opts->output.empty() ? std::vector<std::string>{} : std::vector<std::string>{opts->output}, {});
+            j["inputs"] = opts->reports;
+            j["summary"] = m["summary"];
+            if (opts->output.empty()) j["report"] = m;
+            print_json(j);
+        } else if (opts->output.empty()) {
             std::fwrite(text.data(), 1, text.size(), stdout);
-        else
-            write_file_atomically(opts->output, text);
+        }
         return 0;
     };
     return cmd;

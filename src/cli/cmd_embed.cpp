@@ -34,6 +34,8 @@ Command add_embed_command(CLI::App& app) {
 
     Command cmd;
     cmd.app = sub;
+    cmd.common = &opts->common;
+    cmd.input = [opts] { return opts->mesh; };
     cmd.run = [opts]() -> int {
         Console console(opts->common);
         console.cancel_on_interrupt();
@@ -44,13 +46,10 @@ Command add_embed_command(CLI::App& app) {
         const Embedding& emb = st.result.embedding;
         const Skeleton& out = st.result.skeleton;
         if (opts->common.json) {
-            nlohmann::json j;
-            j["version"] = AUTORIG_VERSION;
-            j["file"] = opts->mesh;
+            nlohmann::json j = json_report(opts->mesh, {opts->output}, console.warnings());
             j["skeleton"] = out.name;
             j["template"] = template_json(st.templ);
             j["review"] = review_json(st.review);
-            j["output"] = opts->output;
             j["up"] = to_string(st.orientation.up);
             j["forward"] = to_string(st.orientation.forward);
             j["orientation_detected"] = st.orientation.detected;

@@ -24,8 +24,7 @@ std::string reference_base(std::string s) {
 
 nlohmann::json report_json(const EvalReport& r, const Reference& ref, const std::string& rig_path,
                            const EvalOptions& options) {
-    nlohmann::json j;
-    j["version"] = AUTORIG_VERSION;
+    nlohmann::json j = json_report(rig_path, {}, {});
     j["rig"] = rig_path;
     j["reference"] = r.reference;
     j["template"] = ref.template_name;
@@ -114,6 +113,8 @@ Command add_eval_command(CLI::App& app) {
 
     Command cmd;
     cmd.app = sub;
+    cmd.common = &opts->common;
+    cmd.input = [opts] { return opts->rig; };
     cmd.run = [opts]() -> int {
         if (!(opts->tolerance > 0.0) || !std::isfinite(opts->tolerance))
             throw InputError("--tolerance must be a positive number");

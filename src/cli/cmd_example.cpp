@@ -34,6 +34,8 @@ Command add_example_command(CLI::App& app) {
 
     Command cmd;
     cmd.app = sub;
+    cmd.common = &opts->common;
+    cmd.input = [opts] { return std::string(); };
     cmd.run = [opts]() -> int {
         std::string ext = opts->output.size() >= 4 ? opts->output.substr(opts->output.size() - 4) : "";
         for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
@@ -59,9 +61,9 @@ Command add_example_command(CLI::App& app) {
         if (!opts->joints_out.empty()) save_skeleton(opts->joints_out, ch.skeleton);
 
         if (opts->common.json) {
-            nlohmann::json j;
-            j["version"] = AUTORIG_VERSION;
-            j["output"] = opts->output;
+            std::vector<std::string> outputs{opts->output};
+            if (!opts->joints_out.empty()) outputs.push_back(opts->joints_out);
+            nlohmann::json j = json_report("", outputs, {});
             j["joints_out"] = opts->joints_out;
             j["height"] = o.height;
             j["arm_angle"] = o.arm_angle;

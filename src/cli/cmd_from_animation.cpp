@@ -50,6 +50,8 @@ Command add_from_animation_command(CLI::App& app) {
 
     Command cmd;
     cmd.app = sub;
+    cmd.common = &opts->common;
+    cmd.input = [opts] { return opts->gltf.empty() ? opts->frames : opts->gltf; };
     cmd.run = [opts]() -> int {
         const auto t0 = std::chrono::steady_clock::now();
         Console console(opts->common);
@@ -76,10 +78,9 @@ Command add_from_animation_command(CLI::App& app) {
         console.finish_bar();
 
         const SkinningMetrics& m = r.metrics;
-        nlohmann::json j;
-        j["version"] = AUTORIG_VERSION;
-        j["input"] = input;
-        j["output"] = opts->output;
+        std::vector<std::string> outputs{opts->output};
+        if (!opts->report.empty()) outputs.push_back(opts->report);
+        nlohmann::json j = json_report(input, outputs, console.warnings());
         j["vertices"] = r.vertices;
         j["frames"] = r.frames;
         j["bones"] = m.bones;
@@ -93,7 +94,6 @@ Command add_from_animation_command(CLI::App& app) {
         j["welded_vertices"] = m.welded_vertices;
         j["decomposition_seconds"] = m.seconds;
         j["seconds"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-        j["warnings"] = console.warnings();
         if (!opts->report.empty()) write_file_atomically(opts->report, j.dump(2) + "\n");
         if (opts->common.json) {
             print_json(j);

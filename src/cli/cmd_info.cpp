@@ -28,6 +28,8 @@ Command add_info_command(CLI::App& app) {
 
     Command cmd;
     cmd.app = sub;
+    cmd.common = &opts->common;
+    cmd.input = [opts] { return opts->mesh; };
     cmd.run = [opts]() -> int {
         Console console(opts->common);
         const PreparedMesh prep =
@@ -40,9 +42,7 @@ Command add_info_command(CLI::App& app) {
         const Vec3 lo_c = frame.to_canonical(rm.V).colwise().minCoeff().transpose();
         const Vec3 hi_c = frame.to_canonical(rm.V).colwise().maxCoeff().transpose();
         const double height = hi_c.y() - lo_c.y();
-        nlohmann::json j;
-        j["version"] = AUTORIG_VERSION;
-        j["file"] = opts->mesh;
+        nlohmann::json j = json_report(opts->mesh, {}, console.warnings());
         j["format"] = mesh.info.format;
         // metres per unit of the coordinates below; null when the file states no unit
         j["units"] = mesh.info.to_metres > 0.0 ? nlohmann::json(mesh.info.to_metres) : nlohmann::json();

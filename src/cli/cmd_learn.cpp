@@ -51,6 +51,8 @@ Command add_learn_command(CLI::App& app) {
 
     Command cmd;
     cmd.app = sub;
+    cmd.common = &opts->common;
+    cmd.input = [opts] { return std::string(); };
     cmd.run = [opts]() -> int {
         Console console(opts->common);
         for (const std::string& e : opts->examples) check_output_not_input(e, opts->output);
@@ -89,14 +91,14 @@ Command add_learn_command(CLI::App& app) {
             write_file_atomically(opts->output, learn_run_to_json(run));
         }
         if (opts->common.json) {
-            nlohmann::json j = nlohmann::json::parse(learn_run_to_json(run));
+            nlohmann::json j = json_report("", {opts->output}, console.warnings());
+            j["inputs"] = opts->examples;
+            j.update(nlohmann::json::parse(learn_run_to_json(run)));
             j["version"] = AUTORIG_VERSION;
-            j["output"] = opts->output;
             nlohmann::json tj = nlohmann::json::object();
             for (const auto& e : times.entries) tj[e.first] = e.second;
             j["times"] = tj;
             j["total_seconds"] = times.total();
-            j["warnings"] = console.warnings();
             print_json(j);
         } else if (!opts->common.quiet) {
             std::printf("%-16s %6s %6s %10s %10s %10s %10s\n", "example", "good", "bad", "margin", "default", "error",

@@ -38,6 +38,8 @@ Command add_preview_command(CLI::App& app) {
 
     Command cmd;
     cmd.app = sub;
+    cmd.common = &opts->common;
+    cmd.input = [opts] { return opts->rig; };
     cmd.run = [opts]() -> int {
         Console console(opts->common);
         const auto t0 = std::chrono::steady_clock::now();
@@ -60,10 +62,7 @@ Command add_preview_command(CLI::App& app) {
         save_image(opts->output, img);
         const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         if (opts->common.json) {
-            nlohmann::json j;
-            j["version"] = AUTORIG_VERSION;
-            j["file"] = opts->rig;
-            j["output"] = opts->output;
+            nlohmann::json j = json_report(opts->rig, {opts->output}, console.warnings());
             j["width"] = img.width;
             j["height"] = img.height;
             j["vertices"] = rig.mesh.V.rows();

@@ -30,6 +30,8 @@ Command add_rig_command(CLI::App& app) {
 
     Command cmd;
     cmd.app = sub;
+    cmd.common = &opts->common;
+    cmd.input = [opts] { return opts->mesh; };
     cmd.run = [opts]() -> int {
         Console console(opts->common);
         console.cancel_on_interrupt();
@@ -49,10 +51,7 @@ Command add_rig_command(CLI::App& app) {
         }
         console.finish_bar();
         if (opts->common.json) {
-            nlohmann::json j;
-            j["version"] = AUTORIG_VERSION;
-            j["input"] = opts->mesh;
-            j["outputs"] = stats.outputs;
+            nlohmann::json j = json_report(opts->mesh, stats.outputs, stats.warnings);
             j["counts"] = {{"vertices", stats.vertices},     {"triangles", stats.triangles},
                            {"components", stats.components}, {"joints", stats.joints},
                            {"spheres", stats.spheres},       {"frames", stats.frames}};
@@ -60,7 +59,6 @@ Command add_rig_command(CLI::App& app) {
             for (const auto& [name, s] : stats.times.entries) times[name] = s;
             j["times"] = times;
             j["total_seconds"] = stats.times.total();
-            j["warnings"] = stats.warnings;
             j["template"] = template_json(stats.templ);
             j["review"] = review_json(stats.review);
             j["orientation"] = {
@@ -69,6 +67,9 @@ Command add_rig_command(CLI::App& app) {
                 {"fell_back", stats.orientation.fell_back}, {"ground_pieces", stats.orientation.ground_pieces},
                 {"notes", stats.orientation.notes}};
             j["options"] = nlohmann::json::parse(rig_options_to_json(o));
+            // --reuse: the old joints kept where they were, and those placed afresh; null without it.
+            j["reuse"] = stats.reuse ? nlohmann::json{{"kept", stats.reuse->kept}, {"placed", stats.reuse->recomputed}}
+                                     : nlohmann::json(nullptr);
             print_json(j);
         } else {
             for (const auto& f : stats.outputs) console.info("wrote " + f);

@@ -38,6 +38,8 @@ Command add_skeletonize_command(CLI::App& app) {
 
     Command cmd;
     cmd.app = sub;
+    cmd.common = &opts->common;
+    cmd.input = [opts] { return opts->mesh; };
     cmd.run = [opts]() -> int {
         Console console(opts->common);
         console.cancel_on_interrupt();
@@ -49,10 +51,7 @@ Command add_skeletonize_command(CLI::App& app) {
         const Skeleton& sk = st.skeleton;
         const SkeletonizeReport& rep = st.report;
         if (opts->common.json) {
-            nlohmann::json j;
-            j["version"] = AUTORIG_VERSION;
-            j["file"] = opts->mesh;
-            j["output"] = opts->output;
+            nlohmann::json j = json_report(opts->mesh, {opts->output}, console.warnings());
             j["up"] = to_string(st.orientation.up);
             j["forward"] = to_string(st.orientation.forward);
             j["joints"] = sk.joints.size();

@@ -45,6 +45,27 @@ void advise_huge_pages() {
 }
 #endif
 
+/// An error's --json object on stdout (docs/cli.md): the common fields, with the error in
+/// `errors` and the warnings given before it.
+void print_error_json(const autorig::cli::Command* cmd, const std::string& message, int exit_code,
+                      const char* kind = nullptr) {
+    using namespace autorig::cli;
+    const std::vector<std::string> none;
+    const std::vector<std::string>& warnings =
+        cmd && cmd->common && cmd->common->seen_warnings ? *cmd->common->seen_warnings : none;
+    nlohmann::json j = json_report(cmd && cmd->input ? cmd->input() : std::string(), {}, warnings);
+    j["errors"].push_back(json_error(message, exit_code, kind));
+    std::fflush(stdout);
+    print_json(j);
+}
+
+/// "--json" among the arguments, for a usage error CLI11 raised before any subcommand ran.
+bool asks_json(int argc, char** argv) {
+    for (int k = 1; k < argc; ++k)
+        if (std::string(argv[k]) == "--json") return true;
+    return false;
+}
+
 } // namespace
 
 int main(int argc, char** argv) {
@@ -98,7 +119,10 @@ int main(int argc, char** argv) {
             names += (names.empty() ? "" : ", ") + sub->get_name();
         }
         if (!known) {
-            std::fprintf(stderr, "autorig: error: unknown subcommand '%s' (subcommands: %s)\n", argv[1], names.c_str());
+            const std::string message =
+                std::string("unknown subcommand '") + argv[1] + "' (subcommands: " + names + ")";
+            std::fprintf(stderr, "autorig: error: %s\n", message.c_str());
+            if (asks_json(argc, argv)) print_error_json(nullptr, message, 1);
             return 1;
         }
     }
@@ -106,20 +130,26 @@ int main(int argc, char** argv) {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
         const int code = app.exit(e); // prints help/version or the usage error
-        return code == 0 ? 0 : 1;
+        if (code == 0) return 0;
+        if (asks_json(argc, argv)) print_error_json(nullptr, e.what(), 1);
+        return 1;
     }
     for (const auto& cmd : commands) {
         if (!cmd.app->parsed()) continue;
+        const bool json = cmd.common && cmd.common->json;
         try {
             return cmd.run();
         } catch (const autorig::Error& e) {
             std::fprintf(stderr, "autorig: error: %s\n", e.what());
+            if (json) print_error_json(&cmd, e.what(), e.exit_code());
             return e.exit_code();
         } catch (const std::bad_alloc&) {
             std::fprintf(stderr, "autorig: error: out of memory\n");
+            if (json) print_error_json(&cmd, "out of memory", 3, "out_of_memory");
             return 3;
         } catch (const std::exception& e) {
             std::fprintf(stderr, "autorig: error: %s\n", e.what());
+            if (json) print_error_json(&cmd, e.what(), 3, "internal");
             return 3;
         }
     }

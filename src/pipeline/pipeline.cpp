@@ -271,6 +271,7 @@ Rig rig_mesh(const Mesh& mesh, const RigOptions& options, const Progress* caller
             rig.skeleton = reuse_skeleton(old_rig, rm.V, rm.F, rig.skeleton, {}, &rr);
             log_info(progress, "--reuse " + options.reuse + ": kept " + std::to_string(rr.kept) + " joints, placed " +
                                    std::to_string(rr.recomputed) + " afresh");
+            st.reuse = rr;
         }
     } else {
         EmbedResult er =

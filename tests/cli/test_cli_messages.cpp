@@ -4,6 +4,7 @@
 #include "test_util.h"
 
 #include <catch2/catch.hpp>
+#include <nlohmann/json.hpp>
 
 #include <algorithm>
 #include <filesystem>
@@ -100,7 +101,10 @@ TEST_CASE("cli messages: --pin on an unknown joint lists the joint names, before
     const auto r = run_cli("rig " + quote(data("formats/shape.obj")) + " -s human --pin lefthand=0,1,0 -o " +
                            quote(d + "/out.glb") + " --json");
     check_one_line(r, 2, {"--pin lefthand", "leftHand", "hips", "rightUpperLeg"});
-    CHECK(r.out.empty());
+    // With --json the error is also an object on stdout (docs/cli.md).
+    const auto j = nlohmann::json::parse(r.out);
+    REQUIRE(j["errors"].size() == 1);
+    CHECK(j["errors"][0]["exit_code"] == 2);
     CHECK(fs::is_empty(d));
 }
 

@@ -14,6 +14,7 @@
 #include "autorig/pipeline/prepare_mesh.h"
 #include "autorig/pipeline/review.h"
 #include "autorig/pipeline/rig_options.h"
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -43,6 +44,7 @@ struct RigStats {
     std::vector<std::string> warnings;
     std::vector<std::string> outputs; ///< files written
     Review review;                    ///< whether a person should look at the rig, and why
+    std::optional<ReuseReport> reuse; ///< --reuse: the old joints kept and those placed afresh
 };
 
 /// The joints found for one mesh: skeleton in the input's units and frame, and the search's record.
