@@ -143,6 +143,17 @@ int main(int argc, char** argv) {
             std::fprintf(stderr, "autorig: error: %s\n", e.what());
             if (json) print_error_json(&cmd, e.what(), e.exit_code());
             return e.exit_code();
+        } catch (const nlohmann::json::exception& e) {
+            // A JSON file of the right shape with a value of the wrong type, where a reader did
+            // not check it: an input error, without the library's "[json.exception...]" tag.
+            std::string what = e.what();
+            if (what.rfind("[json.exception.", 0) == 0 && what.find("] ") != std::string::npos)
+                what = what.substr(what.find("] ") + 2);
+            const std::string input = cmd.input ? cmd.input() : std::string();
+            const std::string message = (input.empty() ? "" : input + ": ") + "a JSON value of the wrong type: " + what;
+            std::fprintf(stderr, "autorig: error: %s\n", message.c_str());
+            if (json) print_error_json(&cmd, message, 2);
+            return 2;
         } catch (const std::bad_alloc&) {
             std::fprintf(stderr, "autorig: error: out of memory\n");
             if (json) print_error_json(&cmd, "out of memory", 3, "out_of_memory");

@@ -526,12 +526,14 @@ json summary_json(const json& files, double wall) {
         n[f["status"].get<std::string>()] += 1;
         busy += f["seconds"].get<double>();
         const auto it = f.find("review");
-        if (it != f.end() && it->is_object() && it->value("needed", false)) ++review;
+        if (it == f.end() || !it->is_object()) continue;
+        const auto needed = it->find("needed");
+        if (needed != it->end() && needed->is_boolean() && needed->get<bool>()) ++review;
     }
     json s;
     s["files"] = files.size();
     for (const auto& [k, v] : n) s[k] = v;
-    s["review"] = review; // rigs flagged for a person to look at (among ok, or failed under --strict)
+    s["review"] = review; // flagged rigs: ok, failed under --strict, or skipped with their last result
     s["wall_seconds"] = wall;
     s["file_seconds"] = busy;
     return s;
@@ -605,12 +607,30 @@ std::string merge_batch_reports(const std::vector<std::string>& report_paths) {
         }
         if (!j.is_object() || !j.contains("files") || !j["files"].is_array() || !j.contains("summary"))
             throw InputError(p + ": not a batch report (no \"files\" array)");
-        for (const auto& f : j["files"]) {
+        if (!j["summary"].is_object())
+            throw InputError(p + ": summary is " + j["summary"].type_name() + ", not an object");
+        for (std::size_t k = 0; k < j["files"].size(); ++k) {
+            const json& f = j["files"][k];
+            const std::string at = p + ": files[" + std::to_string(k) + "]";
             if (!f.is_object() || !f.contains("input") || !f.contains("status") || !f.contains("seconds"))
-                throw InputError(p + ": a file entry lacks input/status/seconds");
+                throw InputError(at + " lacks input/status/seconds");
+            // Wrong types are named here: past this point the merge reads them as they are.
+            if (!f["input"].is_string())
+                throw InputError(at + ".input is " + f["input"].type_name() + ", not a string");
+            if (!f["status"].is_string())
+                throw InputError(at + ".status is " + f["status"].type_name() + ", not a string");
+            (void)result_from_json(f, p); // an unknown status
+            if (!f["seconds"].is_number())
+                throw InputError(at + ".seconds is " + f["seconds"].type_name() + ", not a number");
+            if (f.contains("review") && !f["review"].is_null() && !f["review"].is_object())
+                throw InputError(at + ".review is " + f["review"].type_name() + ", not an object or null");
             files.push_back(f);
         }
-        if (j["summary"].contains("wall_seconds")) wall = std::max(wall, j["summary"]["wall_seconds"].get<double>());
+        if (j["summary"].contains("wall_seconds")) {
+            const json& w = j["summary"]["wall_seconds"];
+            if (!w.is_number()) throw InputError(p + ": summary.wall_seconds is " + w.type_name() + ", not a number");
+            wall = std::max(wall, w.get<double>());
+        }
     }
     std::sort(files.begin(), files.end(), [](const json& a, const json& b) {
         return a["input"].get<std::string>() < b["input"].get<std::string>();

@@ -192,7 +192,9 @@ Reference load_reference(const std::string& dir_and_name) {
     }
     if (!jm.is_object() || !jm.contains("joints") || !jm["joints"].is_object())
         throw InputError(map_path + ": no \"joints\" object");
-    ref.template_name = jm.value("template", std::string());
+    if (jm.contains("template") && !jm["template"].is_string())
+        throw InputError(map_path + ": \"template\" is " + std::string(jm["template"].type_name()) + ", not a string");
+    ref.template_name = jm.contains("template") ? jm["template"].get<std::string>() : std::string();
     for (const auto& [key, value] : jm["joints"].items()) {
         std::string artist;
         if (value.is_string()) {

@@ -1,5 +1,6 @@
 // --json has one shape for every subcommand (docs/cli.md): `version`, `input`, `outputs`,
-// `warnings`, `errors`; an error is an object on stdout as well as the line on stderr.
+// `warnings`, `errors`; an error is an object on stdout as well as the line on stderr; bad
+// option values exit 2, usage errors 1; malformed reports are named with the field.
 #include "test_util.h"
 
 #include <catch2/catch.hpp>
@@ -214,5 +215,18 @@ TEST_CASE("cli json: report merge --json prints the merged summary") {
         CHECK(j["outputs"] == json::array({merged}));
         CHECK(j["summary"]["files"] == 2);
         CHECK(json::parse(slurp(merged))["files"].size() == 2);
+    }
+    SECTION("a field of the wrong type is exit 2, naming the file and the field") {
+        const std::string bad = report("bad.json", "c.obj", "3 s");
+        const auto r = run_cli("report merge " + quote(a) + " " + quote(bad));
+        INFO(r.err);
+        CHECK(r.exit_code == 2);
+        CHECK(std::count(r.err.begin(), r.err.end(), '\n') == 1);
+        CHECK(r.err.find(bad + ": summary.wall_seconds is string, not a number") != std::string::npos);
+        CHECK(r.err.find("json.exception") == std::string::npos);
+        std::ofstream(bad) << R"({"summary": {}, "files": [{"input": "c.obj", "status": "ok", "seconds": "1"}]})";
+        const auto s = run_cli("report merge " + quote(bad));
+        CHECK(s.exit_code == 2);
+        CHECK(s.err.find(bad + ": files[0].seconds is string, not a number") != std::string::npos);
     }
 }
