@@ -131,8 +131,12 @@ int main(int argc, char** argv) {
     } catch (const CLI::ParseError& e) {
         const int code = app.exit(e); // prints help/version or the usage error
         if (code == 0) return 0;
-        if (asks_json(argc, argv)) print_error_json(nullptr, e.what(), 1);
-        return 1;
+        // A value the option refuses (out of range, not a number, not one of the choices) is
+        // a bad input, exit 2; an unknown option or a missing argument is a usage error, exit 1.
+        const bool bad_value = dynamic_cast<const CLI::ValidationError*>(&e) != nullptr ||
+                               dynamic_cast<const CLI::ConversionError*>(&e) != nullptr;
+        if (asks_json(argc, argv)) print_error_json(nullptr, e.what(), bad_value ? 2 : 1);
+        return bad_value ? 2 : 1;
     }
     for (const auto& cmd : commands) {
         if (!cmd.app->parsed()) continue;

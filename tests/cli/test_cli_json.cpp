@@ -171,6 +171,23 @@ TEST_CASE("cli json: an error is one line on stderr and an object on stdout") {
     }
 }
 
+TEST_CASE("cli json: bad option values exit 2, usage errors stay 1") {
+    const std::string mesh = quote(data("formats/shape.obj"));
+    for (const std::string& bad :
+         {"--max-influences 99", "--max-influences abc", "-j -3", "--format fbx", "--up sideways"}) {
+        INFO(bad);
+        const auto r = run_cli("rig " + mesh + " -o " + quote(out("cli_json_bad.glb")) + " " + bad);
+        CHECK(r.exit_code == 2);
+        CHECK(std::count(r.err.begin(), r.err.end(), '\n') == 1);
+        CHECK(r.err.rfind("autorig: error: ", 0) == 0);
+        CHECK_FALSE(fs::exists(out("cli_json_bad.glb")));
+    }
+    CHECK(run_cli("preview x.glb -o x.png --size 99999").exit_code == 2);
+    CHECK(run_cli("skeletonize " + mesh + " -o s.json --tolerance -1").exit_code == 2);
+    CHECK(run_cli("rig " + mesh + " -o x.glb --no-such-option").exit_code == 1);
+    CHECK(run_cli("rig " + mesh).exit_code == 1);
+}
+
 TEST_CASE("cli json: rig --reuse --json counts the joints kept and placed afresh") {
     const std::string d = fresh_dir("reuse");
     const std::string mesh = example_mesh();
