@@ -182,7 +182,7 @@ TEST_CASE("cli json: bad option values exit 2, usage errors stay 1") {
         CHECK(r.err.rfind("autorig: error: ", 0) == 0);
         CHECK_FALSE(fs::exists(out("cli_json_bad.glb")));
     }
-    CHECK(run_cli("preview x.glb -o x.png --size 99999").exit_code == 2);
+    CHECK(run_cli("eval x.glb --reference y --tolerance abc").exit_code == 2); // refused before the files
     CHECK(run_cli("skeletonize " + mesh + " -o s.json --tolerance -1").exit_code == 2);
     CHECK(run_cli("rig " + mesh + " -o x.glb --no-such-option").exit_code == 1);
     CHECK(run_cli("rig " + mesh).exit_code == 1);
