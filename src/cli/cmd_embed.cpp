@@ -72,6 +72,8 @@ Command add_embed_command(CLI::App& app) {
             j["penalty_terms"] = terms;
             j["positions"] = positions_json(out);
             add_report_tail(j, st.times, console);
+            if (opts->strict && st.review.needed)
+                j["errors"].push_back(json_error(review_line(opts->mesh, st.review), kReviewExitCode));
             print_json(j);
         } else if (!opts->common.quiet) {
             std::printf("%s: %zu joints of '%s' -> %s (penalty %.3f, %.2f s)\n", opts->mesh.c_str(), out.joints.size(),

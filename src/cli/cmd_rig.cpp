@@ -70,6 +70,9 @@ Command add_rig_command(CLI::App& app) {
             // --reuse: the old joints kept where they were, and those placed afresh; null without it.
             j["reuse"] = stats.reuse ? nlohmann::json{{"kept", stats.reuse->kept}, {"placed", stats.reuse->recomputed}}
                                      : nlohmann::json(nullptr);
+            // Under --strict a flagged rig is a failure, its file written all the same.
+            if (opts->strict && stats.review.needed)
+                j["errors"].push_back(json_error(review_line(opts->mesh, stats.review), kReviewExitCode));
             print_json(j);
         } else {
             for (const auto& f : stats.outputs) console.info("wrote " + f);

@@ -171,6 +171,22 @@ TEST_CASE("cli json: an error is one line on stderr and an object on stdout") {
     }
 }
 
+TEST_CASE("cli json: under --strict a rig that needs review has its error in the object") {
+    if (!require_shared("characters")) return;
+    const std::string d = fresh_dir("strict");
+    const std::string fox = shared_data("characters/fox.obj"), glb = d + "/fox.glb";
+    // The human template on a four-legged character: a wrong rig the review flags.
+    const auto r = run_cli("rig " + quote(fox) + " -s human --up y --forward z --strict --json -o " + quote(glb), 300);
+    CHECK(r.exit_code == 3);
+    const json j = json::parse(r.out);
+    CHECK(j["outputs"] == json::array({glb})); // written for the person who looks at it
+    CHECK(j["review"]["needed"] == true);
+    REQUIRE(j["errors"].size() == 1);
+    CHECK(j["errors"][0]["exit_code"] == 3);
+    CHECK(j["errors"][0]["kind"] == "rig");
+    CHECK(r.err.find(j["errors"][0]["message"].get<std::string>()) != std::string::npos);
+}
+
 TEST_CASE("cli json: bad option values exit 2, usage errors stay 1") {
     const std::string mesh = quote(data("formats/shape.obj"));
     for (const std::string& bad :
