@@ -3,11 +3,21 @@
 #include "autorig/core/errors.h"
 #include "autorig/core/parallel.h"
 
+#include <atomic>
+#include <csignal>
 #include <cstdio>
 #include <iostream>
 #include <unistd.h>
 
 namespace autorig::cli {
+
+namespace {
+
+std::atomic<bool> g_interrupted{false};
+
+extern "C" void on_interrupt(int) { g_interrupted.store(true); }
+
+} // namespace
 
 void add_common_flags(CLI::App* app, CommonFlags& flags) {
     app->add_flag("--json", flags.json, "Print one JSON object on stdout");
@@ -31,7 +41,10 @@ Console::Console(const CommonFlags& flags) : flags_(flags), tty_(::isatty(STDERR
         bar_open_ = true;
     };
     progress_.on_log = [this](LogLevel level, const std::string& msg) {
-        if (level == LogLevel::Warning) warnings_.push_back(msg);
+        if (level == LogLevel::Warning) {
+            warnings_.push_back(msg);
+            if (flags_.seen_warnings) flags_.seen_warnings->push_back(msg);
+        }
         if (flags_.quiet || flags_.json) return;
         if (level == LogLevel::Debug) return;
         finish_bar();
@@ -43,6 +56,16 @@ Console::Console(const CommonFlags& flags) : flags_(flags), tty_(::isatty(STDERR
 }
 
 Console::~Console() { finish_bar(); }
+
+void Console::cancel_on_interrupt() {
+    struct sigaction sa {};
+    sa.sa_handler = on_interrupt;
+    sa.sa_flags = SA_RESETHAND; // the second Ctrl-C is the default: the program ends
+    sigemptyset(&sa.sa_mask);
+    sigaction(SIGINT, &sa, nullptr);
+    sigaction(SIGTERM, &sa, nullptr);
+    progress_.cancel = &g_interrupted;
+}
 
 void Console::finish_bar() {
     if (bar_open_) {
@@ -56,7 +79,31 @@ void Console::info(const std::string& line) const {
     std::fprintf(stderr, "%s\n", line.c_str());
 }
 
-void print_json(const nlohmann::json& j) { std::cout << j.dump(2) << std::endl; }
+nlohmann::json json_report(const std::string& input, const std::vector<std::string>& outputs,
+                           const std::vector<std::string>& warnings) {
+    nlohmann::json j;
+    j["version"] = AUTORIG_VERSION;
+    j["input"] = input.empty() ? nlohmann::json(nullptr) : nlohmann::json(input);
+    j["outputs"] = outputs;
+    j["warnings"] = warnings;
+    j["errors"] = nlohmann::json::array();
+    return j;
+}
+
+nlohmann::json json_error(const std::string& message, int exit_code, const char* kind) {
+    if (!kind)
+        kind = exit_code == 1     ? "usage"
+               : exit_code == 2   ? "input"
+               : exit_code == 3   ? "rig"
+               : exit_code == 4   ? "output"
+               : exit_code == 130 ? "cancelled"
+                                  : "internal";
+    return {{"message", message}, {"exit_code", exit_code}, {"kind", kind}};
+}
+
+void print_json(const nlohmann::json& j) {
+    std::cout << j.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) << std::endl;
+}
 
 nlohmann::json positions_json(const Skeleton& skeleton) {
     nlohmann::json positions = nlohmann::json::object();

@@ -34,8 +34,11 @@ Command add_embed_command(CLI::App& app) {
 
     Command cmd;
     cmd.app = sub;
+    cmd.common = &opts->common;
+    cmd.input = [opts] { return opts->mesh; };
     cmd.run = [opts]() -> int {
         Console console(opts->common);
+        console.cancel_on_interrupt();
         RigOptions o = rig_options_from_flags(opts->rig);
         o.threads = opts->common.threads;
         const EmbedStats st = embed_file(opts->mesh, opts->output, o, console.progress());
@@ -43,13 +46,10 @@ Command add_embed_command(CLI::App& app) {
         const Embedding& emb = st.result.embedding;
         const Skeleton& out = st.result.skeleton;
         if (opts->common.json) {
-            nlohmann::json j;
-            j["version"] = AUTORIG_VERSION;
-            j["file"] = opts->mesh;
+            nlohmann::json j = json_report(opts->mesh, {opts->output}, console.warnings());
             j["skeleton"] = out.name;
             j["template"] = template_json(st.templ);
             j["review"] = review_json(st.review);
-            j["output"] = opts->output;
             j["up"] = to_string(st.orientation.up);
             j["forward"] = to_string(st.orientation.forward);
             j["orientation_detected"] = st.orientation.detected;
@@ -72,6 +72,8 @@ Command add_embed_command(CLI::App& app) {
             j["penalty_terms"] = terms;
             j["positions"] = positions_json(out);
             add_report_tail(j, st.times, console);
+            if (opts->strict && st.review.needed)
+                j["errors"].push_back(json_error(review_line(opts->mesh, st.review), kReviewExitCode));
             print_json(j);
         } else if (!opts->common.quiet) {
             std::printf("%s: %zu joints of '%s' -> %s (penalty %.3f, %.2f s)\n", opts->mesh.c_str(), out.joints.size(),

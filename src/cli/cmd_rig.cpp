@@ -30,8 +30,11 @@ Command add_rig_command(CLI::App& app) {
 
     Command cmd;
     cmd.app = sub;
+    cmd.common = &opts->common;
+    cmd.input = [opts] { return opts->mesh; };
     cmd.run = [opts]() -> int {
         Console console(opts->common);
+        console.cancel_on_interrupt();
         RigOptions o = rig_options_from_flags(opts->rig);
         o.threads = opts->common.threads;
         check_output_not_input(opts->mesh, opts->output);
@@ -48,10 +51,7 @@ Command add_rig_command(CLI::App& app) {
         }
         console.finish_bar();
         if (opts->common.json) {
-            nlohmann::json j;
-            j["version"] = AUTORIG_VERSION;
-            j["input"] = opts->mesh;
-            j["outputs"] = stats.outputs;
+            nlohmann::json j = json_report(opts->mesh, stats.outputs, stats.warnings);
             j["counts"] = {{"vertices", stats.vertices},     {"triangles", stats.triangles},
                            {"components", stats.components}, {"joints", stats.joints},
                            {"spheres", stats.spheres},       {"frames", stats.frames}};
@@ -59,7 +59,6 @@ Command add_rig_command(CLI::App& app) {
             for (const auto& [name, s] : stats.times.entries) times[name] = s;
             j["times"] = times;
             j["total_seconds"] = stats.times.total();
-            j["warnings"] = stats.warnings;
             j["template"] = template_json(stats.templ);
             j["review"] = review_json(stats.review);
             j["orientation"] = {
@@ -68,6 +67,12 @@ Command add_rig_command(CLI::App& app) {
                 {"fell_back", stats.orientation.fell_back}, {"ground_pieces", stats.orientation.ground_pieces},
                 {"notes", stats.orientation.notes}};
             j["options"] = nlohmann::json::parse(rig_options_to_json(o));
+            // --reuse: the old joints kept where they were, and those placed afresh; null without it.
+            j["reuse"] = stats.reuse ? nlohmann::json{{"kept", stats.reuse->kept}, {"placed", stats.reuse->recomputed}}
+                                     : nlohmann::json(nullptr);
+            // Under --strict a flagged rig is a failure, its file written all the same.
+            if (opts->strict && stats.review.needed)
+                j["errors"].push_back(json_error(review_line(opts->mesh, stats.review), kReviewExitCode));
             print_json(j);
         } else {
             for (const auto& f : stats.outputs) console.info("wrote " + f);

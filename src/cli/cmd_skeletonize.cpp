@@ -38,8 +38,11 @@ Command add_skeletonize_command(CLI::App& app) {
 
     Command cmd;
     cmd.app = sub;
+    cmd.common = &opts->common;
+    cmd.input = [opts] { return opts->mesh; };
     cmd.run = [opts]() -> int {
         Console console(opts->common);
+        console.cancel_on_interrupt();
         const PrepareOptions prepare = rig_options_from_flags(opts->rig).prepare;
         if (opts->sk.max_joints == 1) throw InputError("--max-joints must be 0 (no limit) or at least 2");
         const SkeletonizeStats st =
@@ -48,10 +51,7 @@ Command add_skeletonize_command(CLI::App& app) {
         const Skeleton& sk = st.skeleton;
         const SkeletonizeReport& rep = st.report;
         if (opts->common.json) {
-            nlohmann::json j;
-            j["version"] = AUTORIG_VERSION;
-            j["file"] = opts->mesh;
-            j["output"] = opts->output;
+            nlohmann::json j = json_report(opts->mesh, {opts->output}, console.warnings());
             j["up"] = to_string(st.orientation.up);
             j["forward"] = to_string(st.orientation.forward);
             j["joints"] = sk.joints.size();

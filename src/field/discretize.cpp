@@ -68,7 +68,9 @@ Discretization discretize(const Points& V, const Triangles& F, const DiscretizeO
         const WindingNumber coarse(V, F, 1.25);
         const double eps = 1e-4;
         std::vector<char> keep(F.rows(), 1);
+        // Seconds on a large mesh of many pieces: polls the cancel flag as it goes.
         parallel_for(static_cast<std::size_t>(F.rows()), options.threads, [&](std::size_t f) {
+            if ((f & 1023) == 0) check_cancel(progress);
             if (!overlapping[piece[f]]) return;
             const Vec3 a = V.row(F(f, 0)), b = V.row(F(f, 1)), c = V.row(F(f, 2));
             const Vec3 n = (b - a).cross(c - a);
@@ -139,9 +141,11 @@ Discretization discretize(const Points& V, const Triangles& F, const DiscretizeO
     if (r.components > 1) {
         std::size_t small = 0;
         for (auto s : r.small_piece_spheres) small += s;
-        log_warning(progress, name + ": " + std::to_string(r.components - 1) + " small piece(s) (" +
+        log_warning(progress, name + ": " + std::to_string(r.components - 1) +
+                                  " small piece(s) do not touch the body, and the skeleton is placed in the body "
+                                  "alone: if a piece is a limb or the head, join it to the body (" +
                                   std::to_string(small) + " of " + std::to_string(r.spheres) +
-                                  " spheres) are not connected to the main body; the skeleton uses the main body");
+                                  " medial spheres are in the pieces)");
     }
     return d;
 }

@@ -26,6 +26,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <memory>
 #include <optional>
 #include <sstream>
 
@@ -75,13 +76,10 @@ void check_pins_inside(const Points& V, const std::vector<Pin>& pins, const std:
 // `--joint-map FILE`: {"motion joint": "rig joint", ...}, as RetargetOptions::joint_map has
 // it the other way round. Both sides are checked here so that the message names the file.
 std::map<std::string, std::string> read_joint_map(const std::string& path, const MotionClip& motion) {
-    std::ifstream in(path, std::ios::binary);
-    if (!in) throw InputError(path + ": cannot read the joint map");
-    std::stringstream ss;
-    ss << in.rdbuf();
+    const std::string text = read_file(path, 1u << 20); // a regular file, bounded like a sidecar
     nlohmann::json j;
     try {
-        j = nlohmann::json::parse(ss.str());
+        j = nlohmann::json::parse(text);
     } catch (const std::exception& e) {
         throw InputError(json_error_message(path, e.what()));
     }
@@ -119,6 +117,27 @@ void check_names_option(const RigOptions& options) {
         throw InputError("--names " + options.names + " needs the human template, not --skeleton " + options.skeleton);
 }
 
+// The progress of one pass of embed_and_refine: its "embedding" fractions mapped into
+// [lo, hi] and never going back (each pinned search starts from 0 again), its "refinement"
+// shown or not, so that the two passes show one bar per stage.
+Progress embedding_pass(const Progress* progress, double lo, double hi, bool refinement,
+                        const std::shared_ptr<double>& shown) {
+    Progress p;
+    if (!progress) return p;
+    p.on_log = progress->on_log;
+    p.cancel = progress->cancel;
+    if (progress->on_progress)
+        p.on_progress = [=, report = progress->on_progress](const std::string& stage, double f) {
+            if (stage == "embedding") {
+                *shown = std::max(*shown, lo + f * (hi - lo));
+                report(stage, *shown);
+            } else if (stage != "refinement" || refinement) {
+                report(stage, f);
+            }
+        };
+    return p;
+}
+
 } // namespace
 
 void check_penalty_weights(const RigOptions& options) { (void)read_penalty_weights(options); }
@@ -127,21 +146,35 @@ Points embed_and_refine(const Points& U, const Triangles& F, const Discretizatio
                         const Eigen::AlignedBox3d& bounds, const EmbeddingOptions& eopt, const RefinementOptions& ropt,
                         Embedding* embedding, const Progress* progress, StageTimes* times,
                         const ShapeProportions* shape) {
+    // The first pass fills the first half of the embedding bar, its refinement unshown; the
+    // second (pinned) pass the rest, and the refinement bar is the kept pass's.
+    const auto shown = std::make_shared<double>(0.0);
+    const Progress first = embedding_pass(progress, 0.0, 0.5, false, shown);
+    auto finish_bars = [&] {
+        report_progress(progress, "embedding", 1.0);
+        report_progress(progress, "refinement", 1.0);
+    };
     {
         ScopedTimer t(times, "embedding");
-        *embedding = embed_skeleton(disc, templ, bounds, eopt, progress);
+        *embedding = embed_skeleton(disc, templ, bounds, eopt, &first);
     }
     check_cancel(progress);
     Points joints;
     {
         ScopedTimer t(times, "refinement");
-        joints = refine_embedding(disc, templ, *embedding, ropt, progress);
+        joints = refine_embedding(disc, templ, *embedding, ropt, &first);
     }
+    check_cancel(progress);
     // The second pass: what the shape shows of those joints pinned (shape_cues.h).
     const ShapeCues cues = find_shape_cues(U, F, disc.field, templ, joints, *embedding, bounds, eopt, shape, times);
-    if (!cues.found) return joints;
-    if (std::optional<Points> again = pinned_search(disc, cues, bounds, eopt, ropt, embedding, progress, times))
+    if (!cues.found) {
+        finish_bars();
+        return joints;
+    }
+    const Progress second = embedding_pass(progress, 0.5, 1.0, true, shown);
+    if (std::optional<Points> again = pinned_search(disc, cues, bounds, eopt, ropt, embedding, &second, times))
         return *again;
+    finish_bars();
     return joints;
 }
 
@@ -314,6 +347,7 @@ Rig rig_mesh(const Mesh& mesh, const RigOptions& options, const Progress* caller
             rig.skeleton = reuse_skeleton(old_rig, rm.V, rm.F, rig.skeleton, {}, &rr);
             log_info(progress, "--reuse " + options.reuse + ": kept " + std::to_string(rr.kept) + " joints, placed " +
                                    std::to_string(rr.recomputed) + " afresh");
+            st.reuse = rr;
         }
     } else {
         EmbedResult er =
@@ -388,6 +422,7 @@ RigStats rig_file(const std::string& input, const std::string& output, const Rig
         check_output_writable(output);
     }
     const Mesh mesh = load_input_mesh(input, options.prepare, &st.times);
+    check_cancel(progress);
     Rig rig = rig_mesh(mesh, options, progress, &st);
     check_cancel(progress);
     {

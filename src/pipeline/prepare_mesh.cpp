@@ -34,6 +34,7 @@ PreparedMesh prepare_mesh(Mesh mesh, const PrepareOptions& options, int threads,
         ScopedTimer t(times, "repair");
         p.repaired = repair(p.mesh, {}, &progress);
     }
+    check_cancel(caller);
     if (p.repaired.F.rows() == 0) {
         // Far from the origin, positions stored as 32-bit floats (OBJ, PLY, STL, glTF) keep
         // about seven digits: a small mesh there collapses onto a coarse grid.

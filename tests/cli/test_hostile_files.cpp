@@ -176,3 +176,32 @@ TEST_CASE("hostile files: NaN normals and texture coordinates are dropped, not t
     CHECK_FALSE(j["has_uvs"].get<bool>());
     CHECK(j["vertices"].get<int>() > 100);
 }
+
+TEST_CASE("hostile files: bytes that are not UTF-8 in names and messages never cost a report") {
+    const std::string d = fresh_dir("utf8");
+    const std::string mesh = example_mesh(d);
+    fs::create_directories(d + "/in");
+    const std::string latin1 = d + "/in/caf\xe9.obj"; // Latin-1 e-acute: not UTF-8
+    fs::copy_file(mesh, latin1);
+    const std::string report = d + "/report.json";
+    CliResult r = run_cli("batch " + quote(d + "/in") + " -o " + quote(d + "/out") + " -q --report " + quote(report));
+    CHECK(r.exit_code == 0);
+    std::ifstream rs(report);
+    const auto j = nlohmann::json::parse(rs); // valid JSON, the name's byte replaced
+    CHECK(j["summary"]["ok"] == 1);
+    r = run_cli("rig " + quote(latin1) + " -o " + quote(d + "/rig.glb") + " --json");
+    CHECK(r.exit_code == 0);
+    CHECK_NOTHROW(nlohmann::json::parse(r.out));
+    // A UTF-16 joints file: its parse error, with the file's bytes in it, is still valid JSON.
+    const std::string utf16 = d + "/joints.json";
+    {
+        std::ofstream f(utf16, std::ios::binary);
+        const std::string text = "{\"joints\": []}";
+        f << "\xff\xfe";
+        for (char c : text) f << c << '\0';
+    }
+    r = run_cli("rig " + quote(mesh) + " --joints " + quote(utf16) + " -o " + quote(d + "/x.glb") + " --json");
+    CHECK(r.exit_code == 2);
+    const auto e = nlohmann::json::parse(r.out);
+    CHECK_FALSE(e["errors"].empty());
+}
