@@ -107,6 +107,9 @@ Command add_batch_command(CLI::App& app) {
             const std::string e = ends_lower(opts->report);
             if (e != ".json" && e != ".csv" && e != ".html")
                 throw InputError("--report '" + opts->report + "': must end in .json, .csv or .html");
+            // Checked before the work: a report that cannot be written after hours of rigging
+            // would leave no record of them.
+            check_output_writable(opts->report);
         }
         const std::vector<BatchItem> items = plan_batch(opts->inputs, bo);
         if (opts->dump_config) {

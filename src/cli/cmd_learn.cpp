@@ -9,6 +9,9 @@
 
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
+
+namespace fs = std::filesystem;
 
 namespace autorig::cli {
 
@@ -58,7 +61,13 @@ Command add_learn_command(CLI::App& app) {
     cmd.input = [opts] { return std::string(); };
     cmd.run = [opts]() -> int {
         Console console(opts->common);
-        for (const std::string& e : opts->examples) check_output_not_input(e, opts->output);
+        // Neither an example nor the reference files beside it (NAME.joints.json, ...).
+        for (const std::string& e : opts->examples) {
+            check_output_not_input(e, opts->output);
+            const std::string stem = (fs::path(e).parent_path() / fs::path(e).stem()).string();
+            for (const char* side : {".joints.json", ".map.json", ".weights.json"})
+                if (fs::exists(stem + side)) check_output_not_input(stem + side, opts->output);
+        }
         check_output_writable(opts->output);
         StageTimes times;
         ExampleOptions eo;

@@ -40,7 +40,12 @@ Command add_rig_command(CLI::App& app) {
         check_output_not_input(opts->mesh, opts->output);
         if (!opts->preview.empty() && o.format != OutputFormat::Gltf)
             throw InputError(std::string("--preview needs glTF output (not --format ") + to_string(o.format) + ")");
-        if (!opts->preview.empty()) (void)image_format_of(opts->preview); // refused before the rigging
+        if (!opts->preview.empty()) {
+            (void)image_format_of(opts->preview); // refused before the rigging
+            // Every destination is checked before the work, so none is written when another fails.
+            check_output_not_input(opts->mesh, opts->preview);
+            check_output_writable(opts->preview);
+        }
         RigStats stats = rig_file(opts->mesh, opts->output, o, console.progress());
         if (!opts->preview.empty()) {
             ScopedTimer t(&stats.times, "preview");

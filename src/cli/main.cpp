@@ -3,6 +3,7 @@
 
 #include "autorig/core/errors.h"
 
+#include <csignal>
 #include <cstdio>
 #include <exception>
 #include <new>
@@ -80,6 +81,10 @@ int main(int argc, char** argv) {
 #if defined(__linux__) && defined(__GLIBC__) && !defined(__SANITIZE_ADDRESS__)
     advise_huge_pages(); // (a sanitizer's allocator does not use the glibc heap)
 #endif
+    // Past `ulimit -f` a write fails with EFBIG (reported, the temporary removed) instead of
+    // the default SIGXFSZ killing the process with a temporary file left behind.
+    std::signal(SIGXFSZ, SIG_IGN);
+
     using namespace autorig::cli;
     CLI::App app{"autorig: automatic rigging of 3D characters (mesh + skeleton template -> rigged glTF)"};
     app.set_version_flag("--version", std::string("autorig ") + AUTORIG_VERSION);

@@ -24,7 +24,11 @@ std::string temp_name_for(const std::string& path) {
     static std::atomic<unsigned> counter{0};
     const fs::path p(path);
     std::ostringstream name;
-    name << "." << p.filename().string() << ".tmp-" << ::getpid() << "-" << counter.fetch_add(1);
+    // A long file name keeps only its start: the temporary adds about 20 characters, and a
+    // name of up to 255 bytes (NAME_MAX) must still be writable.
+    std::string base = p.filename().string();
+    if (base.size() > 200) base.resize(200);
+    name << "." << base << ".tmp-" << ::getpid() << "-" << counter.fetch_add(1);
     return (p.parent_path() / name.str()).string();
 }
 

@@ -413,6 +413,10 @@ RigStats rig_file(const std::string& input, const std::string& output, const Rig
                   const Progress* progress) {
     RigStats st;
     check_output_not_input(input, output);
+    // Nor over any other file the rig reads (`--reuse old.glb -o old.glb` would lose the old rig).
+    for (const std::string* other : {&options.reuse, &options.joints, &options.motion, &options.penalty_weights,
+                                     &options.joint_map, &options.skeleton})
+        if (!other->empty() && fs::exists(*other)) check_output_not_input(*other, output);
     // Fail before the work when the output cannot be written (a folder for Pinocchio's format).
     if (options.format == OutputFormat::Pinocchio) {
         std::error_code ec;

@@ -205,3 +205,43 @@ TEST_CASE("hostile files: bytes that are not UTF-8 in names and messages never c
     const auto e = nlohmann::json::parse(r.out);
     CHECK_FALSE(e["errors"].empty());
 }
+
+TEST_CASE("hostile files: no input overwritten, every destination checked first, long names, file-size limits") {
+    const std::string d = fresh_dir("output_gaps");
+    const std::string mesh = example_mesh(d), rig = d + "/rig.glb";
+    REQUIRE(run_cli("rig " + quote(mesh) + " -o " + quote(rig) + " -q").exit_code == 0);
+    const auto size = fs::file_size(rig);
+    // --reuse old.glb -o old.glb, and learn onto an example's reference file.
+    CHECK(run_cli("rig " + quote(mesh) + " --reuse " + quote(rig) + " -o " + quote(rig) + " -q").exit_code == 4);
+    CHECK(fs::file_size(rig) == size);
+    std::ofstream(d + "/humanoid.joints.json") << "{}";
+    std::ofstream(d + "/humanoid.map.json") << "{}";
+    CHECK(run_cli("learn " + quote(mesh) + " " + quote(mesh) + " -o " + quote(d + "/humanoid.joints.json") + " -q")
+              .exit_code == 4);
+    // A preview or report that cannot be written stops the run before anything is written.
+    const std::string fresh = d + "/fresh.glb";
+    CHECK(run_cli("rig " + quote(mesh) + " -o " + quote(fresh) + " --preview " + quote(d + "/no/dir/p.png") + " -q")
+              .exit_code == 4);
+    CHECK_FALSE(fs::exists(fresh));
+    fs::create_directories(d + "/in");
+    fs::copy_file(mesh, d + "/in/a.obj");
+    CHECK(run_cli("batch " + quote(d + "/in") + " -o " + quote(d + "/out") + " -q --report " +
+                  quote(d + "/no/dir/r.json"))
+              .exit_code == 4);
+    CHECK_FALSE(fs::exists(d + "/out/a.glb"));
+    // A legal 250-byte name.
+    const std::string long_name = d + "/" + std::string(246, 'a') + ".glb";
+    CHECK(run_cli("rig " + quote(mesh) + " -o " + quote(long_name) + " -q").exit_code == 0);
+    CHECK(fs::exists(long_name));
+    // Past `ulimit -f`: exit 4, no temporary left behind.
+    const std::string capped = d + "/capped.glb";
+    const std::string cmd =
+        "sh -c " + quote("ulimit -f 64; exec " + std::string(AUTORIG_CLI) + " rig " + mesh + " -o " + capped + " -q") +
+        " 2>/dev/null";
+    const int status = std::system(cmd.c_str());
+    CHECK(WIFEXITED(status));
+    CHECK(WEXITSTATUS(status) == 4);
+    CHECK_FALSE(fs::exists(capped));
+    for (const auto& e : fs::directory_iterator(d))
+        CHECK(e.path().filename().string().find(".tmp-") == std::string::npos);
+}
