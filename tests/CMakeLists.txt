@@ -17,6 +17,9 @@ file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/out)
 # Tests that rig many whole files through the CLI: labelled "slow" (`ctest -LE slow` for a
 # quick local run); both .ci/run suites, Release and ASan, run them.
 set(AUTORIG_SLOW_TESTS test_batch test_rig_cli)
+# Tests that time how fast the program reacts (a signal): run alone, so that no other test
+# takes the cores they measure on.
+set(AUTORIG_TIMED_TESTS test_interrupt)
 
 # Every tests/<folder>/test_<name>.cpp is one executable; each TEST_CASE is one ctest entry.
 # `--warn NoTests` makes an entry whose filter matches no test case fail instead of
@@ -29,7 +32,10 @@ foreach(src ${AUTORIG_TEST_SOURCES})
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_definitions(${name} PRIVATE ${AUTORIG_TEST_DEFS})
   add_dependencies(${name} autorig_cli)
-  if(name IN_LIST AUTORIG_SLOW_TESTS)
+  if(name IN_LIST AUTORIG_TIMED_TESTS)
+    catch_discover_tests(${name} TEST_PREFIX "${name}:" EXTRA_ARGS --warn NoTests PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE
+                         SKIP_REGULAR_EXPRESSION "skipped: shared data")
+  elseif(name IN_LIST AUTORIG_SLOW_TESTS)
     catch_discover_tests(${name} TEST_PREFIX "${name}:" EXTRA_ARGS --warn NoTests PROPERTIES TIMEOUT 600 LABELS slow
                          SKIP_REGULAR_EXPRESSION "skipped: shared data")
   else()

@@ -57,6 +57,14 @@ TEST_CASE("progress: a rig reports each stage in one run, its fractions never go
     }
 }
 
+// The 0.5 s is the release build's promise; a sanitizer build runs every stage several
+// times slower, between the same cancellation checks.
+#if defined(__SANITIZE_ADDRESS__)
+constexpr double kStopSeconds = 2.0;
+#else
+constexpr double kStopSeconds = 0.5;
+#endif
+
 TEST_CASE("rig: SIGINT stops a large rig within 0.5 s at any point, exit 130, nothing written") {
     if (!require_shared("characters")) return;
     const std::string mesh = shared_data("characters/brainstem.obj");
@@ -81,7 +89,7 @@ TEST_CASE("rig: SIGINT stops a large rig within 0.5 s at any point, exit 130, no
         if (rc == 0) break; // the rig was done before the signal: later delays add nothing
         ++interrupted;
         CHECK(rc == 130);
-        CHECK(t1 - t0 < 0.5);
+        CHECK(t1 - t0 < kStopSeconds);
         CHECK(fs::is_empty(dir)); // no rig, no temporary file
     }
     CHECK(interrupted >= 3);
