@@ -34,6 +34,12 @@ set(AUTORIG_WARNINGS -Wall -Wextra -Wpedantic -Wno-unused-parameter)
 file(GLOB AUTORIG_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*/*.cpp)
 list(FILTER AUTORIG_SOURCES EXCLUDE REGEX "/src/cli/")
 add_library(autorig STATIC ${AUTORIG_SOURCES})
+if(AUTORIG_SANITIZE)
+  # Third-party code: stb_image_write's JPEG encoder shifts negative values left (defined in
+  # C++20, arithmetic on every compiler); the check stays on everywhere else.
+  set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/src/tools/preview_encode.cpp PROPERTIES
+    COMPILE_OPTIONS "-fno-sanitize=shift-base")
+endif()
 add_library(autorig::autorig ALIAS autorig)
 target_include_directories(autorig PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>

@@ -59,10 +59,12 @@ TEST_CASE("progress: a rig reports each stage in one run, its fractions never go
 
 // The 0.5 s is the release build's promise; a sanitizer build runs every stage several
 // times slower, between the same cancellation checks.
+// Its start-up is slower too: a signal before the handler is installed is ignored (a
+// shell's background job inherits SIGINT ignored), so its delays are stretched alike.
 #if defined(__SANITIZE_ADDRESS__)
-constexpr double kStopSeconds = 2.0;
+constexpr double kStopSeconds = 2.0, kDelayScale = 4.0;
 #else
-constexpr double kStopSeconds = 0.5;
+constexpr double kStopSeconds = 0.5, kDelayScale = 1.0;
 #endif
 
 TEST_CASE("rig: SIGINT stops a large rig within 0.5 s at any point, exit 130, nothing written") {
@@ -70,7 +72,8 @@ TEST_CASE("rig: SIGINT stops a large rig within 0.5 s at any point, exit 130, no
     const std::string mesh = shared_data("characters/brainstem.obj");
     const fs::path dir = fs::path(out("interrupt_rig"));
     int interrupted = 0;
-    for (const double delay : {0.05, 0.15, 0.3, 0.45, 0.6, 0.8, 1.0, 1.2, 1.4}) {
+    for (const double step : {0.05, 0.15, 0.3, 0.45, 0.6, 0.8, 1.0, 1.2, 1.4}) {
+        const double delay = step * kDelayScale;
         fs::remove_all(dir);
         fs::create_directories(dir);
         const std::string glb = (dir / "rig.glb").string();
