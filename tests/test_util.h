@@ -6,6 +6,8 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
+#include <sstream>
 #include <string>
 #include <sys/wait.h>
 
@@ -34,6 +36,28 @@ inline bool require_shared(const std::string& folder) {
 inline std::string out(const std::string& rel) {
     std::filesystem::create_directories(AUTORIG_TEST_OUT);
     return std::string(AUTORIG_TEST_OUT) + "/" + rel;
+}
+
+/// out(rel) emptied: a fresh folder for one test's files.
+inline std::string fresh_out_dir(const std::string& rel) {
+    const std::string d = out(rel);
+    std::filesystem::remove_all(d);
+    std::filesystem::create_directories(d);
+    return d;
+}
+
+/// Writes text to path (bytes as given) and returns the path.
+inline std::string write_text(const std::string& path, const std::string& text) {
+    std::ofstream(path, std::ios::binary) << text;
+    return path;
+}
+
+/// The whole file as bytes ("" when it cannot be read).
+inline std::string read_text(const std::string& path) {
+    std::ifstream in(path, std::ios::binary);
+    std::stringstream ss;
+    ss << in.rdbuf();
+    return ss.str();
 }
 
 struct CliResult {

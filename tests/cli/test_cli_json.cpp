@@ -17,19 +17,7 @@ using nlohmann::json;
 
 namespace {
 
-std::string fresh_dir(const std::string& name) {
-    const std::string d = out("cli_json/" + name);
-    fs::remove_all(d);
-    fs::create_directories(d);
-    return d;
-}
-
-std::string slurp(const std::string& p) {
-    std::ifstream in(p, std::ios::binary);
-    std::stringstream ss;
-    ss << in.rdbuf();
-    return ss.str();
-}
+std::string fresh_dir(const std::string& name) { return fresh_out_dir("cli_json/" + name); }
 
 // The common fields, with `input` as given ("" for null) and no errors.
 void check_common(const json& j, const std::string& input) {
@@ -247,7 +235,7 @@ TEST_CASE("cli json: report merge --json prints the merged summary") {
         const json j = json::parse(r.out);
         CHECK(j["outputs"] == json::array({merged}));
         CHECK(j["summary"]["files"] == 2);
-        CHECK(json::parse(slurp(merged))["files"].size() == 2);
+        CHECK(json::parse(read_text(merged))["files"].size() == 2);
     }
     SECTION("a field of the wrong type is exit 2, naming the file and the field") {
         const std::string bad = report("bad.json", "c.obj", "3 s");

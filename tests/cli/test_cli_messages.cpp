@@ -15,17 +15,7 @@ using namespace autorig::test;
 
 namespace {
 
-std::string fresh_dir(const std::string& name) {
-    const std::string d = out("cli_messages/" + name);
-    fs::remove_all(d);
-    fs::create_directories(d);
-    return d;
-}
-
-std::string write(const std::string& path, const std::string& text) {
-    std::ofstream(path, std::ios::binary) << text;
-    return path;
-}
+std::string fresh_dir(const std::string& name) { return fresh_out_dir("cli_messages/" + name); }
 
 // One line on stderr in the form every error has, with each of `words` in it.
 void check_one_line(const CliResult& r, int exit_code, const std::vector<std::string>& words) {
@@ -42,7 +32,7 @@ void check_one_line(const CliResult& r, int exit_code, const std::vector<std::st
 
 // A skeleton in mesh space inside data/formats/shape.obj, so `rig --joints` gets to the motion.
 std::string stick_joints(const std::string& dir) {
-    return write(dir + "/stick.json", R"({"name": "stick", "space": "mesh", "joints": [
+    return write_text(dir + "/stick.json", R"({"name": "stick", "space": "mesh", "joints": [
   {"name": "root", "parent": null, "position": [0.5, 0.5, 0.2]},
   {"name": "tip", "parent": "root", "position": [0.5, 0.5, 0.8]}]})");
 }
@@ -62,7 +52,7 @@ TEST_CASE("cli messages: an unknown template name lists the templates") {
 
 TEST_CASE("cli messages: broken JSON names the file and the line, without the parser's tags") {
     const std::string d = fresh_dir("json");
-    const std::string broken = write(d + "/broken.json", kBrokenJson);
+    const std::string broken = write_text(d + "/broken.json", kBrokenJson);
     const std::string mesh = quote(data("formats/shape.obj"));
     SECTION("--joints") {
         check_one_line(run_cli("rig " + mesh + " --joints " + quote(broken) + " -o " + quote(d + "/out.glb")), 2,

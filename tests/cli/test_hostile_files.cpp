@@ -16,12 +16,7 @@ using namespace autorig::test;
 
 namespace {
 
-std::string fresh_dir(const std::string& name) {
-    const std::string d = out("hostile/" + name);
-    fs::remove_all(d);
-    fs::create_directories(d);
-    return d;
-}
+std::string fresh_dir(const std::string& name) { return fresh_out_dir("hostile/" + name); }
 
 std::string example_mesh(const std::string& dir) {
     const std::string mesh = dir + "/humanoid.obj";

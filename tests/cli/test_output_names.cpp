@@ -15,24 +15,7 @@ using namespace autorig::test;
 
 namespace {
 
-std::string fresh_dir(const std::string& name) {
-    const std::string d = out("output_names/" + name);
-    fs::remove_all(d);
-    fs::create_directories(d);
-    return d;
-}
-
-std::string slurp(const std::string& path) {
-    std::ifstream in(path, std::ios::binary);
-    std::stringstream ss;
-    ss << in.rdbuf();
-    return ss.str();
-}
-
-std::string write(const std::string& path, const std::string& text) {
-    std::ofstream(path, std::ios::binary) << text;
-    return path;
-}
+std::string fresh_dir(const std::string& name) { return fresh_out_dir("output_names/" + name); }
 
 void check_one_line(const CliResult& r, int exit_code, const std::vector<std::string>& words) {
     INFO(r.err);
@@ -75,12 +58,12 @@ std::string write_report(const std::string& path, const std::string& name, const
     const nlohmann::json j{{"version", "test"},
                            {"summary", {{"files", 2}, {"ok", 1}, {"failed", 1}, {"wall_seconds", 1.0}}},
                            {"files", files}};
-    return write(path, j.dump(2));
+    return write_text(path, j.dump(2));
 }
 
 // A small rig, weights only on data/formats/shape.obj, for the preview and the report page.
 std::string rig_shape(const std::string& dir) {
-    const std::string joints = write(dir + "/stick.json", R"({"name": "stick", "space": "mesh", "joints": [
+    const std::string joints = write_text(dir + "/stick.json", R"({"name": "stick", "space": "mesh", "joints": [
   {"name": "root", "parent": null, "position": [0.5, 0.5, 0.2]},
   {"name": "tip", "parent": "root", "position": [0.5, 0.5, 0.8]}]})");
     const std::string glb = dir + "/shape.glb";
@@ -119,17 +102,17 @@ TEST_CASE("output names: report merge writes JSON, CSV or HTML by -o's extension
     const std::string both = quote(a) + " " + quote(b);
 
     REQUIRE(run_cli("report merge " + both + " -o " + quote(d + "/all.json")).exit_code == 0);
-    CHECK(nlohmann::json::parse(slurp(d + "/all.json"))["summary"]["files"] == 4);
+    CHECK(nlohmann::json::parse(read_text(d + "/all.json"))["summary"]["files"] == 4);
 
     REQUIRE(run_cli("report merge " + both + " -o " + quote(d + "/all.csv")).exit_code == 0);
-    const std::string csv = slurp(d + "/all.csv");
+    const std::string csv = read_text(d + "/all.csv");
     CHECK(csv.rfind("input,status,exit_code,", 0) == 0);
     CHECK(std::count(csv.begin(), csv.end(), '\n') == 5);
 
     const auto html = run_cli("report merge " + both + " -o " + quote(d + "/ALL.HTML"));
     INFO(html.err);
     REQUIRE(html.exit_code == 0);
-    const std::string page = slurp(d + "/ALL.HTML");
+    const std::string page = read_text(d + "/ALL.HTML");
     CHECK(page.find("<html") != std::string::npos);
     for (const char* input : {"a.obj", "b.obj", "a_bad.obj", "b_bad.obj"}) CHECK(page.find(input) != std::string::npos);
     CHECK(page.find("data:image/png;base64,") != std::string::npos); // the rigged file's thumbnail
@@ -159,14 +142,14 @@ TEST_CASE("output names: preview writes JPEG for .jpg and .jpeg, refuses what it
         const auto r = run_cli("preview " + quote(glb) + " -o " + quote(d + "/" + name) + " --size 64");
         INFO(r.err);
         REQUIRE(r.exit_code == 0);
-        const std::string bytes = slurp(d + "/" + name);
+        const std::string bytes = read_text(d + "/" + name);
         REQUIRE(bytes.size() > 100);
         CHECK(bytes.compare(0, 3, "\xFF\xD8\xFF") == 0);            // SOI and a marker
         CHECK(bytes.compare(bytes.size() - 2, 2, "\xFF\xD9") == 0); // EOI
     }
     const auto png = run_cli("preview " + quote(glb) + " -o " + quote(d + "/shape.png") + " --size 64");
     REQUIRE(png.exit_code == 0);
-    CHECK(slurp(d + "/shape.png").compare(0, 8, "\x89PNG\r\n\x1a\n") == 0);
+    CHECK(read_text(d + "/shape.png").compare(0, 8, "\x89PNG\r\n\x1a\n") == 0);
 
     for (const std::string name : {"shape.bmp", "shape"}) {
         INFO(name);
@@ -183,5 +166,5 @@ TEST_CASE("output names: preview writes JPEG for .jpg and .jpeg, refuses what it
                              " -o " + quote(d + "/again.glb") + " --preview " + quote(d + "/again.jpg") + " -q");
     INFO(jpg.err);
     CHECK(jpg.exit_code == 0);
-    CHECK(slurp(d + "/again.jpg").compare(0, 3, "\xFF\xD8\xFF") == 0);
+    CHECK(read_text(d + "/again.jpg").compare(0, 3, "\xFF\xD8\xFF") == 0);
 }

@@ -18,28 +18,11 @@ using namespace autorig::test;
 
 namespace {
 
-std::string fresh_dir(const std::string& name) {
-    const std::string d = out("rough_edges/" + name);
-    fs::remove_all(d);
-    fs::create_directories(d);
-    return d;
-}
-
-std::string write(const std::string& path, const std::string& text) {
-    std::ofstream(path, std::ios::binary) << text;
-    return path;
-}
-
-std::string slurp(const std::string& path) {
-    std::ifstream in(path, std::ios::binary);
-    std::stringstream ss;
-    ss << in.rdbuf();
-    return ss.str();
-}
+std::string fresh_dir(const std::string& name) { return fresh_out_dir("rough_edges/" + name); }
 
 // A real capture with every joint renamed J0, J1, ...
 std::string renamed_bvh(const std::string& src, const std::string& dst) {
-    std::istringstream in(slurp(src));
+    std::istringstream in(read_text(src));
     std::ostringstream o;
     std::string line;
     int k = 0;
@@ -51,7 +34,7 @@ std::string renamed_bvh(const std::string& src, const std::string& dst) {
         else
             o << line << "\n";
     }
-    return write(dst, o.str());
+    return write_text(dst, o.str());
 }
 
 // The project's own humanoid and the joints it was built around (human template names), so
@@ -92,11 +75,12 @@ TEST_CASE("rough edges: a motion whose joint names say nothing is mapped by stru
     for (const auto& w : j["warnings"]) CHECK(w.get<std::string>().find("no motion joint drives") == std::string::npos);
 
     SECTION("joints left without a motion joint are named in a warning") {
-        const std::string chain = write(d + "/chain.bvh", "HIERARCHY\nROOT A\n{\n OFFSET 0 0 0\n CHANNELS 3 Zrotation "
-                                                          "Xrotation Yrotation\n JOINT B\n {\n  OFFSET 0 1 0\n  "
-                                                          "CHANNELS 3 Zrotation Xrotation Yrotation\n  End Site\n  {\n "
-                                                          "  OFFSET 0 1 0\n  }\n }\n}\nMOTION\nFrames: 2\nFrame Time: "
-                                                          "0.033333\n0 0 0 0 0 0\n10 0 0 0 0 0\n");
+        const std::string chain =
+            write_text(d + "/chain.bvh", "HIERARCHY\nROOT A\n{\n OFFSET 0 0 0\n CHANNELS 3 Zrotation "
+                                         "Xrotation Yrotation\n JOINT B\n {\n  OFFSET 0 1 0\n  "
+                                         "CHANNELS 3 Zrotation Xrotation Yrotation\n  End Site\n  {\n "
+                                         "  OFFSET 0 1 0\n  }\n }\n}\nMOTION\nFrames: 2\nFrame Time: "
+                                         "0.033333\n0 0 0 0 0 0\n10 0 0 0 0 0\n");
         const auto c = run_cli("rig " + quote(h.mesh) + " --joints " + quote(h.joints) + " --motion " + quote(chain) +
                                " -o " + quote(d + "/chain.glb"));
         INFO(c.err);
@@ -105,14 +89,14 @@ TEST_CASE("rough edges: a motion whose joint names say nothing is mapped by stru
         CHECK(c.err.find("leftUpperArm") != std::string::npos);
     }
     SECTION("--joint-map names them; a bad map is exit 2 naming the file") {
-        const std::string map = write(d + "/map.json", R"({"J1": "spine", "J0": "hips"})");
+        const std::string map = write_text(d + "/map.json", R"({"J1": "spine", "J0": "hips"})");
         const auto ok = run_cli("rig " + quote(h.mesh) + " --joints " + quote(h.joints) + " --motion " + quote(bvh) +
                                 " --joint-map " + quote(map) + " -q -o " + quote(d + "/mapped.glb"));
         INFO(ok.err);
         CHECK(ok.exit_code == 0);
         for (const std::string& bad : {std::string(R"({"J0": "hips",})"), std::string(R"(["hips"])"),
                                        std::string(R"({"J0": "pelvis"})"), std::string(R"({"NoSuch": "hips"})")}) {
-            const std::string f = write(d + "/bad_map.json", bad);
+            const std::string f = write_text(d + "/bad_map.json", bad);
             const auto r2 = run_cli("rig " + quote(h.mesh) + " --joints " + quote(h.joints) + " --motion " +
                                     quote(bvh) + " --joint-map " + quote(f) + " -o " + quote(d + "/bad.glb"));
             INFO(bad << "\n" << r2.err);
