@@ -28,9 +28,9 @@ struct ReviewOptions {
     /// A rig is flagged when its score is at or below this: one reason of severity 0.5 or
     /// more, or two weaker ones, flag it.
     double flag_at = 0.5;
-    /// Weighted penalty per bone of the reduced skeleton above which the fit is called poor.
-    /// Tuned on the training characters: right rigs of the built-in templates stayed under
-    /// 0.2 per bone and the worst wrong ones reached 1; twice the right ones' ceiling.
+    /// Weighted penalty per bone of the reduced skeleton above which the fit is called poor:
+    /// twice what right rigs of the built-in templates reach on the training characters, well
+    /// under what the worst wrong ones read.
     double max_penalty_per_bone = 0.4;
     /// A template chosen from the shape with a confidence below this is worth a look.
     double min_template_confidence = 0.25;
